@@ -1,0 +1,1 @@
+"""Scenario files: the pydantic schema, YAML loading with line numbers, and overrides."""

@@ -1,0 +1,234 @@
+"""The scenario schema. Every field carries its unit in its name and a description; every model
+is frozen and forbids unknown keys. Defaults are the paper's design (spec section 7) and, where
+the paper is silent, the choices documented in docs/design-choices.md (spec section 8)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False,
+                              validate_default=True)
+
+
+def _ascending(events: list, what: str) -> list:
+    times = [e.time_s for e in events]
+    if any(b < a for a, b in zip(times, times[1:])):
+        raise ValueError(f"{what} events must be in ascending time_s order, got {times}")
+    return events
+
+
+# ---------------------------------------------------------------- initial condition and commands
+
+
+class Initial(Strict):
+    altitude_ft: float = Field(gt=0, le=400_000, description="Trim altitude h [ft]")
+    velocity_ft_s: float = Field(gt=0, le=30_000, description="Trim velocity V [ft/s]")
+    flight_path_angle_deg: float = Field(default=0.0, ge=-30, le=30,
+                                         description="Trim flight-path angle gamma [deg]")
+
+
+class CommandFilter(Strict):
+    natural_frequency_rad_s: float = Field(default=0.4, gt=0, le=100,
+                                           description="Natural frequency of the third-order command filter [rad/s]")
+    damping: float = Field(default=0.9, gt=0, le=10, description="Damping of the command filter's second-order part [-]")
+
+
+class AltitudeStep(Strict):
+    time_s: float = Field(ge=0, description="When the command changes [s]")
+    step_ft: float = Field(description="Commanded altitude from then on, relative to trim [ft]")
+
+
+class VelocityStep(Strict):
+    time_s: float = Field(ge=0, description="When the command changes [s]")
+    step_ft_s: float = Field(description="Commanded velocity from then on, relative to trim [ft/s]")
+
+
+class Commands(Strict):
+    filter: CommandFilter = Field(default_factory=CommandFilter, description="Command filter")
+    altitude: list[AltitudeStep] = Field(default_factory=list, description="Altitude step events")
+    velocity: list[VelocityStep] = Field(default_factory=list, description="Velocity step events")
+
+    @field_validator("altitude")
+    @classmethod
+    def _alt_sorted(cls, v):
+        return _ascending(v, "altitude")
+
+    @field_validator("velocity")
+    @classmethod
+    def _vel_sorted(cls, v):
+        return _ascending(v, "velocity")
+
+
+# ---------------------------------------------------------------- controllers
+
+
+class AltitudeLoop(Strict):
+    k1: float = Field(default=10.0, gt=0, description="Surface gain of step 1 [1/s]")
+    k2: float = Field(default=3.0, gt=0, description="Surface gain of step 2 [1/s]")
+    k3: float = Field(default=2.0, gt=0, description="Surface gain of step 3 [1/s]")
+    tau2_s: float = Field(default=0.005, gt=0, description="Time constant of the first DSC filter [s]")
+    tau3_s: float = Field(default=0.005, gt=0, description="Time constant of the second DSC filter [s]")
+    k_h: float = Field(default=0.15, gt=0, description="Guidance gain in gamma_d = asin(k_h (h_d - h)/V) [1/s]")
+    max_flight_path_angle_ref_deg: float = Field(
+        default=30.0, gt=0, lt=90, description="Clamp on |gamma_d| keeping the arcsin defined [deg]")
+
+
+class Network(Strict):
+    nodes: int = Field(gt=0, le=5000, description="Number of Gaussian nodes")
+    width: float = Field(gt=0, description="Width eta of the Gaussians, in scaled input units [-]")
+    gain: float = Field(default=50.0, gt=0, description="Adaptation gain Gamma (times identity) [-]")
+    sigma: float = Field(default=0.001, ge=0, description="sigma-modification coefficient [-]")
+
+
+def _net(nodes: int, width: float):
+    return Field(default_factory=lambda: Network(nodes=nodes, width=width))
+
+
+class Networks(Strict):
+    gf1: Network = Field(default_factory=lambda: Network(nodes=41, width=0.6),
+                         description="Approximates f1/g1 on (x1, x2)")
+    g1: Network = Field(default_factory=lambda: Network(nodes=201, width=0.4),
+                        description="Approximates 1/g1 on (x1, x2)")
+    gf3: Network = Field(default_factory=lambda: Network(nodes=41, width=0.8),
+                         description="Approximates f3/g3 on (x1, x2, x3)")
+    g3: Network = Field(default_factory=lambda: Network(nodes=5, width=1.2),
+                        description="Approximates 1/g3 on (x1, x2)")
+    centres: Literal["sobol", "grid", "diagonal"] = Field(
+        default="sobol", description="Layout of the centres over the scaled input box [-1, 1]^d")
+    centre_seed: int = Field(default=2010, ge=0, description="Seed of the scrambled Sobol centres")
+    initial_weights: Literal["nominal", "zero"] = Field(
+        default="nominal", description="nominal: least-squares fit to the nominal model over the box; zero: all weights 0")
+    flight_path_angle_range_deg: float = Field(
+        default=3.0, gt=0, description="Half range of x1 = gamma mapped to [-1, 1], about trim [deg]")
+    pitch_angle_range_deg: float = Field(
+        default=3.0, gt=0, description="Half range of x2 = theta mapped to [-1, 1], about trim [deg]")
+    pitch_rate_range_deg_s: float = Field(
+        default=5.0, gt=0, description="Half range of x3 = q mapped to [-1, 1], about 0 [deg/s]")
+    fit_points: int = Field(default=4096, ge=16, le=1_000_000,
+                            description="Points of the least-squares fit for nominal initial weights")
+
+
+class VelocityLoop(Strict):
+    kp: float = Field(default=0.6, ge=0, description="Proportional gain on the scaled error [-]")
+    ki: float = Field(default=0.8, ge=0, description="Integral gain on the scaled error [1/s]")
+    error_scale_ft_s: float = Field(
+        default=100.0, gt=0, description="e_V = (V_d - V) / error_scale_ft_s: the unit the gains are taken in [ft/s]")
+    trim_feedforward: bool = Field(default=True, description="Add the trim throttle to the PI output")
+
+
+class DscNnController(Strict):
+    kind: Literal["dsc-nn"] = "dsc-nn"
+    altitude: AltitudeLoop = Field(default_factory=AltitudeLoop, description="DSC altitude loop")
+    networks: Networks = Field(default_factory=Networks, description="The four RBF networks")
+    velocity: VelocityLoop = Field(default_factory=VelocityLoop, description="PI velocity loop")
+
+
+class ElevatorChange(Strict):
+    time_s: float = Field(ge=0, description="When the change starts [s]")
+    delta_deg: float = Field(description="Elevator from then on, relative to trim [deg]")
+
+
+class ThrottleChange(Strict):
+    time_s: float = Field(ge=0, description="When the change starts [s]")
+    delta: float = Field(description="Throttle command from then on, relative to trim [-]")
+
+
+class OpenLoopController(Strict):
+    kind: Literal["open-loop"] = "open-loop"
+    elevator: list[ElevatorChange] = Field(default_factory=list, description="Elevator schedule")
+    throttle: list[ThrottleChange] = Field(default_factory=list, description="Throttle command schedule")
+
+    @field_validator("elevator")
+    @classmethod
+    def _el_sorted(cls, v):
+        return _ascending(v, "elevator")
+
+    @field_validator("throttle")
+    @classmethod
+    def _th_sorted(cls, v):
+        return _ascending(v, "throttle")
+
+
+Controller = Annotated[Union[DscNnController, OpenLoopController], Field(discriminator="kind")]
+
+
+# ---------------------------------------------------------------- plant and simulation
+
+
+class Actuators(Strict):
+    elevator_min_deg: float = Field(default=-20.0, ge=-90, le=0, description="Lower elevator limit [deg]")
+    elevator_max_deg: float = Field(default=20.0, ge=0, le=90, description="Upper elevator limit [deg]")
+    throttle_min: float = Field(default=0.0, ge=0, description="Lowest throttle command [-]")
+    throttle_max: float = Field(default=3.0, gt=0, description="Highest throttle command [-]")
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if self.throttle_min >= self.throttle_max:
+            raise ValueError(f"throttle_min ({self.throttle_min}) must be below throttle_max ({self.throttle_max})")
+        return self
+
+
+_UNC = dict(default=0.0, gt=-1.0, le=10.0)
+
+
+class Uncertainty(Strict):
+    """Relative errors of the simulated plant: each quantity is multiplied by (1 + value)."""
+
+    mass: float = Field(**_UNC, description="Relative error of the mass [-]")
+    pitch_inertia: float = Field(**_UNC, description="Relative error of I_yy [-]")
+    density: float = Field(**_UNC, description="Relative error of the air density [-]")
+    c_l: float = Field(**_UNC, description="Relative error of C_L [-]")
+    c_d: float = Field(**_UNC, description="Relative error of C_D [-]")
+    c_t: float = Field(**_UNC, description="Relative error of C_T [-]")
+    c_m_alpha: float = Field(**_UNC, description="Relative error of C_M(alpha) [-]")
+    c_m_q: float = Field(**_UNC, description="Relative error of C_M(q) [-]")
+    c_e: float = Field(**_UNC, description="Relative error of the elevator effectiveness c_e [-]")
+
+
+class Divergence(Strict):
+    max_abs_angle_of_attack_deg: float = Field(default=20.0, gt=0, description="|alpha| limit [deg]")
+    altitude_band_ft: float = Field(default=20_000.0, gt=0, description="Allowed |h - h_trim| [ft]")
+    velocity_band_ft_s: float = Field(default=3_000.0, gt=0, description="Allowed |V - V_trim| [ft/s]")
+
+
+class Simulation(Strict):
+    duration_s: float = Field(default=60.0, gt=0, le=100_000, description="Simulated time [s]")
+    step_s: float = Field(default=0.002, gt=0, le=0.1, description="Largest RK4 step [s]")
+    output_rate_hz: float = Field(default=100.0, gt=0, le=100_000, description="Rows per second in the time series [Hz]")
+    divergence: Divergence = Field(default_factory=Divergence, description="When a run counts as diverged")
+
+    @model_validator(mode="after")
+    def _aligned(self):
+        rows = self.duration_s * self.output_rate_hz
+        if abs(rows - round(rows)) > 1e-6 * max(1.0, rows):
+            raise ValueError(f"duration_s ({self.duration_s}) times output_rate_hz ({self.output_rate_hz}) "
+                             "must be a whole number of output intervals")
+        if rows > 10_000_000:
+            raise ValueError(f"{rows:.0f} output rows is more than the 10,000,000 allowed; lower output_rate_hz")
+        return self
+
+
+class Outputs(Strict):
+    timeseries: bool = Field(default=True, description="Write timeseries.parquet")
+    recording: bool = Field(default=True, description="Write recording.rrd (Rerun)")
+
+
+class Scenario(Strict):
+    """One closed-loop (or open-loop) simulation."""
+
+    name: str = Field(min_length=1, max_length=120, pattern=r"^[A-Za-z0-9][A-Za-z0-9._-]*$",
+                      description="Run name; also the output folder's name")
+    description: str = Field(default="", description="What the scenario shows")
+    vehicle: str = Field(default="winged-cone", min_length=1,
+                         description="Vehicle file: a name in configs/vehicles or a path to a YAML file")
+    initial: Initial = Field(description="Trim condition the run starts from")
+    commands: Commands = Field(default_factory=Commands, description="Altitude and velocity commands")
+    controller: Controller = Field(default_factory=DscNnController, description="Controller")
+    actuators: Actuators = Field(default_factory=Actuators, description="Actuator limits")
+    uncertainty: Uncertainty = Field(default_factory=Uncertainty, description="Plant errors the controller does not know")
+    simulation: Simulation = Field(default_factory=Simulation, description="Integration and output settings")
+    outputs: Outputs = Field(default_factory=Outputs, description="Which files a run writes")

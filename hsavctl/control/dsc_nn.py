@@ -1,0 +1,131 @@
+"""The paper's dynamic surface controller with four RBF networks (spec section 5, paper eqs. 12-32),
+the guidance law (eq. 7) and the PI velocity loop (spec section 6), as one compiled function that
+writes the controller's state derivatives and returns the commands."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from hsavctl.control import layout as L
+from hsavctl.control.rbf import rbf_eval
+from hsavctl.vehicle.layout import ALPHA, GAMMA, H, Q, V
+
+
+@njit(cache=True)
+def saturate(u: float, lo: float, hi: float) -> float:
+    if u < lo:
+        return lo
+    if u > hi:
+        return hi
+    return u
+
+
+@njit(cache=True)
+def guidance(y: np.ndarray, c: np.ndarray, aux: np.ndarray) -> tuple[float, float]:
+    """gamma_d = arcsin(k_h (h_d - h) / V) (paper eq. 7, with the sign that converges) and its
+    derivative from hdot = V sin(gamma) and the filtered h_d' (V' neglected, spec section 8)."""
+    vel = y[V]
+    u = c[L.K_H] * (y[L.H_REF] - y[H]) / vel
+    umax = c[L.GAMMA_D_MAX]
+    du = c[L.K_H] * (y[L.H_REF_D1] - vel * math.sin(y[GAMMA])) / vel
+    if u > umax:
+        u = umax
+        du = 0.0
+    elif u < -umax:
+        u = -umax
+        du = 0.0
+    gamma_d = math.asin(u)
+    gamma_d_dot = du / math.sqrt(1.0 - u * u)
+    aux[L.A_GAMMA_D] = gamma_d
+    aux[L.A_GAMMA_D_DOT] = gamma_d_dot
+    return gamma_d, gamma_d_dot
+
+
+@njit(cache=True)
+def pi_throttle(y: np.ndarray, c: np.ndarray, dy: np.ndarray, aux: np.ndarray) -> float:
+    """beta_c = beta_ff + k_p e + k_i int(e), e = (V_d - V) / scale (spec section 6)."""
+    err_ft_s = y[L.V_REF] - y[V]
+    e = err_ft_s / c[L.V_ERR_SCALE]
+    dy[L.V_INT] = e
+    aux[L.A_V_ERR] = err_ft_s
+    return c[L.THROTTLE_FF] + c[L.KP] * e + c[L.KI] * y[L.V_INT]
+
+
+@njit(cache=True)
+def dsc_nn_elevator(y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray, c_g1: np.ndarray,
+                    c_gf3: np.ndarray, c_g3: np.ndarray, dy: np.ndarray, aux: np.ndarray,
+                    xi: np.ndarray, s: np.ndarray) -> float:
+    """Elevator command of the DSC (paper eqs. 12-32); writes z2', z3' and the weight derivatives
+    into ``dy``. xi: workspace of N1+N2+N3+N4; s: workspace of 3."""
+    n1 = int(c[L.N_GF1])
+    n2 = int(c[L.N_G1])
+    n3 = int(c[L.N_GF3])
+    n4 = int(c[L.N_G3])
+    o1 = L.N_FIXED
+    o2 = o1 + n1
+    o3 = o2 + n2
+    o4 = o3 + n3
+    o5 = o4 + n4
+    w_gf1 = y[o1:o2]
+    w_g1 = y[o2:o3]
+    w_gf3 = y[o3:o4]
+    w_g3 = y[o4:o5]
+    xi_gf1 = xi[0:n1]
+    xi_g1 = xi[n1:n1 + n2]
+    xi_gf3 = xi[n1 + n2:n1 + n2 + n3]
+    xi_g3 = xi[n1 + n2 + n3:n1 + n2 + n3 + n4]
+
+    x1 = y[GAMMA]
+    x2 = y[GAMMA] + y[ALPHA]  # pitch angle theta
+    x3 = y[Q]
+    s[0] = (x1 - c[L.X1_CENTRE]) / c[L.X1_HALF]
+    s[1] = (x2 - c[L.X2_CENTRE]) / c[L.X2_HALF]
+    s[2] = (x3 - c[L.X3_CENTRE]) / c[L.X3_HALF]
+
+    yr, yr_dot = guidance(y, c, aux)
+
+    # Step 1 (eqs. 12-20).
+    s1 = x1 - yr
+    gf1 = rbf_eval(w_gf1, c_gf1, c[L.INV_ETA2_GF1], s, xi_gf1)
+    g1 = rbf_eval(w_g1, c_g1, c[L.INV_ETA2_G1], s, xi_g1)
+    x2_bar = -gf1 + g1 * yr_dot - c[L.K1] * s1
+    z2_dot = (x2_bar - y[L.Z2]) / c[L.TAU2]
+    # Step 2 (eqs. 21-24).
+    s2 = x2 - y[L.Z2]
+    x3_bar = -c[L.K2] * s2 + z2_dot
+    z3_dot = (x3_bar - y[L.Z3]) / c[L.TAU3]
+    # Step 3 (eqs. 25-30).
+    s3 = x3 - y[L.Z3]
+    gf3 = rbf_eval(w_gf3, c_gf3, c[L.INV_ETA2_GF3], s, xi_gf3)
+    g3 = rbf_eval(w_g3, c_g3, c[L.INV_ETA2_G3], s, xi_g3)
+    elevator = -gf3 + g3 * z3_dot - c[L.K3] * s3
+
+    dy[L.Z2] = z2_dot
+    dy[L.Z3] = z3_dot
+    # Update laws with sigma-modification (eqs. 18, 19, 31, 32).
+    ga = c[L.GAMMA_GF1]
+    sg = c[L.SIGMA1]
+    for j in range(n1):
+        dy[o1 + j] = ga * (s1 * xi_gf1[j] - sg * w_gf1[j])
+    ga = c[L.GAMMA_G1]
+    sg = c[L.SIGMA2]
+    for j in range(n2):
+        dy[o2 + j] = ga * (-s1 * xi_g1[j] * yr_dot - sg * w_g1[j])
+    ga = c[L.GAMMA_GF3]
+    sg = c[L.SIGMA3]
+    for j in range(n3):
+        dy[o3 + j] = ga * (s3 * xi_gf3[j] - sg * w_gf3[j])
+    ga = c[L.GAMMA_G3]
+    sg = c[L.SIGMA4]
+    for j in range(n4):
+        dy[o4 + j] = ga * (-s3 * xi_g3[j] * z3_dot - sg * w_g3[j])
+
+    aux[L.A_S1] = s1
+    aux[L.A_S2] = s2
+    aux[L.A_S3] = s3
+    aux[L.A_X2BAR] = x2_bar
+    aux[L.A_X3BAR] = x3_bar
+    return elevator

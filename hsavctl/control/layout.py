@@ -1,0 +1,92 @@
+"""Named indices of the closed-loop state beyond the plant, the controller parameter vector and
+the auxiliary (algebraic) signals the right-hand side reports. Read by numba as constants."""
+
+from hsavctl.vehicle.layout import N_PLANT
+
+# Closed-loop state y = [plant (7) | command filters | controller states | network weights].
+H_REF = N_PLANT + 0  # filtered altitude command h_d [ft]
+H_REF_D1 = N_PLANT + 1  # h_d' [ft/s]
+H_REF_D2 = N_PLANT + 2  # h_d'' [ft/s^2]
+V_REF = N_PLANT + 3  # filtered velocity command V_d [ft/s]
+V_REF_D1 = N_PLANT + 4
+V_REF_D2 = N_PLANT + 5
+Z2 = N_PLANT + 6  # DSC filter state z2 [rad] (paper eq. 20)
+Z3 = N_PLANT + 7  # DSC filter state z3 [rad/s] (paper eq. 24)
+V_INT = N_PLANT + 8  # integral of the scaled velocity error [s]
+N_FIXED = N_PLANT + 9  # network weights follow: W_gf1, W_g1, W_gf3, W_g3
+
+# Controller kinds.
+KIND_OPEN_LOOP = 0
+KIND_DSC_NN = 1
+
+# Controller parameter vector c.
+K1 = 0
+K2 = 1
+K3 = 2
+TAU2 = 3  # [s]
+TAU3 = 4  # [s]
+K_H = 5  # guidance gain [1/s]
+GAMMA_GF1 = 6  # adaptation gains Gamma (scalar multiples of identity)
+GAMMA_G1 = 7
+GAMMA_GF3 = 8
+GAMMA_G3 = 9
+SIGMA1 = 10
+SIGMA2 = 11
+SIGMA3 = 12
+SIGMA4 = 13
+KP = 14  # PI velocity loop
+KI = 15
+V_ERR_SCALE = 16  # [ft/s] e = (V_d - V) / scale
+THROTTLE_FF = 17  # throttle feed-forward (trim throttle or 0)
+ELEV_MIN = 18  # [rad]
+ELEV_MAX = 19
+THR_MIN = 20
+THR_MAX = 21
+FILTER_WN = 22  # command filter [rad/s]
+FILTER_ZETA = 23
+X1_CENTRE = 24  # network input scaling: s = (x - centre) / half_range
+X2_CENTRE = 25
+X3_CENTRE = 26
+X1_HALF = 27
+X2_HALF = 28
+X3_HALF = 29
+INV_ETA2_GF1 = 30  # 1 / eta^2 in scaled units
+INV_ETA2_G1 = 31
+INV_ETA2_GF3 = 32
+INV_ETA2_G3 = 33
+N_GF1 = 34  # node counts (stored as floats)
+N_G1 = 35
+N_GF3 = 36
+N_G3 = 37
+ELEV_TRIM = 38  # [rad]
+THR_TRIM = 39
+H_TRIM = 40  # [ft]
+V_TRIM = 41  # [ft/s]
+GAMMA_D_MAX = 42  # |k_h (h_d - h) / V| clamp, as sin of the largest gamma_d
+N_CTRL = 43
+
+# Auxiliary signals written by the right-hand side.
+A_ELEV = 0  # applied elevator [rad]
+A_ELEV_CMD = 1  # elevator before saturation [rad]
+A_THR_CMD = 2  # applied throttle command [-]
+A_THR_CMD_RAW = 3  # throttle command before saturation [-]
+A_GAMMA_D = 4  # gamma_d [rad]
+A_GAMMA_D_DOT = 5  # gamma_d' [rad/s]
+A_S1 = 6
+A_S2 = 7
+A_S3 = 8
+A_X2BAR = 9
+A_X3BAR = 10
+A_H_CMD = 11  # unfiltered altitude command [ft]
+A_V_CMD = 12  # unfiltered velocity command [ft/s]
+A_V_ERR = 13  # V_d - V [ft/s]
+A_ELEV_SAT = 14  # 1 when the elevator is saturated
+A_THR_SAT = 15
+N_AUX = 16
+
+# Divergence codes returned by the core.
+OK = 0
+NONFINITE = 1
+ALPHA_OUT = 2
+ALTITUDE_OUT = 3
+VELOCITY_OUT = 4

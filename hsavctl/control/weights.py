@@ -1,0 +1,72 @@
+"""Network centres and initial weights from the scenario (spec section 8): centres over the
+scaled input box, and weights either zero or a least-squares fit to the nominal model's
+f1/g1, 1/g1, f3/g3 and 1/g3 over that box at the trim velocity, altitude and throttle."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.stats import qmc
+
+from hsavctl.config.schema import Networks
+from hsavctl.control.rbf import diagonal_centres, grid_centres, least_squares_weights, sobol_centres
+from hsavctl.vehicle.model import strict_feedback_terms
+from hsavctl.vehicle.trim import Trim
+
+NETWORK_NAMES = ("gf1", "g1", "gf3", "g3")
+NETWORK_DIMS = {"gf1": 2, "g1": 2, "gf3": 3, "g3": 2}
+
+
+@dataclass(frozen=True)
+class NetworkSet:
+    centres: dict[str, np.ndarray]  # name -> (N, d) in scaled units
+    weights: dict[str, np.ndarray]  # name -> (N,) initial weights
+    fit_rms: dict[str, float]  # name -> rms error of the fit relative to the target's rms (0 for zero start)
+    scale_centre: np.ndarray  # (3,) x centre of the scaled box [rad, rad, rad/s]
+    scale_half: np.ndarray  # (3,) half ranges
+
+
+def build_networks(cfg: Networks, nominal_p: np.ndarray, tr: Trim) -> NetworkSet:
+    """Centres and initial weights of the four networks for the nominal vehicle ``nominal_p``."""
+    centre = np.array([tr.flight_path_angle_rad, tr.pitch_angle_rad, 0.0])
+    half = np.array([math.radians(cfg.flight_path_angle_range_deg), math.radians(cfg.pitch_angle_range_deg),
+                     math.radians(cfg.pitch_rate_range_deg_s)])
+    centres: dict[str, np.ndarray] = {}
+    for k, name in enumerate(NETWORK_NAMES):
+        net = getattr(cfg, name)
+        d = NETWORK_DIMS[name]
+        if cfg.centres == "sobol":
+            centres[name] = sobol_centres(net.nodes, d, cfg.centre_seed + k)
+        elif cfg.centres == "grid":
+            centres[name] = grid_centres(net.nodes, d)
+        else:
+            centres[name] = diagonal_centres(net.nodes, d)
+        centres[name] = np.ascontiguousarray(centres[name], dtype=np.float64)
+
+    if cfg.initial_weights == "zero":
+        weights = {n: np.zeros(getattr(cfg, n).nodes) for n in NETWORK_NAMES}
+        return NetworkSet(centres, weights, {n: 0.0 for n in NETWORK_NAMES}, centre, half)
+
+    # Fit points: a scrambled Sobol set over the box, fixed seed (the fit is part of the design).
+    pts = 2.0 * qmc.Sobol(d=3, scramble=True, seed=7).random(cfg.fit_points) - 1.0
+    x = centre + pts * half
+    out = np.empty(4)
+    targets = {n: np.empty(len(x)) for n in NETWORK_NAMES}
+    for i, (x1, x2, x3) in enumerate(x):
+        strict_feedback_terms(x1, x2, x3, tr.velocity_ft_s, tr.altitude_ft, tr.throttle, nominal_p, out)
+        f1, g1, f3, g3 = out
+        targets["gf1"][i] = f1 / g1
+        targets["g1"][i] = 1.0 / g1
+        targets["gf3"][i] = f3 / g3
+        targets["g3"][i] = 1.0 / g3
+    weights, fit = {}, {}
+    for name in NETWORK_NAMES:
+        net = getattr(cfg, name)
+        s = pts[:, : NETWORK_DIMS[name]]
+        w, rms = least_squares_weights(centres[name], net.width, s, targets[name])
+        scale = float(np.sqrt(np.mean(targets[name] ** 2))) or 1.0
+        weights[name] = w
+        fit[name] = rms / scale
+    return NetworkSet(centres, weights, fit, centre, half)

@@ -1,0 +1,1 @@
+"""Closed-loop simulation: the compiled core and the driver that builds its arrays."""

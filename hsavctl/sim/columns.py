@@ -1,0 +1,99 @@
+"""The time-series columns: names (with units), units and one-line descriptions, and the mapping
+from the core's output rows to them. The single source for Parquet, Rerun and reports."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hsavctl.control import layout as L
+from hsavctl.sim import core
+from hsavctl.vehicle import layout as P
+
+# name: (unit, description, source column in the core's rows, or None when derived)
+COLUMNS: dict[str, tuple[str, str]] = {
+    "time_s": ("s", "simulated time"),
+    "altitude_ft": ("ft", "altitude h"),
+    "velocity_ft_s": ("ft/s", "velocity V"),
+    "flight_path_angle_rad": ("rad", "flight-path angle gamma"),
+    "angle_of_attack_rad": ("rad", "angle of attack alpha"),
+    "pitch_angle_rad": ("rad", "pitch angle theta = gamma + alpha"),
+    "pitch_rate_rad_s": ("rad/s", "pitch rate q"),
+    "throttle": ("1", "engine throttle setting beta"),
+    "throttle_rate_1_s": ("1/s", "engine throttle rate betadot"),
+    "elevator_rad": ("rad", "applied elevator deflection delta_e (after saturation)"),
+    "elevator_cmd_rad": ("rad", "elevator commanded by the controller (before saturation)"),
+    "throttle_cmd": ("1", "applied throttle command beta_c (after saturation)"),
+    "throttle_cmd_raw": ("1", "throttle command before saturation"),
+    "altitude_cmd_ft": ("ft", "unfiltered altitude command"),
+    "velocity_cmd_ft_s": ("ft/s", "unfiltered velocity command"),
+    "altitude_ref_ft": ("ft", "filtered altitude reference h_d"),
+    "altitude_ref_rate_ft_s": ("ft/s", "derivative of the filtered altitude reference"),
+    "velocity_ref_ft_s": ("ft/s", "filtered velocity reference V_d"),
+    "flight_path_angle_ref_rad": ("rad", "flight-path angle demand gamma_d from guidance (paper eq. 7)"),
+    "flight_path_angle_ref_rate_rad_s": ("rad/s", "time derivative of gamma_d"),
+    "velocity_error_ft_s": ("ft/s", "velocity tracking error V_d - V"),
+    "s1_rad": ("rad", "DSC surface error S1 = x1 - gamma_d"),
+    "s2_rad": ("rad", "DSC surface error S2 = x2 - z2"),
+    "s3_rad_s": ("rad/s", "DSC surface error S3 = x3 - z3"),
+    "z2_rad": ("rad", "first DSC filter state z2"),
+    "z3_rad_s": ("rad/s", "second DSC filter state z3"),
+    "virtual_pitch_angle_rad": ("rad", "virtual control x2_bar (paper eq. 17)"),
+    "virtual_pitch_rate_rad_s": ("rad/s", "virtual control x3_bar (paper eq. 23)"),
+    "velocity_error_integral_s": ("s", "integral of the scaled velocity error e_V"),
+    "mach": ("1", "Mach number V / a(h)"),
+    "elevator_saturated": ("1", "1 while the elevator command exceeds its limits"),
+    "throttle_saturated": ("1", "1 while the throttle command exceeds its limits"),
+    "gf1_weight_norm": ("1", "Euclidean norm of the W_gf1 weights"),
+    "g1_weight_norm": ("1", "Euclidean norm of the W_g1 weights"),
+    "gf3_weight_norm": ("1", "Euclidean norm of the W_gf3 weights"),
+    "g3_weight_norm": ("1", "Euclidean norm of the W_g3 weights"),
+}
+
+_S = core.COL_STATE
+_A = core.COL_AUX
+_SOURCE = {
+    "time_s": core.COL_TIME,
+    "altitude_ft": _S + P.H,
+    "velocity_ft_s": _S + P.V,
+    "flight_path_angle_rad": _S + P.GAMMA,
+    "angle_of_attack_rad": _S + P.ALPHA,
+    "pitch_rate_rad_s": _S + P.Q,
+    "throttle": _S + P.BETA,
+    "throttle_rate_1_s": _S + P.BETA_DOT,
+    "elevator_rad": _A + L.A_ELEV,
+    "elevator_cmd_rad": _A + L.A_ELEV_CMD,
+    "throttle_cmd": _A + L.A_THR_CMD,
+    "throttle_cmd_raw": _A + L.A_THR_CMD_RAW,
+    "altitude_cmd_ft": _A + L.A_H_CMD,
+    "velocity_cmd_ft_s": _A + L.A_V_CMD,
+    "altitude_ref_ft": _S + L.H_REF,
+    "altitude_ref_rate_ft_s": _S + L.H_REF_D1,
+    "velocity_ref_ft_s": _S + L.V_REF,
+    "flight_path_angle_ref_rad": _A + L.A_GAMMA_D,
+    "flight_path_angle_ref_rate_rad_s": _A + L.A_GAMMA_D_DOT,
+    "velocity_error_ft_s": _A + L.A_V_ERR,
+    "s1_rad": _A + L.A_S1,
+    "s2_rad": _A + L.A_S2,
+    "s3_rad_s": _A + L.A_S3,
+    "z2_rad": _S + L.Z2,
+    "z3_rad_s": _S + L.Z3,
+    "virtual_pitch_angle_rad": _A + L.A_X2BAR,
+    "virtual_pitch_rate_rad_s": _A + L.A_X3BAR,
+    "velocity_error_integral_s": _S + L.V_INT,
+    "elevator_saturated": _A + L.A_ELEV_SAT,
+    "throttle_saturated": _A + L.A_THR_SAT,
+    "gf1_weight_norm": core.COL_WNORM + 0,
+    "g1_weight_norm": core.COL_WNORM + 1,
+    "gf3_weight_norm": core.COL_WNORM + 2,
+    "g3_weight_norm": core.COL_WNORM + 3,
+}
+
+
+def name_columns(rows: np.ndarray, speed_of_sound=None) -> dict[str, np.ndarray]:
+    """The named columns of the core's output rows (each a contiguous float64 array)."""
+    cols = {name: np.ascontiguousarray(rows[:, idx]) for name, idx in _SOURCE.items()}
+    cols["pitch_angle_rad"] = cols["flight_path_angle_rad"] + cols["angle_of_attack_rad"]
+    h = cols["altitude_ft"]
+    a = 996.0 - 9.16e-4 * h + 8.99e-9 * h * h if speed_of_sound is None else speed_of_sound(h)
+    cols["mach"] = cols["velocity_ft_s"] / a
+    return {name: cols[name] for name in COLUMNS}

@@ -1,0 +1,1 @@
+"""The winged-cone longitudinal model: parameters, equations of motion and trim."""

@@ -1,0 +1,94 @@
+"""The vehicle file (``configs/vehicles/*.yaml``) as a pydantic model, and its packing into the
+flat parameter vector the compiled model reads, with the scenario's uncertainty applied."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from hsavctl.vehicle import layout as P
+
+Coeffs2 = Annotated[list[float], Field(min_length=2, max_length=2)]
+Coeffs3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class Atmosphere(_Strict):
+    sea_level_density_slug_ft3: float = Field(gt=0, description="rho0 in rho = rho0 exp(-h/H) [slug/ft^3]")
+    scale_height_ft: float = Field(gt=0, description="H in rho = rho0 exp(-h/H) [ft]")
+    speed_of_sound_ft_s: Coeffs3 = Field(description="a(h) = c0 + c1 h + c2 h^2 [ft/s]")
+
+
+class Engine(_Strict):
+    damping: float = Field(gt=0, description="zeta of the second-order engine [-]")
+    natural_frequency_rad_s: float = Field(gt=0, description="omega_n of the engine [rad/s]")
+
+
+class Aerodynamics(_Strict):
+    lift_alpha: Coeffs2 = Field(description="C_L = c0 + c1 alpha [alpha in rad]")
+    drag_alpha: Coeffs3 = Field(description="C_D = c0 + c1 alpha + c2 alpha^2")
+    thrust_below_one: Coeffs2 = Field(description="C_T = c0 + c1 beta for beta < 1")
+    thrust_above_one: Coeffs2 = Field(description="C_T = c0 + c1 beta for beta >= 1")
+    moment_alpha: Coeffs3 = Field(description="C_M(alpha) = c0 + c1 alpha + c2 alpha^2")
+    moment_pitch_rate: Coeffs3 = Field(description="C_M(q) = cbar/(2V) q (c0 + c1 alpha + c2 alpha^2)")
+    elevator_effectiveness: float = Field(description="c_e in C_M(delta_e) = c_e (delta_e - alpha) [1/rad]")
+
+
+class Vehicle(_Strict):
+    """A longitudinal vehicle model in the winged-cone form (spec section 1)."""
+
+    name: str = Field(description="Vehicle name")
+    description: str = Field(default="", description="One line on the vehicle")
+    mass_slug: float = Field(gt=0, description="Mass m [slug]")
+    pitch_inertia_slug_ft2: float = Field(gt=0, description="Pitch moment of inertia I_yy [slug ft^2]")
+    reference_area_ft2: float = Field(gt=0, description="Reference area S [ft^2]")
+    mean_chord_ft: float = Field(gt=0, description="Mean aerodynamic chord cbar [ft]")
+    earth_radius_ft: float = Field(gt=0, description="Radius of the Earth R_E [ft]")
+    gravitational_parameter_ft3_s2: float = Field(gt=0, description="mu [ft^3/s^2]")
+    atmosphere: Atmosphere
+    engine: Engine
+    aerodynamics: Aerodynamics
+
+
+def pack(vehicle: Vehicle, uncertainty=None) -> np.ndarray:
+    """The packed parameter vector of :mod:`hsavctl.vehicle.layout`.
+
+    ``uncertainty`` (a :class:`hsavctl.config.schema.Uncertainty` or None) multiplies each named
+    quantity by (1 + delta): the simulated plant gets it, the controller's nominal model does not.
+    """
+    a = vehicle.aerodynamics
+    f = _factors(uncertainty)
+    p = np.zeros(P.N_PARAMS)
+    p[P.MASS] = vehicle.mass_slug * f["mass"]
+    p[P.IYY] = vehicle.pitch_inertia_slug_ft2 * f["pitch_inertia"]
+    p[P.AREA] = vehicle.reference_area_ft2
+    p[P.CHORD] = vehicle.mean_chord_ft
+    p[P.R_EARTH] = vehicle.earth_radius_ft
+    p[P.MU] = vehicle.gravitational_parameter_ft3_s2
+    p[P.RHO0] = vehicle.atmosphere.sea_level_density_slug_ft3 * f["density"]
+    p[P.SCALE_HEIGHT] = vehicle.atmosphere.scale_height_ft
+    p[P.CL0], p[P.CL1] = (c * f["c_l"] for c in a.lift_alpha)
+    p[P.CD0], p[P.CD1], p[P.CD2] = (c * f["c_d"] for c in a.drag_alpha)
+    p[P.CT_LO0], p[P.CT_LO1] = (c * f["c_t"] for c in a.thrust_below_one)
+    p[P.CT_HI0], p[P.CT_HI1] = (c * f["c_t"] for c in a.thrust_above_one)
+    p[P.CMA0], p[P.CMA1], p[P.CMA2] = (c * f["c_m_alpha"] for c in a.moment_alpha)
+    p[P.CMQ0], p[P.CMQ1], p[P.CMQ2] = (c * f["c_m_q"] for c in a.moment_pitch_rate)
+    p[P.CE] = a.elevator_effectiveness * f["c_e"]
+    p[P.ENGINE_ZETA] = vehicle.engine.damping
+    p[P.ENGINE_WN] = vehicle.engine.natural_frequency_rad_s
+    p[P.SOS0], p[P.SOS1], p[P.SOS2] = vehicle.atmosphere.speed_of_sound_ft_s
+    return p
+
+
+_UNCERTAIN = ("mass", "pitch_inertia", "density", "c_l", "c_d", "c_t", "c_m_alpha", "c_m_q", "c_e")
+
+
+def _factors(uncertainty) -> dict[str, float]:
+    if uncertainty is None:
+        return {k: 1.0 for k in _UNCERTAIN}
+    return {k: 1.0 + float(getattr(uncertainty, k)) for k in _UNCERTAIN}
