@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, field_validator, model_validator
 
 
 class Strict(BaseModel):
@@ -84,10 +84,6 @@ class Network(Strict):
     sigma: float = Field(default=0.001, ge=0, description="sigma-modification coefficient [-]")
 
 
-def _net(nodes: int, width: float):
-    return Field(default_factory=lambda: Network(nodes=nodes, width=width))
-
-
 class Networks(Strict):
     gf1: Network = Field(default_factory=lambda: Network(nodes=41, width=0.6),
                          description="Approximates f1/g1 on (x1, x2)")
@@ -153,7 +149,18 @@ class OpenLoopController(Strict):
         return _ascending(v, "throttle")
 
 
-Controller = Annotated[Union[DscNnController, OpenLoopController], Field(discriminator="kind")]
+def _controller_kind(v) -> str | None:
+    """The controller's kind; a mapping without ``kind`` is the paper's dsc-nn."""
+    if isinstance(v, dict):
+        return v.get("kind", "dsc-nn")
+    return getattr(v, "kind", None)
+
+
+Controller = Annotated[
+    Union[Annotated[DscNnController, Tag("dsc-nn")], Annotated[OpenLoopController, Tag("open-loop")]],
+    Discriminator(_controller_kind, custom_error_type="unknown_controller_kind",
+                  custom_error_message="unknown controller kind"),
+]
 
 
 # ---------------------------------------------------------------- plant and simulation
@@ -197,7 +204,12 @@ class Divergence(Strict):
 
 class Simulation(Strict):
     duration_s: float = Field(default=60.0, gt=0, le=100_000, description="Simulated time [s]")
-    step_s: float = Field(default=0.002, gt=0, le=0.1, description="Largest RK4 step [s]")
+    integrator: Literal["dopri5", "rk4"] = Field(
+        default="dopri5", description="dopri5: Dormand-Prince 5(4) with error control; rk4: classical RK4, fixed step")
+    step_s: float = Field(default=0.01, gt=0, le=0.1,
+                          description="rk4: the step; dopri5: the largest step [s]")
+    tolerance: float = Field(default=1e-9, gt=0, le=1e-2,
+                             description="dopri5: relative local error tolerance (absolute = tolerance x a typical size per state) [-]")
     output_rate_hz: float = Field(default=100.0, gt=0, le=100_000, description="Rows per second in the time series [Hz]")
     divergence: Divergence = Field(default_factory=Divergence, description="When a run counts as diverged")
 

@@ -11,25 +11,91 @@ import math
 import warnings
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
 from scipy.stats import qmc
 
 
-@njit(cache=True, fastmath=False)
-def rbf_eval(weights: np.ndarray, centres: np.ndarray, inv_eta2: float, s: np.ndarray,
-             xi: np.ndarray) -> float:
-    """Write xi(s) into ``xi`` and return W^T xi(s). centres: (N, d); s: (d,) scaled input."""
-    n, d = centres.shape
+LOG2E = 1.4426950408889634
+LN2_HI = 6.93147180369123816490e-01  # ln 2 split in two for an exact range reduction (fdlibm)
+LN2_LO = 1.90821492927058770002e-10
+
+
+@intrinsic
+def _bits_as_float64(typingctx, x):
+    """Reinterpret an int64's bits as a float64 (LLVM bitcast), for building 2^k."""
+    sig = types.float64(types.int64)
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+
+    return sig, codegen
+
+
+@njit(inline="always")
+def exp_nonpositive(x: float) -> float:
+    """exp(x) for x <= 0, branch-free so that LLVM vectorises loops over it (libm's exp does not
+    vectorise without SVML). Range reduction x = k ln2 + r, |r| <= ln2/2, and the degree-12
+    Taylor polynomial of exp(r); relative error below 4e-16 (tests/test_rbf.py). Values below
+    exp(-700) are returned as exp(-700)."""
+    x = max(x, -700.0)
+    kf = math.floor(x * LOG2E + 0.5)
+    r = (x - kf * LN2_HI) - kf * LN2_LO
+    p = 1.0 / 479001600.0
+    p = p * r + 1.0 / 39916800.0
+    p = p * r + 1.0 / 3628800.0
+    p = p * r + 1.0 / 362880.0
+    p = p * r + 1.0 / 40320.0
+    p = p * r + 1.0 / 5040.0
+    p = p * r + 1.0 / 720.0
+    p = p * r + 1.0 / 120.0
+    p = p * r + 1.0 / 24.0
+    p = p * r + 1.0 / 6.0
+    p = p * r + 0.5
+    p = p * r + 1.0
+    p = p * r + 1.0
+    return p * _bits_as_float64((np.int64(kf) + 1023) << 52)
+
+
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"})
+def dot(a: np.ndarray, b: np.ndarray) -> float:
+    """a . b, vectorised (reassociated sums: deterministic for a given build and machine)."""
     acc = 0.0
-    for j in range(n):
-        d2 = 0.0
-        for k in range(d):
-            diff = s[k] - centres[j, k]
-            d2 += diff * diff
-        e = math.exp(-d2 * inv_eta2)
-        xi[j] = e
-        acc += weights[j] * e
+    for j in range(a.shape[0]):
+        acc += a[j] * b[j]
     return acc
+
+
+@njit(cache=True)
+def rbf_basis(centres_t: np.ndarray, inv_eta2: float, s: np.ndarray, xi: np.ndarray) -> None:
+    """Write xi_j(s) = exp(-|s - c_j|^2 / eta^2) into ``xi``. centres_t: (d, N), d = 2 or 3,
+    the centres transposed so that each coordinate is contiguous; s: scaled input (>= d)."""
+    d, n = centres_t.shape
+    if d == 2:
+        s0 = s[0]
+        s1 = s[1]
+        for j in range(n):
+            a = s0 - centres_t[0, j]
+            b = s1 - centres_t[1, j]
+            xi[j] = exp_nonpositive(-(a * a + b * b) * inv_eta2)
+    else:
+        s0 = s[0]
+        s1 = s[1]
+        s2 = s[2]
+        for j in range(n):
+            a = s0 - centres_t[0, j]
+            b = s1 - centres_t[1, j]
+            e = s2 - centres_t[2, j]
+            xi[j] = exp_nonpositive(-(a * a + b * b + e * e) * inv_eta2)
+
+
+@njit(cache=True)
+def rbf_eval(weights: np.ndarray, centres_t: np.ndarray, inv_eta2: float, s: np.ndarray,
+             xi: np.ndarray) -> float:
+    """Write xi(s) into ``xi`` and return W^T xi(s) (paper eq. 9)."""
+    rbf_basis(centres_t, inv_eta2, s, xi)
+    return dot(weights, xi)
 
 
 def basis_matrix(centres: np.ndarray, eta: float, s: np.ndarray) -> np.ndarray:
@@ -64,11 +130,28 @@ def diagonal_centres(n_nodes: int, dim: int) -> np.ndarray:
 
 
 def least_squares_weights(centres: np.ndarray, eta: float, s: np.ndarray, target: np.ndarray,
-                          ridge: float = 1e-8) -> tuple[np.ndarray, float]:
-    """Ridge least-squares weights fitting W^T xi(s) to ``target``; returns (weights, rms error)."""
+                          ridge: float = 1e-8, s_exact: np.ndarray | None = None,
+                          target_exact: float | None = None) -> tuple[np.ndarray, float]:
+    """Ridge least-squares weights fitting W^T xi(s) to ``target``; returns (weights, rms error).
+
+    With ``s_exact`` (one scaled point) the fit is constrained to be exact there (a Lagrange
+    multiplier): the trim point, so that a run starting in trim starts with no network error and
+    the DSC filters receive no initial jump (spec section 8, initial weights).
+    """
     phi = basis_matrix(centres, eta, s)
     a = phi.T @ phi
     a[np.diag_indices_from(a)] += ridge * max(np.trace(a) / a.shape[0], 1e-300)
-    w = np.linalg.solve(a, phi.T @ target)
+    b = phi.T @ target
+    if s_exact is None:
+        w = np.linalg.solve(a, b)
+    else:
+        phi0 = basis_matrix(centres, eta, np.atleast_2d(s_exact))[0]
+        n = a.shape[0]
+        kkt = np.zeros((n + 1, n + 1))
+        kkt[:n, :n] = a
+        kkt[:n, n] = phi0
+        kkt[n, :n] = phi0
+        rhs = np.concatenate([b, [float(target_exact)]])
+        w = np.linalg.solve(kkt, rhs)[:n]
     resid = phi @ w - target
     return w, float(np.sqrt(np.mean(resid * resid)))

@@ -53,6 +53,11 @@ def build_networks(cfg: Networks, nominal_p: np.ndarray, tr: Trim) -> NetworkSet
     pts = 2.0 * qmc.Sobol(d=3, scramble=True, seed=7).random(cfg.fit_points) - 1.0
     x = centre + pts * half
     out = np.empty(4)
+    # The trim point itself (scaled coordinates 0): the fit is made exact there.
+    strict_feedback_terms(tr.flight_path_angle_rad, tr.pitch_angle_rad, 0.0, tr.velocity_ft_s, tr.altitude_ft,
+                          tr.throttle, nominal_p, out)
+    f1, g1, f3, g3 = out
+    exact = {"gf1": f1 / g1, "g1": 1.0 / g1, "gf3": f3 / g3, "g3": 1.0 / g3}
     targets = {n: np.empty(len(x)) for n in NETWORK_NAMES}
     for i, (x1, x2, x3) in enumerate(x):
         strict_feedback_terms(x1, x2, x3, tr.velocity_ft_s, tr.altitude_ft, tr.throttle, nominal_p, out)
@@ -65,7 +70,8 @@ def build_networks(cfg: Networks, nominal_p: np.ndarray, tr: Trim) -> NetworkSet
     for name in NETWORK_NAMES:
         net = getattr(cfg, name)
         s = pts[:, : NETWORK_DIMS[name]]
-        w, rms = least_squares_weights(centres[name], net.width, s, targets[name])
+        w, rms = least_squares_weights(centres[name], net.width, s, targets[name],
+                                       s_exact=np.zeros(NETWORK_DIMS[name]), target_exact=exact[name])
         scale = float(np.sqrt(np.mean(targets[name] ** 2))) or 1.0
         weights[name] = w
         fit[name] = rms / scale

@@ -55,9 +55,9 @@ def closed_loop_rhs(kind: int, y: np.ndarray, u: np.ndarray, p: np.ndarray, c: n
                     c_gf1: np.ndarray, c_g1: np.ndarray, c_gf3: np.ndarray, c_g3: np.ndarray,
                     dy: np.ndarray, aux: np.ndarray, xi: np.ndarray, s: np.ndarray) -> None:
     """dy = f(y) for the whole closed loop; the algebraic signals go to ``aux``."""
-    n = y.shape[0]
-    for i in range(N_PLANT, n):
-        dy[i] = 0.0
+    dy[L.Z2] = 0.0
+    dy[L.Z3] = 0.0
+    dy[L.V_INT] = 0.0
     command_filter(y, L.H_REF, u[U_H_CMD], c[L.FILTER_WN], c[L.FILTER_ZETA], dy)
     command_filter(y, L.V_REF, u[U_V_CMD], c[L.FILTER_WN], c[L.FILTER_ZETA], dy)
     aux[L.A_H_CMD] = u[U_H_CMD]
@@ -101,7 +101,9 @@ def _record(row: np.ndarray, t: float, y: np.ndarray, aux: np.ndarray, c: np.nda
 
 @njit(cache=True)
 def _check(y: np.ndarray, env: np.ndarray) -> int:
-    for i in range(y.shape[0]):
+    # Non-finite controller states reach the plant within a step, and NaN errors make the
+    # adaptive step fail; checking the plant and fixed states is enough.
+    for i in range(L.N_FIXED):
         if not math.isfinite(y[i]):
             return L.NONFINITE
     if abs(y[ALPHA]) > env[E_ALPHA_MAX]:
@@ -124,19 +126,60 @@ def _event_value(times: np.ndarray, values: np.ndarray, t: float, default: float
     return v
 
 
+INTEGRATOR_RK4 = 0  # classical RK4, fixed step
+INTEGRATOR_DOPRI5 = 1  # Dormand-Prince 5(4), adaptive step with error control
+
+# Dormand-Prince 5(4) tableau (Hairer, Norsett & Wanner, Solving ODEs I, table 5.2).
+_A21 = 1.0 / 5.0
+_A31, _A32 = 3.0 / 40.0, 9.0 / 40.0
+_A41, _A42, _A43 = 44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0
+_A51, _A52, _A53, _A54 = 19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0
+_A61, _A62, _A63, _A64, _A65 = 9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0
+_B1, _B3, _B4, _B5, _B6 = 35.0 / 384.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0
+_E1, _E3, _E4, _E5, _E6, _E7 = (71.0 / 57600.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0,
+                                22.0 / 525.0, -1.0 / 40.0)
+
+
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"})
+def _error_norm(h: float, y: np.ndarray, yn: np.ndarray, k1: np.ndarray, k3: np.ndarray,
+                k4: np.ndarray, k5: np.ndarray, k6: np.ndarray, k7: np.ndarray, rtol: float,
+                atol: np.ndarray) -> float:
+    """RMS of the embedded error estimate, each component scaled by atol_i + rtol max|y_i|."""
+    n = y.shape[0]
+    err2 = 0.0
+    for j in range(n):
+        e = h * (_E1 * k1[j] + _E3 * k3[j] + _E4 * k4[j] + _E5 * k5[j] + _E6 * k6[j] + _E7 * k7[j])
+        r = e / (atol[j] + rtol * max(abs(y[j]), abs(yn[j])))
+        err2 += r * r
+    return math.sqrt(err2 / n)
+
+
 @njit(cache=True)
-def simulate(kind: int, y0: np.ndarray, duration_s: float, step_s: float, output_dt_s: float,
+def _set_inputs(u: np.ndarray, c: np.ndarray, t: float, h_evt_t, h_evt_v, v_evt_t, v_evt_v,
+                el_evt_t, el_evt_v, th_evt_t, th_evt_v) -> None:
+    u[U_H_CMD] = c[L.H_TRIM] + _event_value(h_evt_t, h_evt_v, t, 0.0)
+    u[U_V_CMD] = c[L.V_TRIM] + _event_value(v_evt_t, v_evt_v, t, 0.0)
+    u[U_ELEV_DELTA] = _event_value(el_evt_t, el_evt_v, t, 0.0)
+    u[U_THR_DELTA] = _event_value(th_evt_t, th_evt_v, t, 0.0)
+
+
+@njit(cache=True)
+def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step_s: float,
+             output_dt_s: float, rtol: float, atol: np.ndarray,
              p: np.ndarray, c: np.ndarray,
              c_gf1: np.ndarray, c_g1: np.ndarray, c_gf3: np.ndarray, c_g3: np.ndarray,
              h_evt_t: np.ndarray, h_evt_v: np.ndarray, v_evt_t: np.ndarray, v_evt_v: np.ndarray,
              el_evt_t: np.ndarray, el_evt_v: np.ndarray, th_evt_t: np.ndarray, th_evt_v: np.ndarray,
              breaks: np.ndarray, env: np.ndarray, out: np.ndarray, stats: np.ndarray) -> int:
-    """Integrate the closed loop from y0 over ``duration_s`` with RK4 steps of at most ``step_s``.
+    """Integrate the closed loop from y0 over ``duration_s``.
 
+    integrator: RK4 with steps of at most ``step_s``, or Dormand-Prince 5(4) with steps of at most
+    ``step_s`` chosen so that each component's local error stays below atol_i + rtol |y_i|.
+    Steps never straddle an output time or an event time (``breaks``, sorted).
     Rows of ``out`` receive the state every ``output_dt_s`` (row 0 at t = 0). Event values are
-    offsets from trim (altitude [ft], velocity [ft/s], elevator [rad], throttle [-]); ``breaks``
-    is the sorted union of event times. ``stats`` receives [rows written, stop time [s],
-    steps taken, elevator saturated [s], throttle saturated [s]]. Returns the status code.
+    offsets from trim (altitude [ft], velocity [ft/s], elevator [rad], throttle [-]).
+    ``stats`` receives [rows written, stop time [s], accepted steps, elevator saturated [s],
+    throttle saturated [s], rejected steps, right-hand-side evaluations]. Returns the status code.
     """
     n = y0.shape[0]
     y = y0.copy()
@@ -144,7 +187,11 @@ def simulate(kind: int, y0: np.ndarray, duration_s: float, step_s: float, output
     k2 = np.empty(n)
     k3 = np.empty(n)
     k4 = np.empty(n)
+    k5 = np.empty(n)
+    k6 = np.empty(n)
+    k7 = np.empty(n)
     yt = np.empty(n)
+    yn = np.empty(n)
     aux = np.zeros(L.N_AUX)
     xi = np.empty(int(c[L.N_GF1] + c[L.N_G1] + c[L.N_GF3] + c[L.N_G3]) + 1)
     s = np.zeros(3)
@@ -153,19 +200,20 @@ def simulate(kind: int, y0: np.ndarray, duration_s: float, step_s: float, output
     nb = breaks.shape[0]
 
     t = 0.0
-    u[U_H_CMD] = c[L.H_TRIM] + _event_value(h_evt_t, h_evt_v, t, 0.0)
-    u[U_V_CMD] = c[L.V_TRIM] + _event_value(v_evt_t, v_evt_v, t, 0.0)
-    u[U_ELEV_DELTA] = _event_value(el_evt_t, el_evt_v, t, 0.0)
-    u[U_THR_DELTA] = _event_value(th_evt_t, th_evt_v, t, 0.0)
+    _set_inputs(u, c, t, h_evt_t, h_evt_v, v_evt_t, v_evt_v, el_evt_t, el_evt_v, th_evt_t, th_evt_v)
     closed_loop_rhs(kind, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
     _record(out[0], t, y, aux, c)
     rows = 1
     steps = 0
+    rejected = 0
+    nfev = 1
     sat_e = 0.0
     sat_t = 0.0
     status = _check(y, env)
     bi = 0
     k = 1
+    h_first = min(step_s, 1e-4)  # adaptive: small first step after t = 0 and every event
+    h_next = h_first
     while status == L.OK and k < n_out:
         t_target = k * output_dt_s
         while t < t_target - 1e-12:
@@ -174,39 +222,103 @@ def simulate(kind: int, y0: np.ndarray, duration_s: float, step_s: float, output
             seg_end = t_target
             if bi < nb and breaks[bi] < seg_end - 1e-9:
                 seg_end = breaks[bi]
-            u[U_H_CMD] = c[L.H_TRIM] + _event_value(h_evt_t, h_evt_v, t, 0.0)
-            u[U_V_CMD] = c[L.V_TRIM] + _event_value(v_evt_t, v_evt_v, t, 0.0)
-            u[U_ELEV_DELTA] = _event_value(el_evt_t, el_evt_v, t, 0.0)
-            u[U_THR_DELTA] = _event_value(th_evt_t, th_evt_v, t, 0.0)
-            seg_t0 = t
-            length = seg_end - seg_t0
-            m = int(math.ceil(length / step_s - 1e-9))
-            if m < 1:
-                m = 1
-            h = length / m
-            for i in range(m):
-                closed_loop_rhs(kind, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
-                sat_e += h * aux[L.A_ELEV_SAT]
-                sat_t += h * aux[L.A_THR_SAT]
-                for j in range(n):
-                    yt[j] = y[j] + 0.5 * h * k1[j]
-                closed_loop_rhs(kind, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k2, aux, xi, s)
-                for j in range(n):
-                    yt[j] = y[j] + 0.5 * h * k2[j]
-                closed_loop_rhs(kind, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k3, aux, xi, s)
-                for j in range(n):
-                    yt[j] = y[j] + h * k3[j]
-                closed_loop_rhs(kind, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k4, aux, xi, s)
-                for j in range(n):
-                    y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
-                steps += 1
-                t = seg_t0 + (i + 1) * h
-                status = _check(y, env)
+            _set_inputs(u, c, t, h_evt_t, h_evt_v, v_evt_t, v_evt_v, el_evt_t, el_evt_v, th_evt_t, th_evt_v)
+            if integrator == INTEGRATOR_RK4:
+                seg_t0 = t
+                length = seg_end - seg_t0
+                m = int(math.ceil(length / step_s - 1e-9))
+                if m < 1:
+                    m = 1
+                h = length / m
+                for i in range(m):
+                    closed_loop_rhs(kind, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
+                    sat_e += h * aux[L.A_ELEV_SAT]
+                    sat_t += h * aux[L.A_THR_SAT]
+                    for j in range(n):
+                        yt[j] = y[j] + 0.5 * h * k1[j]
+                    closed_loop_rhs(kind, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k2, aux, xi, s)
+                    for j in range(n):
+                        yt[j] = y[j] + 0.5 * h * k2[j]
+                    closed_loop_rhs(kind, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k3, aux, xi, s)
+                    for j in range(n):
+                        yt[j] = y[j] + h * k3[j]
+                    closed_loop_rhs(kind, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k4, aux, xi, s)
+                    for j in range(n):
+                        y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+                    steps += 1
+                    nfev += 4
+                    t = seg_t0 + (i + 1) * h
+                    status = _check(y, env)
+                    if status != L.OK:
+                        break
                 if status != L.OK:
                     break
-            if status != L.OK:
-                break
-            t = seg_end
+                t = seg_end
+            else:
+                # Dormand-Prince 5(4): k1 at (t, y) is recomputed after every accepted step
+                # because the inputs u may change at seg boundaries (no FSAL reuse across them).
+                closed_loop_rhs(kind, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
+                nfev += 1
+                sat_flag_e = aux[L.A_ELEV_SAT]
+                sat_flag_t = aux[L.A_THR_SAT]
+                while t < seg_end - 1e-12:
+                    h = min(h_next, step_s)
+                    last = False
+                    if t + h >= seg_end - 1e-12:
+                        h = seg_end - t
+                        last = True
+                    for j in range(n):
+                        yt[j] = y[j] + h * _A21 * k1[j]
+                    closed_loop_rhs(kind, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k2, aux, xi, s)
+                    for j in range(n):
+                        yt[j] = y[j] + h * (_A31 * k1[j] + _A32 * k2[j])
+                    closed_loop_rhs(kind, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k3, aux, xi, s)
+                    for j in range(n):
+                        yt[j] = y[j] + h * (_A41 * k1[j] + _A42 * k2[j] + _A43 * k3[j])
+                    closed_loop_rhs(kind, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k4, aux, xi, s)
+                    for j in range(n):
+                        yt[j] = y[j] + h * (_A51 * k1[j] + _A52 * k2[j] + _A53 * k3[j] + _A54 * k4[j])
+                    closed_loop_rhs(kind, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k5, aux, xi, s)
+                    for j in range(n):
+                        yt[j] = y[j] + h * (_A61 * k1[j] + _A62 * k2[j] + _A63 * k3[j] + _A64 * k4[j]
+                                            + _A65 * k5[j])
+                    closed_loop_rhs(kind, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k6, aux, xi, s)
+                    for j in range(n):
+                        yn[j] = y[j] + h * (_B1 * k1[j] + _B3 * k3[j] + _B4 * k4[j] + _B5 * k5[j]
+                                            + _B6 * k6[j])
+                    closed_loop_rhs(kind, yn, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k7, aux, xi, s)
+                    nfev += 6
+                    err = _error_norm(h, y, yn, k1, k3, k4, k5, k6, k7, rtol, atol)
+                    if not math.isfinite(err):
+                        err = 1e10
+                    if err <= 1.0:
+                        sat_e += h * sat_flag_e
+                        sat_t += h * sat_flag_t
+                        t = seg_end if last else t + h
+                        for j in range(n):
+                            y[j] = yn[j]
+                            k1[j] = k7[j]  # FSAL within a segment
+                        sat_flag_e = aux[L.A_ELEV_SAT]
+                        sat_flag_t = aux[L.A_THR_SAT]
+                        steps += 1
+                        fac = 0.9 * err ** -0.2 if err > 1e-10 else 5.0
+                        fac = min(5.0, max(0.2, fac))
+                        if not last or h >= h_next:
+                            h_next = min(step_s, h * fac)
+                        status = _check(y, env)
+                        if status != L.OK:
+                            break
+                    else:
+                        rejected += 1
+                        h_next = h * max(0.2, 0.9 * err ** -0.2)
+                        if h_next < 1e-12:
+                            status = L.NONFINITE
+                            break
+                if status != L.OK:
+                    break
+                t = seg_end
+                if bi < nb and abs(breaks[bi] - seg_end) <= 1e-9:
+                    h_next = h_first  # an event is next: its transient starts small
         if status != L.OK:
             if rows < n_out:
                 closed_loop_rhs(kind, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
@@ -214,6 +326,7 @@ def simulate(kind: int, y0: np.ndarray, duration_s: float, step_s: float, output
                 rows += 1
             break
         closed_loop_rhs(kind, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
+        nfev += 1
         _record(out[rows], t_target, y, aux, c)
         rows += 1
         k += 1
@@ -222,4 +335,6 @@ def simulate(kind: int, y0: np.ndarray, duration_s: float, step_s: float, output
     stats[2] = steps
     stats[3] = sat_e
     stats[4] = sat_t
+    stats[5] = rejected
+    stats[6] = nfev
     return status

@@ -19,6 +19,16 @@ from hsavctl.vehicle.trim import Trim, trim
 
 KINDS = {"open-loop": L.KIND_OPEN_LOOP, "dsc-nn": L.KIND_DSC_NN}
 
+INTEGRATORS = {"rk4": core.INTEGRATOR_RK4, "dopri5": core.INTEGRATOR_DOPRI5}
+
+
+def typical_sizes(n: int) -> np.ndarray:
+    """A typical size of each state, times the tolerance the absolute error allowed for it."""
+    sz = np.full(n, 1e-2)  # angles [rad], rates [rad/s], throttle, filter states, weights
+    sz[[P.V, P.H, L.H_REF, L.H_REF_D1, L.H_REF_D2, L.V_REF, L.V_REF_D1, L.V_REF_D2]] = 1.0  # ft, ft/s
+    return sz
+
+
 STATUS_REASON = {
     L.OK: "",
     L.NONFINITE: "the state became non-finite",
@@ -37,12 +47,15 @@ class CoreProblem:
     plant: np.ndarray  # packed plant parameters, uncertainty applied
     nominal: np.ndarray  # packed nominal parameters (the controller's design model)
     ctrl: np.ndarray
-    centres: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+    centres: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]  # each (d, N), transposed
     events: tuple[np.ndarray, ...]  # h_t, h_v, V_t, V_v, el_t, el_v, th_t, th_v
     breaks: np.ndarray
     envelope: np.ndarray
     duration_s: float
+    integrator: int
     step_s: float
+    rtol: float
+    atol: np.ndarray
     output_dt_s: float
     n_rows: int
     trim: Trim
@@ -99,7 +112,7 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
 
     nets = None
     weights0 = np.zeros(0)
-    centres = tuple(np.zeros((1, d)) for d in (2, 2, 3, 2))
+    centres = tuple(np.zeros((d, 1)) for d in (2, 2, 3, 2))
     if isinstance(ctl, DscNnController):
         a, nw, vl = ctl.altitude, ctl.networks, ctl.velocity
         c[L.K1], c[L.K2], c[L.K3] = a.k1, a.k2, a.k3
@@ -117,7 +130,7 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
         nets = build_networks(nw, nominal, tr_nominal)
         c[L.X1_CENTRE:L.X3_CENTRE + 1] = nets.scale_centre
         c[L.X1_HALF:L.X3_HALF + 1] = nets.scale_half
-        centres = tuple(nets.centres[n] for n in ("gf1", "g1", "gf3", "g3"))
+        centres = tuple(np.ascontiguousarray(nets.centres[n].T) for n in ("gf1", "g1", "gf3", "g3"))
         weights0 = np.concatenate([nets.weights[n] for n in ("gf1", "g1", "gf3", "g3")])
 
     y0 = np.zeros(L.N_FIXED + weights0.size)
@@ -154,16 +167,18 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     return CoreProblem(
         kind=KINDS[ctl.kind], y0=y0, plant=plant, nominal=nominal, ctrl=c, centres=centres,
         events=(h_t, h_v, v_t, v_v, e_t, e_v, t_t, t_v), breaks=breaks, envelope=env,
-        duration_s=sim.duration_s, step_s=sim.step_s, output_dt_s=out_dt, n_rows=n_rows, trim=tr,
+        duration_s=sim.duration_s, integrator=INTEGRATORS[sim.integrator], step_s=sim.step_s,
+        rtol=sim.tolerance, atol=sim.tolerance * typical_sizes(y0.size), output_dt_s=out_dt, n_rows=n_rows, trim=tr,
         networks=nets)
 
 
 def run_problem(prob: CoreProblem) -> tuple[np.ndarray, int, np.ndarray, float]:
     """Run the compiled core; returns (rows, status code, stats, wall time [s])."""
     out = np.full((prob.n_rows, core.N_COLS), np.nan)
-    stats = np.zeros(5)
+    stats = np.zeros(7)
     t0 = time.perf_counter()
-    code = core.simulate(prob.kind, prob.y0, prob.duration_s, prob.step_s, prob.output_dt_s,
+    code = core.simulate(prob.kind, prob.integrator, prob.y0, prob.duration_s, prob.step_s,
+                         prob.output_dt_s, prob.rtol, prob.atol,
                          prob.plant, prob.ctrl, *prob.centres, *prob.events, prob.breaks,
                          prob.envelope, out, stats)
     wall = time.perf_counter() - t0
@@ -180,7 +195,7 @@ def simulate_scenario(scenario: Scenario, vehicle: Vehicle) -> SimulationResult:
     reason = STATUS_REASON[code]
     if code != L.OK:
         reason = f"{reason} at t = {stats[1]:.3f} s"
-    info = {}
+    info = {"rejected_steps": int(stats[5]), "rhs_evaluations": int(stats[6])}
     if prob.networks is not None:
         info["network_fit_relative_rms"] = prob.networks.fit_rms
     return SimulationResult(

@@ -1,0 +1,83 @@
+"""Self-describing Parquet time series: one row group, zstd, a unit and description on every field,
+and the run's provenance (version, scenario, hash, status...) in the schema metadata."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from hsavctl.io.atomic import atomic_path
+
+COMPRESSION = "zstd"
+COMPRESSION_LEVEL = 9  # a few x smaller than snappy for smooth float series, still fast to write
+
+FIELD_UNIT = b"unit"
+FIELD_DESCRIPTION = b"description"
+
+# The schema-metadata keys the run writer passes (all stored as given, utf-8 bytes).
+METADATA_KEYS = ("hsavctl_version", "scenario_yaml", "scenario_hash", "status", "created_utc", "reason")
+
+
+def build_table(columns: dict[str, np.ndarray], *, units: dict[str, str], descriptions: dict[str, str],
+                metadata: dict[str, str]) -> pa.Table:
+    """The Arrow table of ``columns`` (in their order) with field and schema metadata.
+
+    Raises:
+        ValueError: when a column has no unit, the columns differ in length, or one is not 1-D.
+    """
+    lengths = {name: np.shape(values) for name, values in columns.items()}
+    if any(len(shape) != 1 for shape in lengths.values()):
+        raise ValueError(f"columns must be 1-D arrays, got shapes {lengths}")
+    if len({shape[0] for shape in lengths.values()}) > 1:
+        raise ValueError(f"columns differ in length: {lengths}")
+    missing = [name for name in columns if name not in units]
+    if missing:
+        raise ValueError(f"no unit for column(s) {missing}")
+
+    fields, arrays = [], []
+    for name, values in columns.items():
+        arr = pa.array(np.asarray(values))
+        field_meta = {FIELD_UNIT: units[name].encode(), FIELD_DESCRIPTION: descriptions.get(name, "").encode()}
+        fields.append(pa.field(name, arr.type, nullable=False, metadata=field_meta))
+        arrays.append(arr)
+    schema_meta = {str(k).encode(): str(v).encode() for k, v in metadata.items()}
+    schema = pa.schema(fields, metadata=schema_meta)
+    return pa.Table.from_arrays(arrays, schema=schema)
+
+
+def write_timeseries(path: Path, columns: dict[str, np.ndarray], *, units: dict[str, str],
+                     descriptions: dict[str, str], metadata: dict[str, str]) -> None:
+    """Write the time-series ``columns`` to a Parquet file, atomically.
+
+    Args:
+        path: the ``.parquet`` file to write (replaced if present).
+        columns: name -> 1-D array, all of equal length (``time_s`` first by convention).
+        units: name -> unit (required for every column), stored as field metadata ``b"unit"``.
+        descriptions: name -> one-line description, stored as field metadata ``b"description"``.
+        metadata: schema metadata (``hsavctl_version``, ``scenario_yaml``, ``scenario_hash``,
+            ``status``, ``created_utc``, ``reason``...), stored as given, utf-8 encoded.
+    """
+    table = build_table(columns, units=units, descriptions=descriptions, metadata=metadata)
+    with atomic_path(Path(path)) as tmp:
+        pq.write_table(table, tmp, compression=COMPRESSION, compression_level=COMPRESSION_LEVEL,
+                       row_group_size=max(table.num_rows, 1), store_schema=True)
+
+
+def read_timeseries(path: Path) -> tuple[dict[str, np.ndarray], dict[str, str], dict[str, dict[str, str]]]:
+    """Read a file written by :func:`write_timeseries`.
+
+    Returns:
+        ``(columns, schema_metadata, field_meta)``: name -> numpy array (in file order); the schema
+        metadata decoded to str (pandas/arrow bookkeeping keys dropped); name -> {"unit", "description"}.
+    """
+    table = pq.read_table(Path(path))
+    columns = {name: table.column(name).to_numpy() for name in table.column_names}
+    raw = table.schema.metadata or {}
+    schema_metadata = {k.decode(): v.decode() for k, v in raw.items() if k not in (b"ARROW:schema", b"pandas")}
+    field_meta = {
+        f.name: {k.decode(): v.decode() for k, v in (f.metadata or {}).items()} for f in table.schema
+    }
+    return columns, schema_metadata, field_meta
