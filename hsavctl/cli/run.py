@@ -1,0 +1,48 @@
+"""``hsavctl run``: one scenario to a run directory."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+from hsavctl.cli.common import handle_errors
+
+
+def run(
+    scenario: Path = typer.Argument(..., help="Scenario YAML file."),
+    out: Path = typer.Option(Path("results"), "--out", "-o", help="Folder that receives <name>/."),
+    set_: Optional[List[str]] = typer.Option(None, "--set", help="Override a scenario key: KEY=VALUE "
+                                             "(dotted path, list indices allowed; VALUE is YAML). Repeatable."),
+    no_recording: bool = typer.Option(False, "--no-recording", help="Do not write recording.rrd."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="Print nothing but errors."),
+) -> None:
+    """Trim the vehicle, simulate the closed loop and write timeseries.parquet, recording.rrd,
+    summary.json, scenario.yaml and run.log into OUT/<name>/.
+
+    Exit codes: 0 ok; 1 the run diverged or failed (results still written); 2 invalid input."""
+    with handle_errors():
+        from hsavctl.config.loader import load_scenario_and_vehicle
+        from hsavctl.runner import execute, exit_code, run_dir_for
+
+        scen, vehicle = load_scenario_and_vehicle(scenario, set_ or ())
+        summary = execute(scen, vehicle, out_root=out, recording=False if no_recording else None)
+        code = exit_code(summary)
+    if not quiet:
+        m = summary.get("metrics", {})
+        where = run_dir_for(out, scen)
+        line = f"{summary['status']}: {scen.name} -> {where}"
+        if summary.get("reason"):
+            line += f" ({summary['reason']})"
+        typer.echo(line)
+        if m:
+            typer.echo(f"  altitude_final_error_ft={m['altitude_final_error_ft']:.3f} "
+                       f"velocity_final_error_ft_s={m['velocity_final_error_ft_s']:.3f} "
+                       f"elevator_max_abs_deg={m['elevator_max_abs_deg']:.3f} "
+                       f"throttle_max={m['throttle_max']:.4f} wall_time_s={m['wall_time_s']:.3f}")
+    raise typer.Exit(code)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("run")(run)
