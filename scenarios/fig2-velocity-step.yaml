@@ -10,5 +10,5 @@ commands:
 controller:
   kind: dsc-nn
   altitude: {k1: 10, k2: 3, k3: 2, tau2_s: 0.005, tau3_s: 0.005, k_h: 0.15}
-  velocity: {kp: 0.6, ki: 0.8, error_scale_ft_s: 100, trim_feedforward: true}
+  velocity: {kp: 0.6, ki: 0.8, error_scale_ft_s: 5, trim_feedforward: true}
 simulation: {duration_s: 60, output_rate_hz: 100}

@@ -112,7 +112,7 @@ class VelocityLoop(Strict):
     kp: float = Field(default=0.6, ge=0, description="Proportional gain on the scaled error [-]")
     ki: float = Field(default=0.8, ge=0, description="Integral gain on the scaled error [1/s]")
     error_scale_ft_s: float = Field(
-        default=100.0, gt=0, description="e_V = (V_d - V) / error_scale_ft_s: the unit the gains are taken in [ft/s]")
+        default=5.0, gt=0, description="e_V = (V_d - V) / error_scale_ft_s: the unit the gains are taken in [ft/s]")
     trim_feedforward: bool = Field(default=True, description="Add the trim throttle to the PI output")
 
 
