@@ -24,13 +24,17 @@ import types
 import typing
 from collections.abc import Collection, Mapping, Sequence
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import yaml
-from pydantic import BaseModel, ValidationError
+from pydantic import BaseModel, Discriminator, Tag, ValidationError
+from pydantic.fields import FieldInfo
 
 from hsavctl.config.schema import Scenario
 from hsavctl.errors import InputError
+
+if TYPE_CHECKING:
+    from hsavctl.vehicle.params import Vehicle
 
 __all__ = [
     "LineMap",
@@ -187,6 +191,15 @@ class LineLoader(yaml.SafeLoader):
         return out
 
 
+# YAML 1.1 (PyYAML) reads 7.0e6 and 1e6 as strings: its floats need a dot and a signed exponent.
+# YAML 1.2 and every reader's expectation make them numbers; so does this loader.
+LineLoader.add_implicit_resolver(
+    _YAML_TAG_PREFIX + "float",
+    re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+
+
 def parse_yaml_text(text: str, *, display: str) -> tuple[Any, LineMap]:
     """Parse one YAML document into plain data and its line map.
 
@@ -199,6 +212,8 @@ def parse_yaml_text(text: str, *, display: str) -> tuple[Any, LineMap]:
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         problem = exc.problem or exc.context or "invalid YAML"
+        if exc.context and problem.startswith("but "):  # "expected a single document ..., but found"
+            problem = f"{exc.context}, {problem}"
         if "\t" in problem or "'\\t'" in problem:
             problem += " (indent with spaces, not tabs)"
         line = mark.line + 1 if mark is not None else None
@@ -297,7 +312,8 @@ def _apply_overrides(data: dict, overrides: Sequence[str]) -> tuple[dict, list[s
                             raise ScenarioError(
                                 f"--set {text}: {'.'.join(segments[:depth + 1])} is "
                                 f"{_show(cur[seg])}, not a mapping or list; set it as a whole")
-                        cur[seg] = {}
+                        # a missing level: a list if the next part is an index, else a mapping
+                        cur[seg] = [] if segments[depth + 1].isdigit() else {}
                     cur = cur[seg]
             elif isinstance(cur, list):
                 if not seg.isdigit():
@@ -308,7 +324,7 @@ def _apply_overrides(data: dict, overrides: Sequence[str]) -> tuple[dict, list[s
                     raise ScenarioError(f"--set {text}: index {index} is past the end of {here} "
                                         f"({len(cur)} items); use {len(cur)} to append")
                 if index == len(cur):
-                    cur.append(value if last else {})
+                    cur.append(value if last else [] if segments[depth + 1].isdigit() else {})
                 elif last:
                     cur[index] = value
                 if not last:
@@ -335,9 +351,7 @@ def apply_overrides(data: Mapping, overrides: Sequence[str]) -> dict:
 
 def _drop_lines(lines: LineMap, paths: Collection[str]) -> LineMap:
     """The line map without entries at or under an overridden path: the file no longer says them."""
-    def replaced(key: str) -> bool:
-        return any(key == p or key.startswith(p + ".") for p in paths)
-    return {k: v for k, v in lines.items() if not replaced(k)}
+    return {k: v for k, v in lines.items() if not _under(k, paths)}
 
 
 # ---------------------------------------------------------------- validation errors
@@ -371,55 +385,99 @@ def _show(value: Any) -> str:
     return repr(str(value)) if hasattr(value, "isoformat") else repr(value)
 
 
-def _unwrap(tp: Any) -> Any:
+def _unwrap(tp: Any) -> tuple[Any, list]:
+    """``(type, metadata)`` of a possibly ``Annotated`` type."""
+    meta: list = []
     while typing.get_origin(tp) is typing.Annotated:
-        tp = typing.get_args(tp)[0]
-    return tp
+        tp, *extra = typing.get_args(tp)
+        meta.extend(extra)
+    return tp, meta
 
 
 def _is_model(tp: Any) -> bool:
     return isinstance(tp, type) and issubclass(tp, BaseModel)
 
 
-def _union_members(tp: Any) -> tuple | None:
-    if typing.get_origin(tp) in (typing.Union, types.UnionType):
-        return tuple(_unwrap(a) for a in typing.get_args(tp))
-    return None
-
-
-def _tag_values(model: type[BaseModel], discriminator: str) -> list[str]:
-    field = model.model_fields.get(discriminator)
+def _literal_values(model: type[BaseModel], key: str) -> list:
+    field = model.model_fields.get(key)
     if field is None:
         return []
-    tp = _unwrap(field.annotation)
-    return [str(v) for v in typing.get_args(tp)] if typing.get_origin(tp) is typing.Literal else []
+    tp, _ = _unwrap(field.annotation)
+    return list(typing.get_args(tp)) if typing.get_origin(tp) is typing.Literal else []
+
+
+class _Union:
+    """A union in the schema: its members as ``(tag or None, type)`` and its discriminator key."""
+
+    def __init__(self, tp: Any, meta: list, field_discriminator: Any = None):
+        self.members: list[tuple[Any, Any]] = []
+        for arg in typing.get_args(tp):
+            member, member_meta = _unwrap(arg)
+            tag = next((m.tag for m in member_meta if isinstance(m, Tag)), None)
+            self.members.append((tag, member))
+        disc = field_discriminator
+        for m in meta:
+            if isinstance(m, Discriminator):
+                disc = m.discriminator
+            elif isinstance(m, FieldInfo) and m.discriminator is not None:
+                disc = m.discriminator
+        if isinstance(disc, Discriminator):
+            disc = disc.discriminator
+        self.key: str | None = disc if isinstance(disc, str) else None
+        models = [m for _, m in self.members if _is_model(m)]
+        if self.key is None and disc is not None and models:
+            # a callable discriminator: the key is the Literal field all members share
+            shared = set.intersection(*(set(m.model_fields) for m in models))
+            self.key = next((k for k in sorted(shared) if all(_literal_values(m, k) for m in models)), None)
+        self.discriminated = disc is not None
+
+    def tags(self) -> list:
+        out = []
+        for tag, member in self.members:
+            if tag is not None:
+                out.append(tag)
+            elif _is_model(member) and self.key:
+                out.extend(_literal_values(member, self.key))
+        return out
+
+    def pick(self, elem: Any) -> Any:
+        """The member a pydantic loc element (a tag or a member's name) stands for."""
+        for tag, member in self.members:
+            if elem == tag or elem == getattr(member, "__name__", None) or (
+                    _is_model(member) and self.key and elem in _literal_values(member, self.key)):
+                return member
+        return None
 
 
 def _walk_type(root: type[BaseModel], loc: Sequence[Any]) -> Any:
-    """The type that validates ``loc`` (raw pydantic loc, with union tags); None if unknown."""
+    """The schema type at a raw pydantic loc (union tags included): a model class, a
+    :class:`_Union`, another type, or None if the loc leads outside the schema."""
     tp: Any = root
+    meta: list = []
+    field_disc: Any = None
     i = 0
-    while i < len(loc):
-        tp = _unwrap(tp)
-        elem = loc[i]
-        members = _union_members(tp)
-        if members is not None:
-            models = [m for m in members if _is_model(m)]
-            real = [m for m in members if m is not type(None)]
-            if len(real) == 1 and len(members) == 2:  # Optional[X]: no loc element of its own
-                tp = real[0]
+    while True:
+        tp, extra = _unwrap(tp)
+        meta = meta + extra
+        if typing.get_origin(tp) in (typing.Union, types.UnionType):
+            args = typing.get_args(tp)
+            if len(args) == 2 and type(None) in args:  # Optional[X]: no loc element of its own
+                tp = next(a for a in args if a is not type(None))
                 continue
-            pick = [m for m in models if str(elem) == m.__name__
-                    or any(str(elem) in _tag_values(m, d) for d in m.model_fields)]
-            if not pick:
-                return None
-            tp = pick[0]
+            union = _Union(tp, meta, field_disc)
+            if i == len(loc):
+                return union
+            tp = union.pick(loc[i])
+        elif i == len(loc):
+            return tp
         elif _is_model(tp):
-            field = tp.model_fields.get(str(elem))
+            field = tp.model_fields.get(str(loc[i]))
             if field is None:
                 return None
-            tp = field.annotation
-        elif typing.get_origin(tp) in (list, tuple, Sequence, set, frozenset):
+            tp, meta, field_disc = field.annotation, list(field.metadata), field.discriminator
+            i += 1
+            continue
+        elif typing.get_origin(tp) in (list, tuple, set, frozenset, Sequence):
             args = typing.get_args(tp)
             tp = args[0] if args else None
         elif typing.get_origin(tp) in (dict, Mapping):
@@ -427,28 +485,17 @@ def _walk_type(root: type[BaseModel], loc: Sequence[Any]) -> Any:
             tp = args[1] if len(args) == 2 else None
         else:
             return None
+        if tp is None:
+            return None
+        meta, field_disc = [], None
         i += 1
-    return _unwrap(tp)
 
 
-def _data_path(data: Any, loc: Sequence[Any]) -> list[str]:
-    """The user's dotted path of a pydantic loc: loc elements that are not in the data and not
-    last are pydantic's union markers (a discriminator tag like 'dsc-nn', a member name), so
-    they are dropped."""
-    out: list[str] = []
-    cur = data
-    for i, elem in enumerate(loc):
-        last = i == len(loc) - 1
-        if isinstance(cur, dict) and elem in cur:
-            out.append(str(elem))
-            cur = cur[elem]
-        elif isinstance(cur, list) and isinstance(elem, int) and 0 <= elem < len(cur):
-            out.append(str(elem))
-            cur = cur[elem]
-        elif last:
-            out.append(str(elem))
-        # else: a union marker; stay at the same data
-    return out
+def _data_path(root: type[BaseModel], loc: Sequence[Any]) -> list[str]:
+    """The user's dotted path of a pydantic loc, without pydantic's union markers (a
+    discriminator tag like 'dsc-nn', or a member type's name like 'int')."""
+    return [str(elem) for i, elem in enumerate(loc)
+            if not isinstance(_walk_type(root, loc[:i]), _Union)]
 
 
 def _expected(ctx_text: str) -> str:
@@ -476,16 +523,16 @@ def _describe(err: dict, root: type[BaseModel], path: list[str]) -> tuple[list[s
         return path, text
     if kind == "missing":
         return path, "required key missing"
-    if kind in ("union_tag_invalid", "union_tag_not_found"):
-        disc = str(ctx.get("discriminator", "kind")).strip("'")
-        what = path[-1] if path else "the"
-        tags = ctx.get("expected_tags")
-        if not tags:
-            members = _union_members(_walk_type(root, loc)) or ()
-            tags = ", ".join(f"'{t}'" for m in members if _is_model(m) for t in _tag_values(m, disc))
-        if kind == "union_tag_invalid":
-            return path + [disc], f"unknown {what} {disc} {ctx.get('tag')!r}; expected one of {tags}"
-        return path + [disc], f"required key missing; set it to one of {tags}"
+    target = _walk_type(root, loc)
+    if isinstance(target, _Union) and target.discriminated and kind not in ("missing",):
+        if not isinstance(value, dict):
+            return path, f"expected a mapping of 'key: value' lines{got}"
+        key = target.key or str(ctx.get("discriminator", "kind")).strip("'")
+        tags = ", ".join(repr(t) for t in target.tags())
+        what = next((p for p in reversed(path) if not p.isdigit()), "the")
+        if key in value:
+            return path + [key], f"unknown {what} {key} {_show(value[key])}; expected one of {tags}"
+        return path + [key], f"required key missing; set it to one of {tags}"
     if kind == "finite_number":
         return path, f"must be a finite number{got}"
     bounds = {"greater_than": ("gt", "must be greater than"),
@@ -509,7 +556,7 @@ def _describe(err: dict, root: type[BaseModel], path: list[str]) -> tuple[list[s
     if kind == "string_too_long":
         return path, f"must be at most {ctx.get('max_length')} characters, got {len(str(value))}"
     if kind == "string_pattern_mismatch":
-        return path, f"{_show(value)} does not match the pattern {ctx.get('pattern')}"
+        return path, f"must match the pattern {ctx.get('pattern')}{got}"
     if kind == "literal_error":
         return path, f"must be one of {_expected(str(ctx.get('expected')))}{got}"
     if kind in ("model_type", "model_attributes_type", "dict_type"):
@@ -570,11 +617,11 @@ def validate_model(model_cls: type[M], data: Any, *, path: Path | str, line_map:
     except ValidationError as exc:
         found = []
         for index, err in enumerate(exc.errors(include_url=False)):
-            where, text = _describe(err, model_cls, _data_path(data, err["loc"]))
+            where, text = _describe(err, model_cls, _data_path(model_cls, err["loc"]))
             key = ".".join(where)
             via_set = _under(key, overridden) or (
                 # an error about a container (say, event order) caused by a --set inside it
-                not _under(key, line_map) and any(p.startswith(key + ".") for p in overridden))
+                key not in line_map and any(p.startswith(key + ".") for p in overridden))
             line = None if via_set else _line_of(line_map, where)
             message = _where(display, line, key, via_set=via_set) + text
             found.append(((0 if via_set else 1, line or 0, index), message))
@@ -590,7 +637,7 @@ def validate_model(model_cls: type[M], data: Any, *, path: Path | str, line_map:
 # ---------------------------------------------------------------- scenarios
 
 
-def _load_scenario(path: Path, overrides: Sequence[str]):
+def _load_scenario(path: Path, overrides: Sequence[str]) -> tuple[Scenario, Vehicle]:
     from hsavctl.config.vehicles import load_vehicle  # vehicles imports this module
 
     path = Path(path)
@@ -623,7 +670,7 @@ def load_scenario(path: Path, overrides: Sequence[str] = ()) -> Scenario:
     return _load_scenario(path, overrides)[0]
 
 
-def load_scenario_and_vehicle(path: Path, overrides: Sequence[str] = ()):
+def load_scenario_and_vehicle(path: Path, overrides: Sequence[str] = ()) -> tuple[Scenario, Vehicle]:
     """``(Scenario, Vehicle)`` of a scenario file; what ``hsavctl run`` needs. Raises ScenarioError."""
     return _load_scenario(path, overrides)
 

@@ -84,15 +84,28 @@ class Network(Strict):
     sigma: float = Field(default=0.001, ge=0, description="sigma-modification coefficient [-]")
 
 
+def _network(name: str, nodes: int, width: float, what: str) -> type[Network]:
+    """A Network whose defaults are the paper's node count and this project's width, so that a
+    scenario may set one field of one network (``controller.networks.gf1.width: 1.0``)."""
+    return type(name, (Network,), {
+        "__annotations__": {"nodes": int, "width": float},
+        "__doc__": f"RBF network approximating {what}.",
+        "nodes": Field(default=nodes, gt=0, le=5000, description="Number of Gaussian nodes"),
+        "width": Field(default=width, gt=0, description="Width eta of the Gaussians, in scaled input units [-]"),
+    })
+
+
+Gf1Network = _network("Gf1Network", 41, 1.0, "f1/g1 on (x1, x2)")
+G1Network = _network("G1Network", 201, 0.6, "1/g1 on (x1, x2)")
+Gf3Network = _network("Gf3Network", 41, 1.2, "f3/g3 on (x1, x2, x3)")
+G3Network = _network("G3Network", 5, 1.5, "1/g3 on (x1, x2)")
+
+
 class Networks(Strict):
-    gf1: Network = Field(default_factory=lambda: Network(nodes=41, width=0.6),
-                         description="Approximates f1/g1 on (x1, x2)")
-    g1: Network = Field(default_factory=lambda: Network(nodes=201, width=0.4),
-                        description="Approximates 1/g1 on (x1, x2)")
-    gf3: Network = Field(default_factory=lambda: Network(nodes=41, width=0.8),
-                         description="Approximates f3/g3 on (x1, x2, x3)")
-    g3: Network = Field(default_factory=lambda: Network(nodes=5, width=1.2),
-                        description="Approximates 1/g3 on (x1, x2)")
+    gf1: Gf1Network = Field(default_factory=Gf1Network, description="Approximates f1/g1 on (x1, x2)")
+    g1: G1Network = Field(default_factory=G1Network, description="Approximates 1/g1 on (x1, x2)")
+    gf3: Gf3Network = Field(default_factory=Gf3Network, description="Approximates f3/g3 on (x1, x2, x3)")
+    g3: G3Network = Field(default_factory=G3Network, description="Approximates 1/g3 on (x1, x2)")
     centres: Literal["sobol", "grid", "diagonal"] = Field(
         default="sobol", description="Layout of the centres over the scaled input box [-1, 1]^d")
     centre_seed: int = Field(default=2010, ge=0, description="Seed of the scrambled Sobol centres")

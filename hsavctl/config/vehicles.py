@@ -65,8 +65,9 @@ def find_vehicle(ref: str, base_dir: Path | None = None) -> Path:
         for candidate in candidates:
             if candidate.is_file():
                 return candidate
-        places = " and ".join(dict.fromkeys(str(c.parent) for c in candidates))
-        raise InputError(f"vehicle file '{ref}' not found (looked in {places})")
+        tried = ", ".join(dict.fromkeys(str(c.resolve()) for c in candidates))
+        raise InputError(f"vehicle file '{ref}' not found; tried {tried} "
+                         "(a relative path is taken from the scenario's folder, then the current one)")
     for folder in VEHICLE_DIRS:
         for suffix in _SUFFIXES:
             candidate = folder / f"{ref}{suffix}"
