@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import re
+import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -130,7 +131,26 @@ def _blueprint(present: set[str]):
     ) if t is not None]
     scenario = rrb.TextDocumentView(name="Scenario", origin=SCENARIO_ENTITY)
     root = rrb.Horizontal(rrb.Tabs(*tabs, active_tab=0), scenario, column_shares=[3, 1]) if tabs else scenario
+    _stable_ids(root, "root")
     return rrb.Blueprint(root, rrb.SelectionPanel(state="collapsed"))
+
+
+_BLUEPRINT_NAMESPACE = uuid.UUID("9d3c4f0e-6a51-4c36-9a8e-2f1f3b7c5d10")
+
+
+def _stable_ids(node, key: str) -> None:
+    """Give views and containers ids derived from their place in the layout, not random uuid4s.
+
+    The ids become entity paths (``/view/<id>``, ``/container/<id>``) and rerun interns entity paths
+    for the life of the process: random ids made every recording keep ~10 KiB for good. Stable ids
+    also make the blueprint the same in every file, so the viewer keeps one layout for hsavctl.
+    """
+    import rerun.blueprint as rrb
+
+    node.id = uuid.uuid5(_BLUEPRINT_NAMESPACE, f"{key}:{node.name or ''}")
+    if isinstance(node, rrb.Container):
+        for i, child in enumerate(node.contents):
+            _stable_ids(child, f"{key}/{i}")
 
 
 def _scenario_markdown(scenario_yaml: str, title: str) -> str:

@@ -1,0 +1,142 @@
+"""``hsavctl inspect``: what a run folder holds: scenario, status, metrics and files."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+import typer
+
+from hsavctl.cli.common import handle_errors
+from hsavctl.errors import InputError
+
+SUMMARY_NAME = "summary.json"
+
+
+def human_size(n_bytes: int) -> str:
+    """``1234567`` -> ``"1.2 MiB"`` (binary units; bytes shown exactly)."""
+    if n_bytes < 1024:
+        return f"{n_bytes} B"
+    size = float(n_bytes)
+    for unit in ("KiB", "MiB", "GiB", "TiB"):
+        size /= 1024.0
+        if size < 1024.0 or unit == "TiB":
+            return f"{size:.1f} {unit}"
+    raise AssertionError("unreachable")
+
+
+def load_run(run_dir: Path) -> tuple[dict[str, Any], list[tuple[str, int]]]:
+    """The summary of a run folder and its files ``(relative name, size in bytes)``, sorted by name.
+
+    Raises:
+        InputError: when the folder or its summary.json is missing or not a JSON object.
+    """
+    if not run_dir.is_dir():
+        raise InputError(f"{run_dir} is not a run folder; pass the folder `hsavctl run` wrote.")
+    summary_path = run_dir / SUMMARY_NAME
+    if not summary_path.is_file():
+        raise InputError(f"{run_dir} has no {SUMMARY_NAME}: the run is incomplete (still running, or it "
+                         "was interrupted). Run the scenario again with `hsavctl run`.")
+    try:
+        summary = json.loads(summary_path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise InputError(f"{summary_path} cannot be read ({exc}); run the scenario again.") from exc
+    if not isinstance(summary, dict):
+        raise InputError(f"{summary_path} is not a JSON object; run the scenario again.")
+    files = sorted((p.relative_to(run_dir).as_posix(), p.stat().st_size)
+                   for p in run_dir.rglob("*") if p.is_file())
+    return summary, files
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, bool) or value is None:
+        return str(value)
+    if isinstance(value, float):
+        return "nan" if math.isnan(value) else f"{value:.6g}"
+    if isinstance(value, (dict, list)):
+        return json.dumps(value)
+    return str(value)
+
+
+def _header(summary: dict[str, Any], run_dir: Path) -> list[tuple[str, str]]:
+    rows = [
+        ("scenario", _fmt(summary.get("scenario_name", summary.get("name", run_dir.name)))),
+        ("status", _fmt(summary.get("status", "unknown"))),
+        ("reason", _fmt(summary.get("reason") or "-")),
+    ]
+    for key in ("hsavctl_version", "scenario_hash"):
+        if key in summary:
+            rows.append((key, _fmt(summary[key])))
+    return rows
+
+
+def _metrics(summary: dict[str, Any]) -> list[tuple[str, str]]:
+    metrics = summary.get("metrics")
+    if not isinstance(metrics, dict):
+        return []
+    return [(str(k), _fmt(v)) for k, v in metrics.items()]
+
+
+def render_plain(run_dir: Path, summary: dict[str, Any], files: list[tuple[str, int]]) -> str:
+    """The report as plain aligned text (for pipes and files)."""
+    lines = [f"run: {run_dir}"]
+    header = _header(summary, run_dir)
+    width = max(len(k) for k, _ in header)
+    lines += [f"{k:<{width}}  {v}" for k, v in header]
+    metrics = _metrics(summary)
+    lines.append("")
+    lines.append("metrics:" if metrics else "metrics: none")
+    if metrics:
+        width = max(len(k) for k, _ in metrics)
+        lines += [f"  {k:<{width}}  {v}" for k, v in metrics]
+    lines.append("")
+    lines.append("files:")
+    if files:
+        width = max(len(name) for name, _ in files)
+        lines += [f"  {name:<{width}}  {human_size(size):>10}" for name, size in files]
+    return "\n".join(lines)
+
+
+def _print_rich(run_dir: Path, summary: dict[str, Any], files: list[tuple[str, int]]) -> None:
+    from rich.console import Console
+    from rich.table import Table
+    from rich.text import Text  # plain Text cells: names like "error [ft]" are not rich markup
+
+    console = Console()
+    head = Table(title=Text(f"run {run_dir}"), show_header=False, title_justify="left")
+    head.add_column(style="bold")
+    head.add_column()
+    for k, v in _header(summary, run_dir):
+        head.add_row(Text(k), Text(v))
+    console.print(head)
+    metrics = _metrics(summary)
+    if metrics:
+        table = Table(title="metrics", title_justify="left")
+        table.add_column("metric")
+        table.add_column("value", justify="right")
+        for k, v in metrics:
+            table.add_row(Text(k), Text(v))
+        console.print(table)
+    table = Table(title="files", title_justify="left")
+    table.add_column("file")
+    table.add_column("size", justify="right")
+    for name, size in files:
+        table.add_row(Text(name), human_size(size))
+    console.print(table)
+
+
+def inspect(run_dir: Path = typer.Argument(..., help="A run folder written by `hsavctl run`.")) -> None:
+    """Show a run's scenario, status, reason, metrics and files (with sizes)."""
+    with handle_errors():
+        summary, files = load_run(run_dir)
+        if sys.stdout.isatty():
+            _print_rich(run_dir, summary, files)
+        else:
+            typer.echo(render_plain(run_dir, summary, files))
+
+
+def register(app: typer.Typer) -> None:
+    app.command(name="inspect")(inspect)
