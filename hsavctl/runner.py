@@ -8,11 +8,13 @@ re-run replaces the old folder only once the new one is whole.
 from __future__ import annotations
 
 import datetime as _dt
+import importlib
 import json
 import logging
 import math
 import os
 import shutil
+import threading
 import time
 import traceback
 import uuid
@@ -87,6 +89,12 @@ def execute(scenario: Scenario, vehicle: Vehicle, *, out_root: Path, run_id: str
     s_hash = scenario_hash(scenario)
     created = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
     log = _logger(work / LOG)
+    preload = None
+    if want_rec:
+        # Importing rerun takes ~0.3 s; the core runs without the GIL, so import it meanwhile.
+        preload = threading.Thread(target=importlib.import_module, args=("hsavctl.io.recording",),
+                                   daemon=True)
+        preload.start()
     summary: dict = {
         "scenario_name": scenario.name, "run_id": rid, "status": "failed", "reason": "",
         "hsavctl_version": __version__, "scenario_hash": s_hash, "created_utc": created,
@@ -127,6 +135,7 @@ def execute(scenario: Scenario, vehicle: Vehicle, *, out_root: Path, run_id: str
                                  descriptions={k: v[1] for k, v in COLUMNS.items()}, metadata=meta)
                 log.info("wrote %s (%d rows)", TIMESERIES, len(result.columns["time_s"]))
             if want_rec:
+                preload.join()
                 from hsavctl.io.recording import write_recording
 
                 write_recording(work / RECORDING, result.columns, run_id=rid, scenario_yaml=scen_yaml,

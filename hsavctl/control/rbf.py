@@ -14,7 +14,6 @@ import numpy as np
 from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
-from scipy.stats import qmc
 
 
 LOG2E = 1.4426950408889634
@@ -106,6 +105,8 @@ def basis_matrix(centres: np.ndarray, eta: float, s: np.ndarray) -> np.ndarray:
 
 def sobol_centres(n_nodes: int, dim: int, seed: int) -> np.ndarray:
     """``n_nodes`` scrambled-Sobol centres in [-1, 1]^dim, reproducible from ``seed``."""
+    from scipy.stats import qmc  # scipy.stats costs ~0.6 s to import: only on a cache miss
+
     sampler = qmc.Sobol(d=dim, scramble=True, seed=seed)
     m = max(0, math.ceil(math.log2(max(n_nodes, 1))))
     with warnings.catch_warnings():

@@ -4,13 +4,16 @@ f1/g1, 1/g1, f3/g3 and 1/g3 over that box at the trim velocity, altitude and thr
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
-from scipy.stats import qmc
 
 from hsavctl.config.schema import Networks
+from hsavctl.control import rbf as rbf_module
 from hsavctl.control.rbf import diagonal_centres, grid_centres, least_squares_weights, sobol_centres
 from hsavctl.vehicle.model import strict_feedback_terms
 from hsavctl.vehicle.trim import Trim
@@ -29,7 +32,74 @@ class NetworkSet:
 
 
 def build_networks(cfg: Networks, nominal_p: np.ndarray, tr: Trim) -> NetworkSet:
-    """Centres and initial weights of the four networks for the nominal vehicle ``nominal_p``."""
+    """Centres and initial weights of the four networks for the nominal vehicle ``nominal_p``.
+
+    A pure function of its arguments, memoised in memory and on disk (``_cache_dir()``, keyed by
+    the arguments and by the source of this module and of rbf.py), because the least-squares fit
+    and scipy.stats' import cost more than a whole simulation.
+    """
+    key = _cache_key(cfg, nominal_p, tr)
+    hit = _MEMO.get(key)
+    if hit is None:
+        hit = _load(key)
+        if hit is None:
+            hit = _build_networks(cfg, nominal_p, tr)
+            _store(key, hit)
+        _MEMO[key] = hit
+    return hit
+
+
+_MEMO: dict[str, NetworkSet] = {}
+
+
+def _cache_dir() -> Path:
+    return Path(os.environ["NUMBA_CACHE_DIR"]).parent.parent / "networks" / _SOURCE_HASH
+
+
+def _source_hash() -> str:
+    h = hashlib.sha256()
+    for mod in (__file__, rbf_module.__file__):
+        h.update(Path(mod).read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _cache_key(cfg: Networks, nominal_p: np.ndarray, tr: Trim) -> str:
+    h = hashlib.sha256(cfg.model_dump_json().encode())
+    h.update(np.ascontiguousarray(nominal_p, dtype=np.float64).tobytes())
+    h.update(np.array([tr.flight_path_angle_rad, tr.pitch_angle_rad, tr.velocity_ft_s, tr.altitude_ft,
+                       tr.throttle], dtype=np.float64).tobytes())
+    return h.hexdigest()[:32]
+
+
+def _load(key: str) -> NetworkSet | None:
+    path = _cache_dir() / f"{key}.npz"
+    try:
+        with np.load(path) as z:
+            return NetworkSet(
+                centres={n: z[f"c_{n}"] for n in NETWORK_NAMES},
+                weights={n: z[f"w_{n}"] for n in NETWORK_NAMES},
+                fit_rms={n: float(z[f"rms_{n}"]) for n in NETWORK_NAMES},
+                scale_centre=z["scale_centre"], scale_half=z["scale_half"])
+    except (OSError, KeyError, ValueError):
+        return None
+
+
+def _store(key: str, ns: NetworkSet) -> None:
+    """Write the cache entry atomically; a cache that cannot be written is only slower."""
+    folder = _cache_dir()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        tmp = folder / f".{key}.{os.getpid()}.npz"
+        arrays = {f"c_{n}": ns.centres[n] for n in NETWORK_NAMES}
+        arrays.update({f"w_{n}": ns.weights[n] for n in NETWORK_NAMES})
+        arrays.update({f"rms_{n}": np.float64(ns.fit_rms[n]) for n in NETWORK_NAMES})
+        np.savez(tmp, scale_centre=ns.scale_centre, scale_half=ns.scale_half, **arrays)
+        os.replace(tmp, folder / f"{key}.npz")
+    except OSError:
+        pass
+
+
+def _build_networks(cfg: Networks, nominal_p: np.ndarray, tr: Trim) -> NetworkSet:
     centre = np.array([tr.flight_path_angle_rad, tr.pitch_angle_rad, 0.0])
     half = np.array([math.radians(cfg.flight_path_angle_range_deg), math.radians(cfg.pitch_angle_range_deg),
                      math.radians(cfg.pitch_rate_range_deg_s)])
@@ -50,6 +120,8 @@ def build_networks(cfg: Networks, nominal_p: np.ndarray, tr: Trim) -> NetworkSet
         return NetworkSet(centres, weights, {n: 0.0 for n in NETWORK_NAMES}, centre, half)
 
     # Fit points: a scrambled Sobol set over the box, fixed seed (the fit is part of the design).
+    from scipy.stats import qmc  # ~0.6 s to import; only on a cache miss
+
     pts = 2.0 * qmc.Sobol(d=3, scramble=True, seed=7).random(cfg.fit_points) - 1.0
     x = centre + pts * half
     out = np.empty(4)
@@ -76,3 +148,6 @@ def build_networks(cfg: Networks, nominal_p: np.ndarray, tr: Trim) -> NetworkSet
         weights[name] = w
         fit[name] = rms / scale
     return NetworkSet(centres, weights, fit, centre, half)
+
+
+_SOURCE_HASH = _source_hash()

@@ -163,7 +163,7 @@ def _set_inputs(u: np.ndarray, c: np.ndarray, t: float, h_evt_t, h_evt_v, v_evt_
     u[U_THR_DELTA] = _event_value(th_evt_t, th_evt_v, t, 0.0)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step_s: float,
              output_dt_s: float, rtol: float, atol: np.ndarray,
              p: np.ndarray, c: np.ndarray,

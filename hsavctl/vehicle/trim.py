@@ -7,7 +7,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from hsavctl.vehicle import layout as P
 from hsavctl.vehicle.model import plant_derivatives
@@ -69,6 +68,41 @@ def _throttle_for_thrust_coefficient(c_t: float, p: np.ndarray) -> float:
     return (c_t - p[P.CT_HI0]) / p[P.CT_HI1]
 
 
+def _bracketed_root(f, a: float, b: float, fa: float, fb: float, max_iter: int = 200) -> float:
+    """A root of f in [a, b] (f(a) f(b) <= 0) to machine precision: the Illinois variant of regula
+    falsi, with a bisection whenever it stalls. (scipy.optimize.brentq would do; importing
+    scipy.optimize costs 0.3 s, more than a whole simulation.)"""
+    side = 0
+    for _ in range(max_iter):
+        if fa == 0.0:
+            return a
+        if fb == 0.0:
+            return b
+        c = (a * fb - b * fa) / (fb - fa)
+        if not (min(a, b) < c < max(a, b)):
+            c = 0.5 * (a + b)
+        fc = f(c)
+        if fc == 0.0 or abs(b - a) <= 4e-16 * max(1.0, abs(c)):
+            return c
+        if fc * fb < 0:
+            a, fa = b, fb
+            b, fb = c, fc
+            side = 0
+        else:
+            b, fb = c, fc
+            fa *= 0.5  # Illinois: halve the retained end's value so the bracket shrinks from both sides
+            side += 1
+            if side > 3:  # slow convergence: bisect
+                m = 0.5 * (a + b)
+                fm = f(m)
+                if fm * fb < 0:
+                    a, fa = m, fm
+                else:
+                    b, fb = m, fm
+                side = 0
+    return b
+
+
 def trim(p: np.ndarray, altitude_ft: float, velocity_ft_s: float, flight_path_angle_rad: float = 0.0) -> Trim:
     """Solve the trim at (h, V, gamma) for the packed vehicle ``p``.
 
@@ -102,7 +136,7 @@ def trim(p: np.ndarray, altitude_ft: float, velocity_ft_s: float, flight_path_an
             f"no trim at altitude {h:.0f} ft, velocity {vel:.1f} ft/s, flight-path angle "
             f"{math.degrees(gam):.3f} deg: no angle of attack within +-{math.degrees(hi):.0f} deg "
             "balances lift and weight")
-    alpha = brentq(gamma_balance, lo, hi, xtol=1e-16, rtol=4 * np.finfo(float).eps, maxiter=200)
+    alpha = _bracketed_root(gamma_balance, lo, hi, f_lo, f_hi)
     t_needed = thrust(alpha)
     if t_needed < 0:
         raise TrimError(
