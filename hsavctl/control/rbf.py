@@ -71,21 +71,22 @@ def rbf_basis(centres_t: np.ndarray, inv_eta2: float, s: np.ndarray, xi: np.ndar
     """Write xi_j(s) = exp(-|s - c_j|^2 / eta^2) into ``xi``. centres_t: (d, N), d = 2 or 3,
     the centres transposed so that each coordinate is contiguous; s: scaled input (>= d)."""
     d, n = centres_t.shape
+    c0 = centres_t[0]
+    c1 = centres_t[1]
+    s0 = s[0]
+    s1 = s[1]
     if d == 2:
-        s0 = s[0]
-        s1 = s[1]
         for j in range(n):
-            a = s0 - centres_t[0, j]
-            b = s1 - centres_t[1, j]
+            a = s0 - c0[j]
+            b = s1 - c1[j]
             xi[j] = exp_nonpositive(-(a * a + b * b) * inv_eta2)
     else:
-        s0 = s[0]
-        s1 = s[1]
+        c2 = centres_t[2]
         s2 = s[2]
         for j in range(n):
-            a = s0 - centres_t[0, j]
-            b = s1 - centres_t[1, j]
-            e = s2 - centres_t[2, j]
+            a = s0 - c0[j]
+            b = s1 - c1[j]
+            e = s2 - c2[j]
             xi[j] = exp_nonpositive(-(a * a + b * b + e * e) * inv_eta2)
 
 

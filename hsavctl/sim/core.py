@@ -212,6 +212,7 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
     status = _check(y, env)
     bi = 0
     k = 1
+    fresh = False  # dopri5: k1 and aux hold f(y) and aux(y) for the current y and inputs
     h_first = min(step_s, 1e-4)  # adaptive: small first step after t = 0 and every event
     h_next = h_first
     while status == L.OK and k < n_out:
@@ -222,7 +223,10 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
             seg_end = t_target
             if bi < nb and breaks[bi] < seg_end - 1e-9:
                 seg_end = breaks[bi]
+            u0, u1, u2, u3 = u[0], u[1], u[2], u[3]
             _set_inputs(u, c, t, h_evt_t, h_evt_v, v_evt_t, v_evt_v, el_evt_t, el_evt_v, th_evt_t, th_evt_v)
+            if u[0] != u0 or u[1] != u1 or u[2] != u2 or u[3] != u3:
+                fresh = False  # an event: k1 and aux of the last step no longer hold
             if integrator == INTEGRATOR_RK4:
                 seg_t0 = t
                 length = seg_end - seg_t0
@@ -255,10 +259,11 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
                     break
                 t = seg_end
             else:
-                # Dormand-Prince 5(4): k1 at (t, y) is recomputed after every accepted step
-                # because the inputs u may change at seg boundaries (no FSAL reuse across them).
-                closed_loop_rhs(kind, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
-                nfev += 1
+                # Dormand-Prince 5(4), first same as last: k1 = f(y) is the last stage of the
+                # previous accepted step unless an event changed the inputs.
+                if not fresh:
+                    closed_loop_rhs(kind, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
+                    nfev += 1
                 sat_flag_e = aux[L.A_ELEV_SAT]
                 sat_flag_t = aux[L.A_THR_SAT]
                 while t < seg_end - 1e-12:
@@ -300,6 +305,7 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
                             k1[j] = k7[j]  # FSAL within a segment
                         sat_flag_e = aux[L.A_ELEV_SAT]
                         sat_flag_t = aux[L.A_THR_SAT]
+                        fresh = True  # k1 = f(y) and aux = aux(y) (the k7 stage)
                         steps += 1
                         fac = 0.9 * err ** -0.2 if err > 1e-10 else 5.0
                         fac = min(5.0, max(0.2, fac))
@@ -309,6 +315,7 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
                         if status != L.OK:
                             break
                     else:
+                        fresh = False
                         rejected += 1
                         h_next = h * max(0.2, 0.9 * err ** -0.2)
                         if h_next < 1e-12:
@@ -325,8 +332,10 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
                 _record(out[rows], t, y, aux, c)
                 rows += 1
             break
-        closed_loop_rhs(kind, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
-        nfev += 1
+        if not fresh:
+            closed_loop_rhs(kind, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
+            nfev += 1
+            fresh = integrator == INTEGRATOR_DOPRI5
         _record(out[rows], t_target, y, aux, c)
         rows += 1
         k += 1
