@@ -57,7 +57,7 @@ def _rhs(prob, y, h_cmd=None, v_cmd=None):
     xi = np.zeros(400)
     u = np.array([prob.trim.altitude_ft if h_cmd is None else h_cmd,
                   prob.trim.velocity_ft_s if v_cmd is None else v_cmd, 0.0, 0.0])
-    core.closed_loop_rhs(prob.kind, y, u, prob.plant, prob.ctrl, *prob.centres, dy, aux, xi, np.zeros(3))
+    core.closed_loop_rhs(prob.kind, 0.0, y, u, prob.plant, prob.ctrl, *prob.centres, dy, aux, xi, np.zeros(8))
     return dy, aux, xi
 
 

@@ -47,10 +47,49 @@ class VelocityStep(Strict):
     step_ft_s: float = Field(description="Commanded velocity from then on, relative to trim [ft/s]")
 
 
+class Ramp(Strict):
+    time_s: float = Field(ge=0, description="When the ramp starts [s]")
+    duration_s: float = Field(gt=0, description="How long it lasts [s]")
+    change: float = Field(description="Change of the command over the ramp, held afterwards [ft or ft/s]")
+
+
+class Sinusoid(Strict):
+    time_s: float = Field(default=0.0, ge=0, description="When it starts [s]")
+    amplitude: float = Field(description="Amplitude [ft or ft/s]")
+    frequency_rad_s: float = Field(gt=0, description="Angular frequency [rad/s]")
+    phase_deg: float = Field(default=0.0, description="Phase at the start [deg]")
+    duration_s: float | None = Field(default=None, gt=0, description="How long it lasts; none: to the end [s]")
+
+
+class Profile(Strict):
+    """A command beyond steps: ramps, sinusoids and a table, all relative to trim and added to the
+    steps. The sum passes through the command filter like the steps."""
+
+    ramps: list[Ramp] = Field(default_factory=list, description="Linear ramps")
+    sinusoids: list[Sinusoid] = Field(default_factory=list, description="Sinusoids, e.g. 100 sin(0.3 t) ft")
+    table: list[tuple[float, float]] = Field(
+        default_factory=list, description="(time_s, value) points, linear in between, 0 before the first, held after the last")
+    table_csv: str | None = Field(
+        default=None, description="CSV file (columns: time, value; header optional) read into `table` when the scenario is loaded; relative to the scenario file")
+
+    @field_validator("table")
+    @classmethod
+    def _table_sorted(cls, v):
+        times = [p[0] for p in v]
+        if any(b < a for a, b in zip(times, times[1:])):
+            raise ValueError("table times must be in ascending order")
+        return v
+
+    def is_empty(self) -> bool:
+        return not (self.ramps or self.sinusoids or self.table)
+
+
 class Commands(Strict):
     filter: CommandFilter = Field(default_factory=CommandFilter, description="Command filter")
     altitude: list[AltitudeStep] = Field(default_factory=list, description="Altitude step events")
     velocity: list[VelocityStep] = Field(default_factory=list, description="Velocity step events")
+    altitude_profile: Profile = Field(default_factory=Profile, description="Altitude ramps, sinusoids, table [ft]")
+    velocity_profile: Profile = Field(default_factory=Profile, description="Velocity ramps, sinusoids, table [ft/s]")
 
     @field_validator("altitude")
     @classmethod
@@ -136,6 +175,40 @@ class DscNnController(Strict):
     velocity: VelocityLoop = Field(default_factory=VelocityLoop, description="PI velocity loop")
 
 
+class DscNominalController(Strict):
+    """The same dynamic surface design with the nominal model's f1, g1, f3, g3 in place of the
+    networks (no adaptation): what the networks add."""
+
+    kind: Literal["dsc-nominal"] = "dsc-nominal"
+    altitude: AltitudeLoop = Field(default_factory=AltitudeLoop, description="DSC altitude loop")
+    velocity: VelocityLoop = Field(default_factory=VelocityLoop, description="PI velocity loop")
+
+
+class LqrWeights(Strict):
+    """Bryson's rule: each state or input is weighted by 1 / (its largest acceptable value)^2."""
+
+    velocity_ft_s: float = Field(default=10.0, gt=0, description="Acceptable velocity error [ft/s]")
+    flight_path_angle_deg: float = Field(default=0.5, gt=0, description="Acceptable flight-path angle [deg]")
+    altitude_ft: float = Field(default=50.0, gt=0, description="Acceptable altitude error [ft]")
+    angle_of_attack_deg: float = Field(default=1.0, gt=0, description="Acceptable angle-of-attack change [deg]")
+    pitch_rate_deg_s: float = Field(default=1.0, gt=0, description="Acceptable pitch rate [deg/s]")
+    throttle: float = Field(default=1.0, gt=0, description="Acceptable throttle change [-]")
+    throttle_rate_1_s: float = Field(default=10.0, gt=0, description="Acceptable throttle rate [1/s]")
+    altitude_integral_ft_s: float = Field(default=200.0, gt=0, description="Acceptable integral of the altitude error [ft s]")
+    velocity_integral_s: float = Field(default=4.0, gt=0, description="Acceptable integral of the scaled velocity error [s]")
+    elevator_deg: float = Field(default=2.0, gt=0, description="Acceptable elevator change [deg]")
+    throttle_cmd: float = Field(default=0.5, gt=0, description="Acceptable throttle command change [-]")
+
+
+class LinearController(Strict):
+    """LQR on the longitudinal model linearised at the nominal trim, with integral action on
+    altitude and velocity."""
+
+    kind: Literal["linear"] = "linear"
+    weights: LqrWeights = Field(default_factory=LqrWeights, description="LQR weights (Bryson's rule)")
+    velocity_error_scale_ft_s: float = Field(default=5.0, gt=0, description="Scale of the velocity error integrated [ft/s]")
+
+
 class ElevatorChange(Strict):
     time_s: float = Field(ge=0, description="When the change starts [s]")
     delta_deg: float = Field(description="Elevator from then on, relative to trim [deg]")
@@ -170,7 +243,8 @@ def _controller_kind(v) -> str | None:
 
 
 Controller = Annotated[
-    Union[Annotated[DscNnController, Tag("dsc-nn")], Annotated[OpenLoopController, Tag("open-loop")]],
+    Union[Annotated[DscNnController, Tag("dsc-nn")], Annotated[DscNominalController, Tag("dsc-nominal")],
+          Annotated[LinearController, Tag("linear")], Annotated[OpenLoopController, Tag("open-loop")]],
     Discriminator(_controller_kind, custom_error_type="unknown_controller_kind",
                   custom_error_message="unknown controller kind"),
 ]

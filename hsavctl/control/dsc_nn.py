@@ -11,7 +11,8 @@ from numba import njit
 
 from hsavctl.control import layout as L
 from hsavctl.control.rbf import rbf_eval
-from hsavctl.vehicle.layout import ALPHA, GAMMA, H, Q, V
+from hsavctl.vehicle.layout import ALPHA, BETA, BETA_DOT, GAMMA, H, N_PARAMS, N_PLANT, Q, V
+from hsavctl.vehicle.model import strict_feedback_terms
 
 
 @njit(cache=True)
@@ -55,11 +56,13 @@ def pi_throttle(y: np.ndarray, c: np.ndarray, dy: np.ndarray, aux: np.ndarray) -
 
 
 @njit(cache=True)
-def dsc_nn_elevator(y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray, c_g1: np.ndarray,
-                    c_gf3: np.ndarray, c_g3: np.ndarray, dy: np.ndarray, aux: np.ndarray,
-                    xi: np.ndarray, s: np.ndarray) -> float:
-    """Elevator command of the DSC (paper eqs. 12-32); writes z2', z3' and the weight derivatives
-    into ``dy``. xi: workspace of N1+N2+N3+N4; s: workspace of 3."""
+def dsc_elevator(networks: bool, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray, c_g1: np.ndarray,
+                 c_gf3: np.ndarray, c_g3: np.ndarray, dy: np.ndarray, aux: np.ndarray,
+                 xi: np.ndarray, s: np.ndarray) -> float:
+    """Elevator command of the DSC (paper eqs. 12-32); writes z2', z3' and, with ``networks``, the
+    weight derivatives into ``dy``. Without ``networks`` (kind dsc-nominal), the nominal model's
+    f1/g1, 1/g1, f3/g3 and 1/g3 at the measured state replace the four networks, with no
+    adaptation. xi: workspace of N1+N2+N3+N4; s: workspace of 8."""
     n1 = int(c[L.N_GF1])
     n2 = int(c[L.N_G1])
     n3 = int(c[L.N_GF3])
@@ -87,10 +90,21 @@ def dsc_nn_elevator(y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray, c_g1: np.nd
 
     yr, yr_dot = guidance(y, c, aux)
 
+    if networks:
+        gf1 = rbf_eval(w_gf1, c_gf1, c[L.INV_ETA2_GF1], s, xi_gf1)
+        g1 = rbf_eval(w_g1, c_g1, c[L.INV_ETA2_G1], s, xi_g1)
+        gf3 = rbf_eval(w_gf3, c_gf3, c[L.INV_ETA2_GF3], s, xi_gf3)
+        g3 = rbf_eval(w_g3, c_g3, c[L.INV_ETA2_G3], s, xi_g3)
+    else:
+        out = s[4:8]
+        strict_feedback_terms(x1, x2, x3, y[V], y[H], y[BETA], c[L.C_NOMINAL:L.C_NOMINAL + N_PARAMS], out)
+        gf1 = out[0] / out[1]
+        g1 = 1.0 / out[1]
+        gf3 = out[2] / out[3]
+        g3 = 1.0 / out[3]
+
     # Step 1 (eqs. 12-20).
     s1 = x1 - yr
-    gf1 = rbf_eval(w_gf1, c_gf1, c[L.INV_ETA2_GF1], s, xi_gf1)
-    g1 = rbf_eval(w_g1, c_g1, c[L.INV_ETA2_G1], s, xi_g1)
     x2_bar = -gf1 + g1 * yr_dot - c[L.K1] * s1
     z2_dot = (x2_bar - y[L.Z2]) / c[L.TAU2]
     # Step 2 (eqs. 21-24).
@@ -99,12 +113,17 @@ def dsc_nn_elevator(y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray, c_g1: np.nd
     z3_dot = (x3_bar - y[L.Z3]) / c[L.TAU3]
     # Step 3 (eqs. 25-30).
     s3 = x3 - y[L.Z3]
-    gf3 = rbf_eval(w_gf3, c_gf3, c[L.INV_ETA2_GF3], s, xi_gf3)
-    g3 = rbf_eval(w_g3, c_g3, c[L.INV_ETA2_G3], s, xi_g3)
     elevator = -gf3 + g3 * z3_dot - c[L.K3] * s3
 
     dy[L.Z2] = z2_dot
     dy[L.Z3] = z3_dot
+    aux[L.A_S1] = s1
+    aux[L.A_S2] = s2
+    aux[L.A_S3] = s3
+    aux[L.A_X2BAR] = x2_bar
+    aux[L.A_X3BAR] = x3_bar
+    if not networks:
+        return elevator
     # Update laws with sigma-modification (eqs. 18, 19, 31, 32).
     ga = c[L.GAMMA_GF1]
     sg = c[L.SIGMA1]
@@ -122,10 +141,31 @@ def dsc_nn_elevator(y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray, c_g1: np.nd
     sg = c[L.SIGMA4]
     for j in range(n4):
         dy[o4 + j] = ga * (-s3 * xi_g3[j] * z3_dot - sg * w_g3[j])
-
-    aux[L.A_S1] = s1
-    aux[L.A_S2] = s2
-    aux[L.A_S3] = s3
-    aux[L.A_X2BAR] = x2_bar
-    aux[L.A_X3BAR] = x3_bar
     return elevator
+
+
+@njit(cache=True)
+def linear_controls(y: np.ndarray, c: np.ndarray, dy: np.ndarray, aux: np.ndarray) -> tuple[float, float]:
+    """LQR with integral action: [delta_e, beta_c] = u_trim - K [x - x_ref; int(h - h_d); int(e_V)],
+    x_ref the nominal trim with h and V replaced by the filtered references."""
+    err_ft_s = y[L.V_REF] - y[V]
+    aux[L.A_V_ERR] = err_ft_s
+    dy[L.V_INT] = err_ft_s / c[L.V_ERR_SCALE]
+    dy[L.H_INT] = y[L.H_REF] - y[H]
+    k = L.C_LQR_K
+    xt = L.C_X_TRIM
+    de = c[L.ELEV_TRIM]
+    bc = c[L.THR_TRIM]
+    for i in range(N_PLANT):
+        if i == H:
+            dx = y[H] - y[L.H_REF]
+        elif i == V:
+            dx = y[V] - y[L.V_REF]
+        else:
+            dx = y[i] - c[xt + i]
+        de -= c[k + i] * dx
+        bc -= c[k + L.N_LQR + i] * dx
+    # The integrals enter with the sign of (reference - measured), like the PI's.
+    de -= c[k + N_PLANT] * (-y[L.H_INT]) + c[k + N_PLANT + 1] * (-y[L.V_INT])
+    bc -= c[k + L.N_LQR + N_PLANT] * (-y[L.H_INT]) + c[k + L.N_LQR + N_PLANT + 1] * (-y[L.V_INT])
+    return de, bc

@@ -1,7 +1,7 @@
 """Named indices of the closed-loop state beyond the plant, the controller parameter vector and
 the auxiliary (algebraic) signals the right-hand side reports. Read by numba as constants."""
 
-from hsavctl.vehicle.layout import N_PLANT
+from hsavctl.vehicle.layout import N_PARAMS, N_PLANT
 
 # Closed-loop state y = [plant (7) | command filters | controller states | network weights].
 H_REF = N_PLANT + 0  # filtered altitude command h_d [ft]
@@ -13,11 +13,14 @@ V_REF_D2 = N_PLANT + 5
 Z2 = N_PLANT + 6  # DSC filter state z2 [rad] (paper eq. 20)
 Z3 = N_PLANT + 7  # DSC filter state z3 [rad/s] (paper eq. 24)
 V_INT = N_PLANT + 8  # integral of the scaled velocity error [s]
-N_FIXED = N_PLANT + 9  # network weights follow: W_gf1, W_g1, W_gf3, W_g3
+H_INT = N_PLANT + 9  # integral of the altitude error h_d - h (linear controller) [ft s]
+N_FIXED = N_PLANT + 10  # network weights follow: W_gf1, W_g1, W_gf3, W_g3
 
 # Controller kinds.
 KIND_OPEN_LOOP = 0
 KIND_DSC_NN = 1
+KIND_DSC_NOMINAL = 2  # the same DSC with the nominal model's f1, g1, f3, g3 in place of the networks
+KIND_LINEAR = 3  # LQR with integral action, designed at trim
 
 # Controller parameter vector c.
 K1 = 0
@@ -63,7 +66,17 @@ THR_TRIM = 39
 H_TRIM = 40  # [ft]
 V_TRIM = 41  # [ft/s]
 GAMMA_D_MAX = 42  # |k_h (h_d - h) / V| clamp, as sin of the largest gamma_d
-N_CTRL = 43
+PROF_H = 43  # offset in c of the altitude command profile block (see below)
+PROF_V = 44  # offset in c of the velocity command profile block
+N_CTRL = 45
+
+# Blocks after the scalars of c:
+C_NOMINAL = N_CTRL  # the nominal vehicle's packed parameters (the controller's design model)
+C_LQR_K = C_NOMINAL + N_PARAMS  # linear controller gain K, 2 x N_LQR, row-major
+N_LQR = 9  # LQR state: the 7 plant states and the two error integrals
+C_X_TRIM = C_LQR_K + 2 * N_LQR  # the nominal trim state (7)
+C_PROFILES = C_X_TRIM + N_PLANT  # command profiles: for each axis [n_table, t_1..t_n, v_1..v_n,
+#   n_sine, (t_start, t_end, amplitude, omega, phase) x n_sine], offsets in PROF_H / PROF_V
 
 # Auxiliary signals written by the right-hand side.
 A_ELEV = 0  # applied elevator [rad]

@@ -14,7 +14,7 @@ import numpy as np
 from numba import njit
 
 from hsavctl.control import layout as L
-from hsavctl.control.dsc_nn import dsc_nn_elevator, pi_throttle, saturate
+from hsavctl.control.dsc_nn import dsc_elevator, linear_controls, pi_throttle, saturate
 from hsavctl.vehicle.layout import ALPHA, BETA, GAMMA, H, N_PLANT, V
 from hsavctl.vehicle.model import plant_derivatives
 
@@ -51,21 +51,60 @@ def command_filter(y: np.ndarray, i0: int, u: float, wn: float, zeta: float, dy:
 
 
 @njit(cache=True)
-def closed_loop_rhs(kind: int, y: np.ndarray, u: np.ndarray, p: np.ndarray, c: np.ndarray,
+def profile_value(c: np.ndarray, o: int, t: float) -> float:
+    """The command profile block at c[o:] at time t: a piecewise-linear table (0 before its first
+    point, held after its last) plus sinusoids amplitude sin(omega (t - t_start) + phase) on
+    [t_start, t_end)."""
+    n = int(c[o])
+    v = 0.0
+    if n > 0:
+        t0 = o + 1
+        v0 = o + 1 + n
+        if t >= c[t0]:
+            if t >= c[t0 + n - 1]:
+                v = c[v0 + n - 1]
+            else:
+                lo = 0
+                hi = n - 1
+                while hi - lo > 1:
+                    mid = (lo + hi) // 2
+                    if c[t0 + mid] <= t:
+                        lo = mid
+                    else:
+                        hi = mid
+                ta = c[t0 + lo]
+                tb = c[t0 + hi]
+                v = c[v0 + lo] + (c[v0 + hi] - c[v0 + lo]) * (t - ta) / (tb - ta)
+    o2 = o + 1 + 2 * n
+    m = int(c[o2])
+    for k in range(m):
+        b = o2 + 1 + 5 * k
+        if c[b] <= t < c[b + 1]:
+            v += c[b + 2] * math.sin(c[b + 3] * (t - c[b]) + c[b + 4])
+    return v
+
+
+@njit(cache=True)
+def closed_loop_rhs(kind: int, t: float, y: np.ndarray, u: np.ndarray, p: np.ndarray, c: np.ndarray,
                     c_gf1: np.ndarray, c_g1: np.ndarray, c_gf3: np.ndarray, c_g3: np.ndarray,
                     dy: np.ndarray, aux: np.ndarray, xi: np.ndarray, s: np.ndarray) -> None:
-    """dy = f(y) for the whole closed loop; the algebraic signals go to ``aux``."""
+    """dy = f(t, y) for the whole closed loop; the algebraic signals go to ``aux``."""
     dy[L.Z2] = 0.0
     dy[L.Z3] = 0.0
     dy[L.V_INT] = 0.0
-    command_filter(y, L.H_REF, u[U_H_CMD], c[L.FILTER_WN], c[L.FILTER_ZETA], dy)
-    command_filter(y, L.V_REF, u[U_V_CMD], c[L.FILTER_WN], c[L.FILTER_ZETA], dy)
-    aux[L.A_H_CMD] = u[U_H_CMD]
-    aux[L.A_V_CMD] = u[U_V_CMD]
+    dy[L.H_INT] = 0.0
+    h_cmd = u[U_H_CMD] + profile_value(c, int(c[L.PROF_H]), t)
+    v_cmd = u[U_V_CMD] + profile_value(c, int(c[L.PROF_V]), t)
+    command_filter(y, L.H_REF, h_cmd, c[L.FILTER_WN], c[L.FILTER_ZETA], dy)
+    command_filter(y, L.V_REF, v_cmd, c[L.FILTER_WN], c[L.FILTER_ZETA], dy)
+    aux[L.A_H_CMD] = h_cmd
+    aux[L.A_V_CMD] = v_cmd
 
-    if kind == L.KIND_DSC_NN:
-        elev_cmd = dsc_nn_elevator(y, c, c_gf1, c_g1, c_gf3, c_g3, dy, aux, xi, s)
+    if kind == L.KIND_DSC_NN or kind == L.KIND_DSC_NOMINAL:
+        elev_cmd = dsc_elevator(kind == L.KIND_DSC_NN, y, c, c_gf1, c_g1, c_gf3, c_g3, dy, aux, xi, s)
         thr_cmd = pi_throttle(y, c, dy, aux)
+    elif kind == L.KIND_LINEAR:
+        elev_cmd, thr_cmd = linear_controls(y, c, dy, aux)
     else:  # open loop: trim plus the scheduled changes
         elev_cmd = c[L.ELEV_TRIM] + u[U_ELEV_DELTA]
         thr_cmd = c[L.THR_TRIM] + u[U_THR_DELTA]
@@ -194,14 +233,14 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
     yn = np.empty(n)
     aux = np.zeros(L.N_AUX)
     xi = np.empty(int(c[L.N_GF1] + c[L.N_G1] + c[L.N_GF3] + c[L.N_G3]) + 1)
-    s = np.zeros(3)
+    s = np.zeros(8)
     u = np.zeros(N_INPUT)
     n_out = out.shape[0]
     nb = breaks.shape[0]
 
     t = 0.0
     _set_inputs(u, c, t, h_evt_t, h_evt_v, v_evt_t, v_evt_v, el_evt_t, el_evt_v, th_evt_t, th_evt_v)
-    closed_loop_rhs(kind, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
+    closed_loop_rhs(kind, t, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
     _record(out[0], t, y, aux, c)
     rows = 1
     steps = 0
@@ -235,18 +274,19 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
                     m = 1
                 h = length / m
                 for i in range(m):
-                    closed_loop_rhs(kind, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
+                    ts = seg_t0 + i * h
+                    closed_loop_rhs(kind, ts, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
                     sat_e += h * aux[L.A_ELEV_SAT]
                     sat_t += h * aux[L.A_THR_SAT]
                     for j in range(n):
                         yt[j] = y[j] + 0.5 * h * k1[j]
-                    closed_loop_rhs(kind, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k2, aux, xi, s)
+                    closed_loop_rhs(kind, ts + 0.5 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k2, aux, xi, s)
                     for j in range(n):
                         yt[j] = y[j] + 0.5 * h * k2[j]
-                    closed_loop_rhs(kind, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k3, aux, xi, s)
+                    closed_loop_rhs(kind, ts + 0.5 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k3, aux, xi, s)
                     for j in range(n):
                         yt[j] = y[j] + h * k3[j]
-                    closed_loop_rhs(kind, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k4, aux, xi, s)
+                    closed_loop_rhs(kind, ts + h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k4, aux, xi, s)
                     for j in range(n):
                         y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
                     steps += 1
@@ -262,7 +302,7 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
                 # Dormand-Prince 5(4), first same as last: k1 = f(y) is the last stage of the
                 # previous accepted step unless an event changed the inputs.
                 if not fresh:
-                    closed_loop_rhs(kind, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
+                    closed_loop_rhs(kind, t, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
                     nfev += 1
                 sat_flag_e = aux[L.A_ELEV_SAT]
                 sat_flag_t = aux[L.A_THR_SAT]
@@ -274,24 +314,24 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
                         last = True
                     for j in range(n):
                         yt[j] = y[j] + h * _A21 * k1[j]
-                    closed_loop_rhs(kind, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k2, aux, xi, s)
+                    closed_loop_rhs(kind, t + 0.2 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k2, aux, xi, s)
                     for j in range(n):
                         yt[j] = y[j] + h * (_A31 * k1[j] + _A32 * k2[j])
-                    closed_loop_rhs(kind, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k3, aux, xi, s)
+                    closed_loop_rhs(kind, t + 0.3 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k3, aux, xi, s)
                     for j in range(n):
                         yt[j] = y[j] + h * (_A41 * k1[j] + _A42 * k2[j] + _A43 * k3[j])
-                    closed_loop_rhs(kind, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k4, aux, xi, s)
+                    closed_loop_rhs(kind, t + 0.8 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k4, aux, xi, s)
                     for j in range(n):
                         yt[j] = y[j] + h * (_A51 * k1[j] + _A52 * k2[j] + _A53 * k3[j] + _A54 * k4[j])
-                    closed_loop_rhs(kind, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k5, aux, xi, s)
+                    closed_loop_rhs(kind, t + 8.0 / 9.0 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k5, aux, xi, s)
                     for j in range(n):
                         yt[j] = y[j] + h * (_A61 * k1[j] + _A62 * k2[j] + _A63 * k3[j] + _A64 * k4[j]
                                             + _A65 * k5[j])
-                    closed_loop_rhs(kind, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k6, aux, xi, s)
+                    closed_loop_rhs(kind, t + h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k6, aux, xi, s)
                     for j in range(n):
                         yn[j] = y[j] + h * (_B1 * k1[j] + _B3 * k3[j] + _B4 * k4[j] + _B5 * k5[j]
                                             + _B6 * k6[j])
-                    closed_loop_rhs(kind, yn, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k7, aux, xi, s)
+                    closed_loop_rhs(kind, t + h, yn, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k7, aux, xi, s)
                     nfev += 6
                     err = _error_norm(h, y, yn, k1, k3, k4, k5, k6, k7, rtol, atol)
                     if not math.isfinite(err):
@@ -328,12 +368,12 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
                     h_next = h_first  # an event is next: its transient starts small
         if status != L.OK:
             if rows < n_out:
-                closed_loop_rhs(kind, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
+                closed_loop_rhs(kind, t, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
                 _record(out[rows], t, y, aux, c)
                 rows += 1
             break
         if not fresh:
-            closed_loop_rhs(kind, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
+            closed_loop_rhs(kind, t_target, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
             nfev += 1
             fresh = integrator == INTEGRATOR_DOPRI5
         _record(out[rows], t_target, y, aux, c)

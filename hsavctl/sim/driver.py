@@ -9,7 +9,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hsavctl.config.schema import DscNnController, OpenLoopController, Scenario
+from hsavctl.config.schema import (DscNnController, DscNominalController, LinearController, OpenLoopController,
+                                   Profile, Scenario)
 from hsavctl.control import layout as L
 from hsavctl.control.weights import NetworkSet, build_networks
 from hsavctl.sim import core
@@ -17,7 +18,8 @@ from hsavctl.vehicle import layout as P
 from hsavctl.vehicle.params import Vehicle, pack
 from hsavctl.vehicle.trim import Trim, trim
 
-KINDS = {"open-loop": L.KIND_OPEN_LOOP, "dsc-nn": L.KIND_DSC_NN}
+KINDS = {"open-loop": L.KIND_OPEN_LOOP, "dsc-nn": L.KIND_DSC_NN, "dsc-nominal": L.KIND_DSC_NOMINAL,
+         "linear": L.KIND_LINEAR}
 
 INTEGRATORS = {"rk4": core.INTEGRATOR_RK4, "dopri5": core.INTEGRATOR_DOPRI5}
 
@@ -82,6 +84,61 @@ def _events(items, time_attr: str, value_attr: str, scale: float = 1.0) -> tuple
     return t, v
 
 
+def _profile_block(profile: Profile) -> tuple[np.ndarray, np.ndarray]:
+    """The profile packed for the core (see control/layout.py), and its kinks (step boundaries)."""
+    pieces = []  # piecewise-linear parts as (times, values), each 0 before and held after
+    for r in profile.ramps:
+        pieces.append((np.array([r.time_s, r.time_s + r.duration_s]), np.array([0.0, r.change])))
+    if profile.table:
+        tab = np.asarray(profile.table, dtype=np.float64)
+        t, v = tab[:, 0], tab[:, 1]
+        if v[0] != 0.0:  # a jump from 0 to the first value at the first time
+            t, v = np.concatenate([[t[0]], t]), np.concatenate([[0.0], v])
+        pieces.append((t, v))
+    if pieces:
+        knots = np.unique(np.concatenate([p[0] for p in pieces]))
+        # Where a table jumps (repeated time), keep both sides: evaluate just before and at the knot.
+        times, values = [], []
+        for k in knots:
+            before = sum(_pl(pt, pv, k, left=True) for pt, pv in pieces)
+            at = sum(_pl(pt, pv, k, left=False) for pt, pv in pieces)
+            if before != at:
+                times.append(k)
+                values.append(before)
+            times.append(k)
+            values.append(at)
+        table_t, table_v = np.array(times), np.array(values)
+    else:
+        knots = table_t = table_v = np.zeros(0)
+    sines = []
+    for sn in profile.sinusoids:
+        end = math.inf if sn.duration_s is None else sn.time_s + sn.duration_s
+        sines.append([sn.time_s, end, sn.amplitude, sn.frequency_rad_s, math.radians(sn.phase_deg)])
+    sine_knots = [v for sn in sines for v in sn[:2] if math.isfinite(v)]
+    block = np.concatenate([[float(table_t.size)], table_t, table_v, [float(len(sines))],
+                            np.array(sines, dtype=np.float64).ravel()])
+    block[~np.isfinite(block)] = 1e300  # an open end
+    return block, np.concatenate([knots, np.array(sine_knots)])
+
+
+def _pl(t: np.ndarray, v: np.ndarray, x: float, left: bool) -> float:
+    """Value of the piecewise-linear (t, v) at x, 0 before t[0] and held after t[-1]: the limit
+    from the left or from the right (they differ where a time repeats: a jump)."""
+    n = len(t)
+    if left:
+        if x <= t[0]:
+            return 0.0
+        i = int(np.searchsorted(t, x, side="left"))  # t[i-1] < x <= t[i]
+    else:
+        if x < t[0]:
+            return 0.0
+        i = int(np.searchsorted(t, x, side="right"))  # t[i-1] <= x < t[i]
+    if i >= n:
+        return float(v[-1])
+    ta, tb = t[i - 1], t[i]
+    return float(v[i - 1] + (v[i] - v[i - 1]) * (x - ta) / (tb - ta))
+
+
 def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     """Trim the nominal... no: trim the simulated plant at the initial condition, pack the
     controller, fit the networks to the nominal model, and lay out the initial state."""
@@ -95,7 +152,16 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
 
     ctl = scenario.controller
     act = scenario.actuators
-    c = np.zeros(L.N_CTRL)
+    cmd = scenario.commands
+    prof_h, knots_h = _profile_block(cmd.altitude_profile)
+    prof_v, knots_v = _profile_block(cmd.velocity_profile)
+    c = np.zeros(L.C_PROFILES + prof_h.size + prof_v.size)
+    c[L.C_NOMINAL:L.C_NOMINAL + P.N_PARAMS] = nominal
+    c[L.C_X_TRIM:L.C_X_TRIM + P.N_PLANT] = tr_nominal.state()
+    c[L.PROF_H] = L.C_PROFILES
+    c[L.PROF_V] = L.C_PROFILES + prof_h.size
+    c[L.C_PROFILES:L.C_PROFILES + prof_h.size] = prof_h
+    c[L.C_PROFILES + prof_h.size:] = prof_v
     c[L.ELEV_MIN] = math.radians(act.elevator_min_deg)
     c[L.ELEV_MAX] = math.radians(act.elevator_max_deg)
     c[L.THR_MIN] = act.throttle_min
@@ -113,20 +179,30 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     nets = None
     weights0 = np.zeros(0)
     centres = tuple(np.zeros((d, 1)) for d in (2, 2, 3, 2))
-    if isinstance(ctl, DscNnController):
-        a, nw, vl = ctl.altitude, ctl.networks, ctl.velocity
+    if isinstance(ctl, (DscNnController, DscNominalController)):
+        a, vl = ctl.altitude, ctl.velocity
         c[L.K1], c[L.K2], c[L.K3] = a.k1, a.k2, a.k3
         c[L.TAU2], c[L.TAU3], c[L.K_H] = a.tau2_s, a.tau3_s, a.k_h
         c[L.GAMMA_D_MAX] = math.sin(math.radians(a.max_flight_path_angle_ref_deg))
+        c[L.KP], c[L.KI] = vl.kp, vl.ki
+        c[L.V_ERR_SCALE] = vl.error_scale_ft_s
+        c[L.THROTTLE_FF] = tr_nominal.throttle if vl.trim_feedforward else 0.0
+    if isinstance(ctl, LinearController):
+        from hsavctl.control.linear import lqr_gain
+
+        c[L.V_ERR_SCALE] = ctl.velocity_error_scale_ft_s
+        c[L.ELEV_TRIM] = tr_nominal.elevator_rad  # the design point, not the (unknown) plant trim
+        c[L.THR_TRIM] = tr_nominal.throttle
+        k = lqr_gain(ctl, nominal, tr_nominal)
+        c[L.C_LQR_K:L.C_LQR_K + 2 * L.N_LQR] = k.ravel()
+    if isinstance(ctl, DscNnController):
+        nw = ctl.networks
         for i, name in enumerate(("gf1", "g1", "gf3", "g3")):
             net = getattr(nw, name)
             c[L.GAMMA_GF1 + i] = net.gain
             c[L.SIGMA1 + i] = net.sigma
             c[L.INV_ETA2_GF1 + i] = 1.0 / (net.width * net.width)
             c[L.N_GF1 + i] = net.nodes
-        c[L.KP], c[L.KI] = vl.kp, vl.ki
-        c[L.V_ERR_SCALE] = vl.error_scale_ft_s
-        c[L.THROTTLE_FF] = tr_nominal.throttle if vl.trim_feedforward else 0.0
         nets = build_networks(nw, nominal, tr_nominal)
         c[L.X1_CENTRE:L.X3_CENTRE + 1] = nets.scale_centre
         c[L.X1_HALF:L.X3_HALF + 1] = nets.scale_half
@@ -143,7 +219,6 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
         y0[L.V_INT] = 0.0  # the integrator builds the trim throttle up from zero (spec section 6)
     y0[L.N_FIXED:] = weights0
 
-    cmd = scenario.commands
     h_t, h_v = _events(cmd.altitude, "time_s", "step_ft")
     v_t, v_v = _events(cmd.velocity, "time_s", "step_ft_s")
     if isinstance(ctl, OpenLoopController):
@@ -151,7 +226,8 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
         t_t, t_v = _events(ctl.throttle, "time_s", "delta")
     else:
         e_t = e_v = t_t = t_v = np.zeros(0)
-    breaks = np.unique(np.concatenate([h_t, v_t, e_t, t_t]))
+    breaks = np.unique(np.concatenate([h_t, v_t, e_t, t_t, knots_h, knots_v]))
+    breaks = breaks[(breaks > 0.0) & (breaks < scenario.simulation.duration_s)]
 
     sim = scenario.simulation
     dv = sim.divergence

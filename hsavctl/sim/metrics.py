@@ -57,6 +57,8 @@ def compute_metrics(cols: dict[str, np.ndarray], *, elevator_saturated_s: float,
     m["flight_path_angle_max_abs_deg"] = float(np.degrees(np.nanmax(np.abs(cols["flight_path_angle_rad"]))))
     m["altitude_max_abs_error_ft"] = float(np.nanmax(np.abs(cols["altitude_ft"] - cols["altitude_cmd_ft"])))
     m["velocity_max_abs_error_ft_s"] = float(np.nanmax(np.abs(cols["velocity_ft_s"] - cols["velocity_cmd_ft_s"])))
+    m["altitude_tracking_rms_ft"] = float(np.sqrt(np.nanmean((cols["altitude_ft"] - cols["altitude_ref_ft"]) ** 2)))
+    m["velocity_tracking_rms_ft_s"] = float(np.sqrt(np.nanmean((cols["velocity_ft_s"] - cols["velocity_ref_ft_s"]) ** 2)))
     m["elevator_saturated_s"] = float(elevator_saturated_s)
     m["throttle_saturated_s"] = float(throttle_saturated_s)
     m["wall_time_s"] = float(wall_time_s)
