@@ -258,6 +258,12 @@ class Actuators(Strict):
     elevator_max_deg: float = Field(default=20.0, ge=0, le=90, description="Upper elevator limit [deg]")
     throttle_min: float = Field(default=0.0, ge=0, description="Lowest throttle command [-]")
     throttle_max: float = Field(default=3.0, gt=0, description="Highest throttle command [-]")
+    elevator_rate_max_deg_s: float | None = Field(
+        default=None, gt=0, description="Elevator rate limit; none: the elevator follows its command at once [deg/s]")
+    throttle_rate_max_1_s: float | None = Field(
+        default=None, gt=0, description="Throttle-command rate limit; none: no limit [1/s]")
+    rate_limit_time_constant_s: float = Field(
+        default=0.005, gt=0, le=1.0, description="Time constant of a rate-limited actuator inside its rate limit [s]")
 
     @model_validator(mode="after")
     def _ordered(self):
@@ -281,6 +287,30 @@ class Uncertainty(Strict):
     c_m_alpha: float = Field(**_UNC, description="Relative error of C_M(alpha) [-]")
     c_m_q: float = Field(**_UNC, description="Relative error of C_M(q) [-]")
     c_e: float = Field(**_UNC, description="Relative error of the elevator effectiveness c_e [-]")
+
+
+class SensorNoise(Strict):
+    """Standard deviations of zero-mean Gaussian noise on the measured states (0: none)."""
+
+    velocity_ft_s: float = Field(default=0.0, ge=0, description="Velocity noise [ft/s]")
+    flight_path_angle_deg: float = Field(default=0.0, ge=0, description="Flight-path angle noise [deg]")
+    altitude_ft: float = Field(default=0.0, ge=0, description="Altitude noise [ft]")
+    angle_of_attack_deg: float = Field(default=0.0, ge=0, description="Angle-of-attack noise [deg]")
+    pitch_rate_deg_s: float = Field(default=0.0, ge=0, description="Pitch-rate noise [deg/s]")
+
+    def any(self) -> bool:
+        return any(v > 0 for v in self.model_dump().values())
+
+
+class Sensors(Strict):
+    """What the controller measures: the plant states V, gamma, h, alpha, q, delayed and noisy."""
+
+    noise: SensorNoise = Field(default_factory=SensorNoise, description="Measurement noise")
+    sample_rate_hz: float = Field(default=100.0, gt=0, le=10_000,
+                                  description="Noise samples are drawn at this rate and held in between [Hz]")
+    seed: int = Field(default=0, ge=0, description="Seed of the noise draws (numpy default_rng)")
+    delay_s: float = Field(default=0.0, ge=0, le=1.0,
+                           description="Measurement delay, as a first-order Pade approximation (0: none) [s]")
 
 
 class Divergence(Strict):
@@ -329,5 +359,6 @@ class Scenario(Strict):
     controller: Controller = Field(default_factory=DscNnController, description="Controller")
     actuators: Actuators = Field(default_factory=Actuators, description="Actuator limits")
     uncertainty: Uncertainty = Field(default_factory=Uncertainty, description="Plant errors the controller does not know")
+    sensors: Sensors = Field(default_factory=Sensors, description="Measurement noise and delay")
     simulation: Simulation = Field(default_factory=Simulation, description="Integration and output settings")
     outputs: Outputs = Field(default_factory=Outputs, description="Which files a run writes")

@@ -14,7 +14,13 @@ Z2 = N_PLANT + 6  # DSC filter state z2 [rad] (paper eq. 20)
 Z3 = N_PLANT + 7  # DSC filter state z3 [rad/s] (paper eq. 24)
 V_INT = N_PLANT + 8  # integral of the scaled velocity error [s]
 H_INT = N_PLANT + 9  # integral of the altitude error h_d - h (linear controller) [ft s]
-N_FIXED = N_PLANT + 10  # network weights follow: W_gf1, W_g1, W_gf3, W_g3
+DELAY0 = N_PLANT + 10  # Pade states of the measurement delay, one per measured channel (5)
+ELEV_ACT = N_PLANT + 15  # rate-limited elevator actuator position [rad]
+THR_ACT = N_PLANT + 16  # rate-limited throttle command [-]
+N_FIXED = N_PLANT + 17  # network weights follow: W_gf1, W_g1, W_gf3, W_g3
+
+# The measured channels: plant state indices (V, gamma, h, alpha, q), in the order of DELAY0...
+N_MEAS = 5
 
 # Controller kinds.
 KIND_OPEN_LOOP = 0
@@ -68,7 +74,14 @@ V_TRIM = 41  # [ft/s]
 GAMMA_D_MAX = 42  # |k_h (h_d - h) / V| clamp, as sin of the largest gamma_d
 PROF_H = 43  # offset in c of the altitude command profile block (see below)
 PROF_V = 44  # offset in c of the velocity command profile block
-N_CTRL = 45
+NOISE_OFF = 45  # offset in c of the sensor noise samples (N_MEAS per sample, held 1/NOISE_RATE s)
+NOISE_N = 46  # number of noise samples (0: no noise)
+NOISE_RATE = 47  # sensor sample rate [Hz]
+DELAY_S = 48  # measurement delay [s] (0: none), first-order Pade
+ELEV_RATE_MAX = 49  # elevator rate limit [rad/s] (0: none)
+THR_RATE_MAX = 50  # throttle command rate limit [1/s] (0: none)
+ACT_TAU = 51  # time constant of the rate-limited actuators [s]
+N_CTRL = 52
 
 # Blocks after the scalars of c:
 C_NOMINAL = N_CTRL  # the nominal vehicle's packed parameters (the controller's design model)
@@ -95,7 +108,8 @@ A_V_CMD = 12  # unfiltered velocity command [ft/s]
 A_V_ERR = 13  # V_d - V [ft/s]
 A_ELEV_SAT = 14  # 1 when the elevator is saturated
 A_THR_SAT = 15
-N_AUX = 16
+A_MEAS0 = 16  # measured V, gamma, h, alpha, q (what the controller sees)
+N_AUX = 21
 
 # Divergence codes returned by the core.
 OK = 0

@@ -15,7 +15,7 @@ from numba import njit
 
 from hsavctl.control import layout as L
 from hsavctl.control.dsc_nn import dsc_elevator, linear_controls, pi_throttle, saturate
-from hsavctl.vehicle.layout import ALPHA, BETA, GAMMA, H, N_PLANT, V
+from hsavctl.vehicle.layout import ALPHA, BETA, GAMMA, H, N_PLANT, Q, V
 from hsavctl.vehicle.model import plant_derivatives
 
 # Input vector u: the piecewise-constant commands of the current step.
@@ -23,7 +23,10 @@ U_H_CMD = 0  # altitude command [ft]
 U_V_CMD = 1  # velocity command [ft/s]
 U_ELEV_DELTA = 2  # open-loop elevator change from trim [rad]
 U_THR_DELTA = 3  # open-loop throttle change from trim [-]
-N_INPUT = 4
+U_NOISE_IDX = 4  # index of the current sensor-noise sample
+N_INPUT = 5
+
+MEAS_STATE = (V, GAMMA, H, ALPHA, Q)  # plant states the controller measures
 
 # Envelope vector: divergence limits.
 E_ALPHA_MAX = 0  # |alpha| limit [rad]
@@ -100,6 +103,32 @@ def closed_loop_rhs(kind: int, t: float, y: np.ndarray, u: np.ndarray, p: np.nda
     aux[L.A_H_CMD] = h_cmd
     aux[L.A_V_CMD] = v_cmd
 
+    # Measurements: the controller sees delayed, noisy plant states. They are written over the
+    # plant part of y for the controller's call and restored bit for bit afterwards.
+    delay = c[L.DELAY_S]
+    n_noise = int(c[L.NOISE_N])
+    for ch in range(L.N_MEAS):
+        dy[L.DELAY0 + ch] = 0.0
+    sensed = delay > 0.0 or n_noise > 0
+    if sensed:
+        k = int(u[U_NOISE_IDX])
+        for ch in range(L.N_MEAS):
+            i = MEAS_STATE[ch]
+            true = y[i]
+            m = true
+            if delay > 0.0:  # e^{-s T} ~ (1 - sT/2) / (1 + sT/2) = -1 + 2 / (1 + sT/2)
+                w = y[L.DELAY0 + ch]
+                dy[L.DELAY0 + ch] = 2.0 / delay * (true - w)
+                m = 2.0 * w - true
+            if n_noise > 0:
+                m += c[int(c[L.NOISE_OFF]) + k * L.N_MEAS + ch]
+            s[8 + ch] = true
+            y[i] = m
+            aux[L.A_MEAS0 + ch] = m
+    else:
+        for ch in range(L.N_MEAS):
+            aux[L.A_MEAS0 + ch] = y[MEAS_STATE[ch]]
+
     if kind == L.KIND_DSC_NN or kind == L.KIND_DSC_NOMINAL:
         elev_cmd = dsc_elevator(kind == L.KIND_DSC_NN, y, c, c_gf1, c_g1, c_gf3, c_g3, dy, aux, xi, s)
         thr_cmd = pi_throttle(y, c, dy, aux)
@@ -110,14 +139,26 @@ def closed_loop_rhs(kind: int, t: float, y: np.ndarray, u: np.ndarray, p: np.nda
         thr_cmd = c[L.THR_TRIM] + u[U_THR_DELTA]
         aux[L.A_V_ERR] = y[L.V_REF] - y[V]
 
+    if sensed:
+        for ch in range(L.N_MEAS):
+            y[MEAS_STATE[ch]] = s[8 + ch]
+
     elev = saturate(elev_cmd, c[L.ELEV_MIN], c[L.ELEV_MAX])
     thr = saturate(thr_cmd, c[L.THR_MIN], c[L.THR_MAX])
+    dy[L.ELEV_ACT] = 0.0
+    dy[L.THR_ACT] = 0.0
+    if c[L.ELEV_RATE_MAX] > 0.0:  # a rate-limited actuator following the saturated command
+        dy[L.ELEV_ACT] = saturate((elev - y[L.ELEV_ACT]) / c[L.ACT_TAU], -c[L.ELEV_RATE_MAX], c[L.ELEV_RATE_MAX])
+        elev = y[L.ELEV_ACT]
+    if c[L.THR_RATE_MAX] > 0.0:
+        dy[L.THR_ACT] = saturate((thr - y[L.THR_ACT]) / c[L.ACT_TAU], -c[L.THR_RATE_MAX], c[L.THR_RATE_MAX])
+        thr = y[L.THR_ACT]
     aux[L.A_ELEV] = elev
     aux[L.A_ELEV_CMD] = elev_cmd
     aux[L.A_THR_CMD] = thr
     aux[L.A_THR_CMD_RAW] = thr_cmd
-    aux[L.A_ELEV_SAT] = 1.0 if elev != elev_cmd else 0.0
-    aux[L.A_THR_SAT] = 1.0 if thr != thr_cmd else 0.0
+    aux[L.A_ELEV_SAT] = 1.0 if (elev_cmd < c[L.ELEV_MIN] or elev_cmd > c[L.ELEV_MAX]) else 0.0
+    aux[L.A_THR_SAT] = 1.0 if (thr_cmd < c[L.THR_MIN] or thr_cmd > c[L.THR_MAX]) else 0.0
     plant_derivatives(y, elev, thr, p, dy)
 
 
@@ -200,6 +241,9 @@ def _set_inputs(u: np.ndarray, c: np.ndarray, t: float, h_evt_t, h_evt_v, v_evt_
     u[U_V_CMD] = c[L.V_TRIM] + _event_value(v_evt_t, v_evt_v, t, 0.0)
     u[U_ELEV_DELTA] = _event_value(el_evt_t, el_evt_v, t, 0.0)
     u[U_THR_DELTA] = _event_value(th_evt_t, th_evt_v, t, 0.0)
+    n = int(c[L.NOISE_N])
+    if n > 0:
+        u[U_NOISE_IDX] = min(n - 1, int(math.floor(t * c[L.NOISE_RATE] + 1e-9)))
 
 
 @njit(cache=True, nogil=True)
@@ -233,7 +277,7 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
     yn = np.empty(n)
     aux = np.zeros(L.N_AUX)
     xi = np.empty(int(c[L.N_GF1] + c[L.N_G1] + c[L.N_GF3] + c[L.N_G3]) + 1)
-    s = np.zeros(8)
+    s = np.zeros(16)
     u = np.zeros(N_INPUT)
     n_out = out.shape[0]
     nb = breaks.shape[0]
@@ -262,9 +306,9 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
             seg_end = t_target
             if bi < nb and breaks[bi] < seg_end - 1e-9:
                 seg_end = breaks[bi]
-            u0, u1, u2, u3 = u[0], u[1], u[2], u[3]
+            u0, u1, u2, u3, u4 = u[0], u[1], u[2], u[3], u[4]
             _set_inputs(u, c, t, h_evt_t, h_evt_v, v_evt_t, v_evt_v, el_evt_t, el_evt_v, th_evt_t, th_evt_v)
-            if u[0] != u0 or u[1] != u1 or u[2] != u2 or u[3] != u3:
+            if u[0] != u0 or u[1] != u1 or u[2] != u2 or u[3] != u3 or u[4] != u4:
                 fresh = False  # an event: k1 and aux of the last step no longer hold
             if integrator == INTEGRATOR_RK4:
                 seg_t0 = t

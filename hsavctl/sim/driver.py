@@ -27,7 +27,8 @@ INTEGRATORS = {"rk4": core.INTEGRATOR_RK4, "dopri5": core.INTEGRATOR_DOPRI5}
 def typical_sizes(n: int) -> np.ndarray:
     """A typical size of each state, times the tolerance the absolute error allowed for it."""
     sz = np.full(n, 1e-2)  # angles [rad], rates [rad/s], throttle, filter states, weights
-    sz[[P.V, P.H, L.H_REF, L.H_REF_D1, L.H_REF_D2, L.V_REF, L.V_REF_D1, L.V_REF_D2]] = 1.0  # ft, ft/s
+    sz[[P.V, P.H, L.H_REF, L.H_REF_D1, L.H_REF_D2, L.V_REF, L.V_REF_D1, L.V_REF_D2, L.H_INT,
+        L.DELAY0 + 0, L.DELAY0 + 2]] = 1.0  # ft, ft/s, ft s
     return sz
 
 
@@ -82,6 +83,19 @@ def _events(items, time_attr: str, value_attr: str, scale: float = 1.0) -> tuple
     t = np.array([getattr(e, time_attr) for e in items], dtype=np.float64)
     v = np.array([getattr(e, value_attr) * scale for e in items], dtype=np.float64)
     return t, v
+
+
+def _noise_block(scenario: Scenario) -> np.ndarray:
+    """Sensor noise samples (n x 5, flattened) drawn from the scenario's seed, or empty."""
+    sens = scenario.sensors
+    if not sens.noise.any():
+        return np.zeros(0)
+    n = int(math.floor(scenario.simulation.duration_s * sens.sample_rate_hz + 1e-9)) + 1
+    sd = sens.noise
+    sigma = np.array([sd.velocity_ft_s, math.radians(sd.flight_path_angle_deg), sd.altitude_ft,
+                      math.radians(sd.angle_of_attack_deg), math.radians(sd.pitch_rate_deg_s)])
+    rng = np.random.default_rng(sens.seed)
+    return (rng.standard_normal((n, L.N_MEAS)) * sigma).ravel()
 
 
 def _profile_block(profile: Profile) -> tuple[np.ndarray, np.ndarray]:
@@ -155,13 +169,24 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     cmd = scenario.commands
     prof_h, knots_h = _profile_block(cmd.altitude_profile)
     prof_v, knots_v = _profile_block(cmd.velocity_profile)
-    c = np.zeros(L.C_PROFILES + prof_h.size + prof_v.size)
+    noise = _noise_block(scenario)
+    c = np.zeros(L.C_PROFILES + prof_h.size + prof_v.size + noise.size)
     c[L.C_NOMINAL:L.C_NOMINAL + P.N_PARAMS] = nominal
     c[L.C_X_TRIM:L.C_X_TRIM + P.N_PLANT] = tr_nominal.state()
     c[L.PROF_H] = L.C_PROFILES
     c[L.PROF_V] = L.C_PROFILES + prof_h.size
     c[L.C_PROFILES:L.C_PROFILES + prof_h.size] = prof_h
-    c[L.C_PROFILES + prof_h.size:] = prof_v
+    c[L.C_PROFILES + prof_h.size:L.C_PROFILES + prof_h.size + prof_v.size] = prof_v
+    sens = scenario.sensors
+    c[L.NOISE_OFF] = L.C_PROFILES + prof_h.size + prof_v.size
+    c[L.NOISE_N] = noise.size // L.N_MEAS
+    c[L.NOISE_RATE] = sens.sample_rate_hz
+    c[int(c[L.NOISE_OFF]):] = noise
+    c[L.DELAY_S] = sens.delay_s
+    act = scenario.actuators
+    c[L.ELEV_RATE_MAX] = math.radians(act.elevator_rate_max_deg_s) if act.elevator_rate_max_deg_s else 0.0
+    c[L.THR_RATE_MAX] = act.throttle_rate_max_1_s or 0.0
+    c[L.ACT_TAU] = act.rate_limit_time_constant_s
     c[L.ELEV_MIN] = math.radians(act.elevator_min_deg)
     c[L.ELEV_MAX] = math.radians(act.elevator_max_deg)
     c[L.THR_MIN] = act.throttle_min
@@ -218,6 +243,10 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     if isinstance(ctl, DscNnController) and not ctl.velocity.trim_feedforward and ctl.velocity.ki > 0:
         y0[L.V_INT] = 0.0  # the integrator builds the trim throttle up from zero (spec section 6)
     y0[L.N_FIXED:] = weights0
+    for ch, i in enumerate(core.MEAS_STATE):
+        y0[L.DELAY0 + ch] = y0[i]  # the delay line starts in trim
+    y0[L.ELEV_ACT] = tr.elevator_rad
+    y0[L.THR_ACT] = tr.throttle
 
     h_t, h_v = _events(cmd.altitude, "time_s", "step_ft")
     v_t, v_v = _events(cmd.velocity, "time_s", "step_ft_s")
@@ -226,7 +255,9 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
         t_t, t_v = _events(ctl.throttle, "time_s", "delta")
     else:
         e_t = e_v = t_t = t_v = np.zeros(0)
-    breaks = np.unique(np.concatenate([h_t, v_t, e_t, t_t, knots_h, knots_v]))
+    sample_times = (np.arange(1, noise.size // L.N_MEAS) / scenario.sensors.sample_rate_hz
+                    if noise.size else np.zeros(0))
+    breaks = np.unique(np.concatenate([h_t, v_t, e_t, t_t, knots_h, knots_v, sample_times]))
     breaks = breaks[(breaks > 0.0) & (breaks < scenario.simulation.duration_s)]
 
     sim = scenario.simulation
