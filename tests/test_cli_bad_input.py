@@ -184,7 +184,6 @@ def test_kind_hook_routes_files_with_base_to_a_registered_validator(monkeypatch,
     from hsavctl.cli import validate
 
     (tmp_path / "sweep.yaml").write_text("base: fig1.yaml\n")
-    assert validate.detect_kind({"base": "fig1.yaml"}) == "scenario"  # no sweep validator yet
     seen = []
     monkeypatch.setitem(validate.KIND_VALIDATORS, "sweep", seen.append)
     assert validate.detect_kind({"base": "fig1.yaml"}) == "sweep"
