@@ -14,6 +14,14 @@ _COMPILED_SOURCES = ("vehicle/model.py", "vehicle/layout.py", "control/layout.py
                      "control/dsc_nn.py", "sim/core.py")
 
 
+def cache_root() -> str:
+    """hsavctl's cache folder: $HSAVCTL_CACHE_DIR, else $XDG_CACHE_HOME/hsavctl, else ~/.cache/hsavctl."""
+    if _os.environ.get("HSAVCTL_CACHE_DIR"):
+        return _os.environ["HSAVCTL_CACHE_DIR"]
+    base = _os.environ.get("XDG_CACHE_HOME") or _os.path.join(_os.path.expanduser("~"), ".cache")
+    return _os.path.join(base, "hsavctl")
+
+
 def _numba_cache_dir() -> str:
     here = _Path(__file__).parent
     h = _hashlib.sha256(__version__.encode())
@@ -22,8 +30,7 @@ def _numba_cache_dir() -> str:
             h.update((here / rel).read_bytes())
         except OSError:
             pass
-    base = _os.environ.get("XDG_CACHE_HOME") or _os.path.join(_os.path.expanduser("~"), ".cache")
-    return _os.path.join(base, "hsavctl", "numba", h.hexdigest()[:16])
+    return _os.path.join(cache_root(), "numba", h.hexdigest()[:16])
 
 
 if "NUMBA_CACHE_DIR" not in _os.environ:

@@ -109,7 +109,8 @@ def test_update_laws_are_the_papers_sigma_modification(cruise):
     o = L.N_FIXED
     w = np.split(y[o:], np.cumsum([n1, n2, n3]))
     dw = np.split(dy[o:], np.cumsum([n1, n2, n3]))
-    x = np.split(xi[: n1 + n2 + n3 + n4], np.cumsum([n1, n2, n3]))
+    padded = [c.shape[1] for c in prob.centres]  # xi holds each network's padded block
+    x = [blk[:n] for blk, n in zip(np.split(xi[: sum(padded)], np.cumsum(padded[:3])), (n1, n2, n3, n4))]
     s1, s3, yr_dot = aux[L.A_S1], aux[L.A_S3], aux[L.A_GAMMA_D_DOT]
     z3_dot = dy[L.Z3]
     np.testing.assert_allclose(dw[0], 50 * (s1 * x[0] - 0.001 * w[0]), rtol=1e-12, atol=1e-15)

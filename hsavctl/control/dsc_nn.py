@@ -62,7 +62,7 @@ def dsc_elevator(networks: bool, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray
     """Elevator command of the DSC (paper eqs. 12-32); writes z2', z3' and, with ``networks``, the
     weight derivatives into ``dy``. Without ``networks`` (kind dsc-nominal), the nominal model's
     f1/g1, 1/g1, f3/g3 and 1/g3 at the measured state replace the four networks, with no
-    adaptation. xi: workspace of N1+N2+N3+N4; s: workspace of 8."""
+    adaptation. xi: workspace of the padded node counts; s: workspace of 16."""
     n1 = int(c[L.N_GF1])
     n2 = int(c[L.N_G1])
     n3 = int(c[L.N_GF3])
@@ -76,10 +76,16 @@ def dsc_elevator(networks: bool, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray
     w_g1 = y[o2:o3]
     w_gf3 = y[o3:o4]
     w_g3 = y[o4:o5]
-    xi_gf1 = xi[0:n1]
-    xi_g1 = xi[n1:n1 + n2]
-    xi_gf3 = xi[n1 + n2:n1 + n2 + n3]
-    xi_g3 = xi[n1 + n2 + n3:n1 + n2 + n3 + n4]
+    # The centre arrays may be padded (to whole SIMD widths) with far-away centres whose basis
+    # values underflow; xi holds the padded blocks, the weights only the real nodes.
+    p1 = c_gf1.shape[1]
+    p2 = c_g1.shape[1]
+    p3 = c_gf3.shape[1]
+    p4 = c_g3.shape[1]
+    xi_gf1 = xi[0:p1]
+    xi_g1 = xi[p1:p1 + p2]
+    xi_gf3 = xi[p1 + p2:p1 + p2 + p3]
+    xi_g3 = xi[p1 + p2 + p3:p1 + p2 + p3 + p4]
 
     x1 = y[GAMMA]
     x2 = y[GAMMA] + y[ALPHA]  # pitch angle theta

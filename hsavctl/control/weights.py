@@ -53,7 +53,9 @@ _MEMO: dict[str, NetworkSet] = {}
 
 
 def _cache_dir() -> Path:
-    return Path(os.environ["NUMBA_CACHE_DIR"]).parent.parent / "networks" / _SOURCE_HASH
+    from hsavctl import cache_root
+
+    return Path(cache_root()) / "networks" / _SOURCE_HASH
 
 
 def _source_hash() -> str:

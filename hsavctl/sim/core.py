@@ -276,7 +276,7 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
     yt = np.empty(n)
     yn = np.empty(n)
     aux = np.zeros(L.N_AUX)
-    xi = np.empty(int(c[L.N_GF1] + c[L.N_G1] + c[L.N_GF3] + c[L.N_G3]) + 1)
+    xi = np.empty(c_gf1.shape[1] + c_g1.shape[1] + c_gf3.shape[1] + c_g3.shape[1] + 1)
     s = np.zeros(16)
     u = np.zeros(N_INPUT)
     n_out = out.shape[0]

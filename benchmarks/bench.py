@@ -1,0 +1,493 @@
+"""Benchmarks of hsavctl's closed-loop simulation, printed as a Markdown table.
+
+    python benchmarks/bench.py             # the full set (a few minutes on 2 cores)
+    python benchmarks/bench.py --quick     # a smoke version: fewer repetitions, smaller batches
+    python benchmarks/bench.py --profile   # also: where the compiled core's time goes
+    python benchmarks/bench.py --profile-only
+
+Every time is the median of several runs (the number is in the "runs" column). The peer
+(benchmarks/peers/scipy_peer.py: the same loop in numpy + scipy.integrate.solve_ivp RK45, rtol 1e-6)
+is timed in the same invocation, and each hsavctl figure that does the peer's work (Fig. 1, 60 s,
+100 Hz output) is given as a speed-up over it. See benchmarks/README.md for what each row means.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+
+FIG1 = REPO / "scenarios" / "fig1-altitude-step.yaml"
+PAPER_NETWORKS = {"gf1": (41, 0.6, 2), "g1": (201, 0.4, 2), "gf3": (41, 0.8, 3), "g3": (5, 1.2, 2)}  # nodes, width, inputs
+
+
+# ---------------------------------------------------------------- helpers
+
+
+def machine() -> dict[str, str]:
+    cpu = platform.processor() or "?"
+    try:
+        with open("/proc/cpuinfo") as fh:
+            names = {ln.split(":", 1)[1].strip() for ln in fh if ln.startswith("model name")}
+        cpu = ", ".join(sorted(names)) or cpu
+    except OSError:
+        pass
+    import numba
+    import scipy
+    try:
+        usable = len(os.sched_getaffinity(0))
+    except AttributeError:
+        usable = os.cpu_count()
+    load = " ".join(f"{x:.2f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "?"
+    return {"cpu": cpu, "cores": f"{os.cpu_count()} ({usable} usable)", "load average at start": load,
+            "python": platform.python_version(), "numpy": np.__version__, "numba": numba.__version__,
+            "scipy": scipy.__version__, "platform": platform.platform()}
+
+
+def timed(fn, reps: int, budget_s: float = 20.0) -> tuple[float, int, object]:
+    """(median wall time [s], runs made, last result) of ``fn()``: ``reps`` runs, fewer if the
+    runs so far have used ``budget_s``."""
+    times, result = [], None
+    start = time.perf_counter()
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        result = fn()
+        times.append(time.perf_counter() - t0)
+        if time.perf_counter() - start > budget_s:
+            break
+    return statistics.median(times), len(times), result
+
+
+def load(*overrides: str):
+    from hsavctl.config.loader import load_scenario_and_vehicle
+    return load_scenario_and_vehicle(FIG1, list(overrides))
+
+
+def network_overrides(factor: int) -> list[str]:
+    """Nodes of all four networks times ``factor``; widths times factor^(-1/d) so that each point
+    sees about as many Gaussians as with the paper's sizes (with the widths kept, x5 and x10 make
+    the closed loop leave the angle-of-attack envelope)."""
+    ov = []
+    for name, (nodes, width, dim) in PAPER_NETWORKS.items():
+        ov += [f"controller.networks.{name}.nodes={nodes * factor}",
+               f"controller.networks.{name}.width={width * factor ** (-1.0 / dim):.6g}"]
+    return ov
+
+
+def sim_only(*overrides: str, reps: int, budget_s: float = 20.0) -> dict:
+    """Build the problem once (not timed), then time the core call ``driver.run_problem``."""
+    from hsavctl.sim import driver
+    scen, veh = load(*overrides)
+    prob = driver.build_problem(scen, veh)
+    driver.run_problem(prob)  # compile / load the cache
+    med, n, (rows, code, stats, _) = timed(lambda: driver.run_problem(prob), reps, budget_s)
+    return {"time_s": med, "runs": n, "status": code, "steps": int(stats[2]), "rejected": int(stats[5]),
+            "nfev": int(stats[6]), "stop_s": float(stats[1]), "duration_s": prob.duration_s, "rows": rows,
+            "prob": prob, "scenario": scen, "vehicle": veh}
+
+
+def run_subprocess(args: list[str], env: dict | None = None, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run(args, capture_output=True, text=True, env=env, cwd=cwd, timeout=900)
+
+
+def py(code: str, env: dict | None = None) -> dict:
+    """Run ``code`` in a fresh interpreter; it prints one JSON object as its last line."""
+    cp = run_subprocess([sys.executable, "-c", code], env=env)
+    if cp.returncode != 0:
+        raise RuntimeError(f"subprocess failed:\n{cp.stderr[-2000:]}")
+    return json.loads(cp.stdout.strip().splitlines()[-1])
+
+
+# ---------------------------------------------------------------- the measurements
+
+
+class Table:
+    def __init__(self):
+        self.rows: list[tuple[str, str, str, str, str]] = []
+        self.peer_s: float | None = None  # peer time of Fig. 1 60 s [s]
+
+    def add(self, section: str, what: str, value: str, runs: int | str, vs_peer_s: float | None = None):
+        ratio = f"{self.peer_s / vs_peer_s:,.0f}x" if (vs_peer_s and self.peer_s) else ""
+        self.rows.append((section, what, value, str(runs), ratio))
+
+    def markdown(self) -> str:
+        head = "| # | measurement | value | runs | speed-up vs peer |\n|---|---|---|---|---|\n"
+        return head + "\n".join("| " + " | ".join(r) + " |" for r in self.rows)
+
+
+def ms(t: float) -> str:
+    return f"{t * 1e3:,.1f} ms"
+
+
+def bench_peer(table: Table, reps: int) -> dict:
+    """(5) The peer on Fig. 1, 60 s; and its agreement with hsavctl's default run."""
+    from benchmarks.peers.scipy_peer import run_peer
+    from hsavctl.sim.columns import name_columns
+    base = sim_only(reps=1)
+    med, n, cols = timed(lambda: run_peer(base["scenario"], base["vehicle"], rtol=1e-6, prob=base["prob"]),
+                         reps, budget_s=30)
+    table.peer_s = med
+    h = name_columns(base["rows"])
+    diff_h = float(np.max(np.abs(h["altitude_ft"] - cols["altitude_ft"])))
+    diff_el = float(np.max(np.abs(h["elevator_rad"] - cols["elevator_rad"])))
+    table.add("5", "peer (numpy + solve_ivp RK45, rtol 1e-6): Fig. 1, 60 s", f"{med:,.2f} s "
+              f"({med / 60 * 1e3:,.1f} ms per simulated s, {int(cols['nfev'][0]):,} RHS evaluations)", n)
+    table.add("5", "peer vs hsavctl default: max altitude / elevator difference",
+              f"{diff_h:.2g} ft / {diff_el:.2g} rad", 1)
+    return base
+
+
+def bench_core(table: Table, reps: int, quick: bool) -> dict:
+    """(1), (3): the core call on a prebuilt problem."""
+    r60 = sim_only(reps=reps)
+    table.add("1", "Fig. 1 closed loop, 60 s, simulation only (run_problem, compiled)",
+              f"{ms(r60['time_s'])} ({r60['steps']:,} steps, {r60['nfev']:,} RHS evaluations)", r60["runs"],
+              r60["time_s"])
+    table.add("1", "  per simulated second", ms(r60["time_s"] / 60), r60["runs"], r60["time_s"])
+    table.add("1", "  per RHS evaluation (whole core time / evaluations)",
+              f"{r60['time_s'] / r60['nfev'] * 1e6:.2f} us", r60["runs"])
+    r600 = sim_only("simulation.duration_s=600", reps=max(1, reps // 2))
+    table.add("3", "cost per simulated second, 60 s run", ms(r60["time_s"] / 60), r60["runs"], r60["time_s"])
+    table.add("3", "cost per simulated second, 600 s run",
+              f"{ms(r600['time_s'] / 600)} (total {r600['time_s']:.2f} s, {r600['steps']:,} steps)", r600["runs"],
+              r600["time_s"] / 10)
+    return {"r60": r60, "r600": r600}
+
+
+def bench_process(table: Table, reps: int) -> None:
+    """(2) Whole processes: hsavctl run (with and without recording), import, --help."""
+    exe = [sys.executable, "-m", "hsavctl"]
+    with tempfile.TemporaryDirectory() as tmp:
+        for label, extra in (("with recording", []), ("--no-recording", ["--no-recording"])):
+            def go():
+                cp = run_subprocess(exe + ["run", str(FIG1), "-o", tmp, "-q", *extra])
+                if cp.returncode != 0:
+                    raise RuntimeError(cp.stderr[-2000:])
+            go()  # warm the file cache and numba's cache
+            med, n, _ = timed(go, reps, budget_s=40)
+            table.add("2", f"`hsavctl run` Fig. 1 (60 s, 100 Hz), whole process, {label}", ms(med), n, med)
+    med, n, _ = timed(lambda: run_subprocess([sys.executable, "-c", "import hsavctl.cli.main"]), reps)
+    base, _, _ = timed(lambda: run_subprocess([sys.executable, "-c", "pass"]), reps)
+    table.add("2", "`python -c 'import hsavctl.cli.main'` (bare interpreter in brackets)",
+              f"{ms(med)} ({ms(base)})", n)
+    med, n, _ = timed(lambda: run_subprocess(exe + ["--help"]), reps)
+    table.add("2", "`hsavctl --help`", ms(med), n)
+
+
+def bench_monte_carlo(table: Table, n_runs: int) -> None:
+    """(4) A batch of Monte-Carlo runs in one process, simulation only."""
+    from hsavctl.config.schema import Uncertainty
+    from hsavctl.sim import driver
+    scen, veh = load()
+    rng = np.random.default_rng(2010)
+    draws = rng.uniform(-0.05, 0.05, size=(n_runs, 3))
+    t0 = time.perf_counter()
+    probs = [driver.build_problem(scen.model_copy(update={"uncertainty": Uncertainty(mass=m, c_l=cl, c_d=cd)}), veh)
+             for m, cl, cd in draws]
+    t_build = time.perf_counter() - t0
+    driver.run_problem(probs[0])
+    t0 = time.perf_counter()
+    codes = [driver.run_problem(p)[1] for p in probs]
+    t_run = time.perf_counter() - t0
+    ok = sum(c == 0 for c in codes)
+    table.add("4", f"Monte Carlo, {n_runs} runs of Fig. 1 (60 s), mass/C_L/C_D uniform +-5%, simulation only",
+              f"{n_runs / t_run:,.2f} runs/s ({ms(t_run / n_runs)} per run; {ok}/{n_runs} ok)", 1, t_run / n_runs)
+    table.add("4", "  building the problems (trim; the network fit is memoised by hsavctl), per run", ms(t_build / n_runs), 1)
+
+
+def bench_scaling(table: Table, reps: int, quick: bool, core: dict) -> None:
+    """(6) Cost as the work grows: network size, duration, output rate (one at a time)."""
+    factors = (1, 2, 5) if quick else (1, 2, 5, 10)
+    for k in factors:
+        r = core["r60"] if k == 1 else sim_only(*network_overrides(k), reps=reps)
+        n_nodes = sum(v[0] for v in PAPER_NETWORKS.values()) * k
+        stat = "" if r["status"] == 0 else f", diverged at {r['stop_s']:.1f} s"
+        table.add("6", f"networks x{k} ({n_nodes} nodes), 60 s",
+                  f"{ms(r['time_s'])}; {r['time_s'] / r['nfev'] * 1e6:.2f} us/RHS; {r['steps']:,} steps, "
+                  f"{r['rejected']:,} rejected{stat}", r["runs"], r["time_s"] if k == 1 else None)
+    for dur in (10, 60, 600):
+        r = {60: core["r60"], 600: core["r600"]}.get(dur) or sim_only(f"simulation.duration_s={dur}", reps=reps)
+        table.add("6", f"duration {dur} s", f"{ms(r['time_s'])} ({ms(r['time_s'] / dur)} per simulated s)",
+                  r["runs"])
+    for hz in (10, 100, 1000):
+        r = core["r60"] if hz == 100 else sim_only(f"simulation.output_rate_hz={hz}", reps=reps)
+        table.add("6", f"output rate {hz} Hz, 60 s", f"{ms(r['time_s'])} ({r['steps']:,} steps)", r["runs"])
+
+
+_COMPILE_CODE = """
+import json, time
+t0 = time.perf_counter()
+from hsavctl.config.loader import load_scenario_and_vehicle
+from hsavctl.sim import driver
+t1 = time.perf_counter()
+scen, veh = load_scenario_and_vehicle({fig1!r})
+prob = driver.build_problem(scen, veh)
+t2 = time.perf_counter()
+first = driver.run_problem(prob)[3]
+second = driver.run_problem(prob)[3]
+print(json.dumps({{"import": t1 - t0, "build": t2 - t1, "first": first, "second": second}}))
+"""
+
+_MEMORY_CODE = """
+import json, resource
+from hsavctl.config.loader import load_scenario_and_vehicle
+from hsavctl.sim import driver
+from hsavctl.sim.columns import name_columns
+scen, veh = load_scenario_and_vehicle({fig1!r}, ["simulation.duration_s=600", "simulation.output_rate_hz=1000"])
+prob = driver.build_problem(scen, veh)
+before = int(open("/proc/self/statm").read().split()[1]) * resource.getpagesize() // 1024
+rows, code, stats, wall = driver.run_problem(prob)
+cols = name_columns(rows)
+after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(json.dumps({{"rss_before_kib": before, "after_kib": after, "rows": len(rows), "code": code, "wall": wall}}))
+"""
+
+
+def bench_compile_and_memory(table: Table, quick: bool) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        # Nested like hsavctl's own default (<cache>/hsavctl/numba/<hash>): hsavctl keeps its
+        # memoised network fits beside it (NUMBA_CACHE_DIR/../../networks), so both start empty
+        # and stay inside the temporary folder.
+        cache = Path(tmp) / "hsavctl" / "numba" / "cold"
+        cache.mkdir(parents=True)
+        env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
+        cold = py(_COMPILE_CODE.format(fig1=str(FIG1)), env=env)
+    py(_COMPILE_CODE.format(fig1=str(FIG1)))  # fills the default cache if a source changed meanwhile
+    warm = py(_COMPILE_CODE.format(fig1=str(FIG1)))
+    table.add("7", "first run, empty NUMBA_CACHE_DIR (and network cache): import / build_problem / "
+              "first simulate (steady simulate)",
+              f"{cold['import']:.2f} s / {cold['build']:.2f} s / {cold['first']:.2f} s ({cold['second']:.2f} s)", 1)
+    table.add("7", "  compile time of the core (first - steady simulate, cold cache)",
+              f"{cold['first'] - cold['second']:.2f} s", 1)
+    table.add("7", "  the same with the warm cache: import / build_problem / first simulate",
+              f"{warm['import']:.2f} s / {warm['build']:.2f} s / {warm['first']:.2f} s", 1)
+    if quick:
+        return
+    # ru_maxrss is a high-water mark and compiling takes more memory than the run: the cache is
+    # warm here (just above), so the mark is the run's. VmRSS before the run is printed beside it.
+    mem = py(_MEMORY_CODE.format(fig1=str(FIG1)))
+    table.add("7", f"peak memory (ru_maxrss), 600 s at 1 kHz output ({mem['rows']:,} rows), simulate + columns",
+              f"{mem['after_kib'] / 1024:,.0f} MiB (RSS {mem['rss_before_kib'] / 1024:,.0f} MiB before the run; "
+              f"simulate {mem['wall']:.1f} s)", 1)
+    with tempfile.TemporaryDirectory() as tmp:
+        code = ("import json, resource, subprocess, sys; "
+                f"cp = subprocess.run([sys.executable, '-m', 'hsavctl', 'run', {str(FIG1)!r}, '-o', {tmp!r}, '-q', "
+                "'--no-recording', '--set', 'simulation.duration_s=600', '--set', 'simulation.output_rate_hz=1000'], "
+                "capture_output=True, text=True); "
+                "print(json.dumps({'rc': cp.returncode, 'err': cp.stderr.strip()[-300:], "
+                "'kib': resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss}))")
+        r = py(code)
+        note = "" if r["rc"] == 0 else f"; exit {r['rc']}: {r['err']}"
+        table.add("7", "peak memory, `hsavctl run --no-recording`, 600 s at 1 kHz (whole process, writes Parquet)",
+                  f"{r['kib'] / 1024:,.0f} MiB{note}", 1)
+
+
+# ---------------------------------------------------------------- profile of the compiled core
+
+
+def profile(prob, reps: int = 5) -> list[tuple[str, float]]:
+    """Per-call cost [s] of the pieces of the right-hand side, each in its own compiled loop, and
+    of the whole core per RHS evaluation. The state is the initial (trim) state with the Fig. 1
+    command; the cost does not depend on the values (the exp is branch-free)."""
+    from numba import njit
+
+    import inspect
+
+    from hsavctl.control import dsc_nn
+    from hsavctl.control import layout as L
+    from hsavctl.control.rbf import dot, rbf_basis
+    from hsavctl.sim import core, driver
+    from hsavctl.vehicle.model import plant_derivatives
+
+    rows, code, stats, wall = driver.run_problem(prob)
+    total_s = statistics.median(driver.run_problem(prob)[3] for _ in range(reps))
+    nfev, steps = int(stats[6]), int(stats[2])
+    y = prob.y0.copy()
+
+    # The core's internal signatures change as it is optimised: adapt to the two known forms.
+    rhs = core.closed_loop_rhs
+    rhs_takes_t = "t" in inspect.signature(rhs.py_func).parameters
+    if hasattr(dsc_nn, "dsc_nn_elevator"):
+        dsc_fn, dsc_takes_flag = dsc_nn.dsc_nn_elevator, False
+    else:
+        dsc_fn, dsc_takes_flag = dsc_nn.dsc_elevator, True  # dsc_elevator(networks: bool, ...)
+
+    @njit
+    def loop_rhs(n, kind, y, u, p, c, a, b, cc, d, dy, aux, xi, s):
+        acc = 0.0
+        for i in range(n):
+            y[0] += 1e-12  # defeat hoisting
+            if rhs_takes_t:
+                rhs(kind, 0.0, y, u, p, c, a, b, cc, d, dy, aux, xi, s)
+            else:
+                rhs(kind, y, u, p, c, a, b, cc, d, dy, aux, xi, s)
+            acc += dy[0]
+        return acc
+
+    @njit
+    def loop_plant(n, y, p, dy):
+        acc = 0.0
+        for i in range(n):
+            y[0] += 1e-12
+            plant_derivatives(y, -0.007, 0.18, p, dy)
+            acc += dy[0]
+        return acc
+
+    @njit
+    def loop_basis(n, centres, inv, s, xi):
+        acc = 0.0
+        for i in range(n):
+            s[0] += 1e-12
+            rbf_basis(centres, inv, s, xi)
+            acc += xi[0]
+        return acc
+
+    @njit
+    def loop_dot(n, w, xi):
+        acc = 0.0
+        for i in range(n):
+            xi[0] += 1e-12
+            acc += dot(w, xi)
+        return acc
+
+    @njit
+    def loop_dsc(n, y, c, a, b, cc, d, dy, aux, xi, s):
+        acc = 0.0
+        for i in range(n):
+            y[1] += 1e-15
+            if dsc_takes_flag:
+                acc += dsc_fn(True, y, c, a, b, cc, d, dy, aux, xi, s)
+            else:
+                acc += dsc_fn(y, c, a, b, cc, d, dy, aux, xi, s)
+        return acc
+
+    @njit
+    def loop_stages(n, y, k1, k2, k3, k4, k5, k6, yt, h):
+        # the dopri5 stage combinations of one step (6 of them + the error norm), no RHS
+        m = y.shape[0]
+        acc = 0.0
+        for i in range(n):
+            for j in range(m):
+                yt[j] = y[j] + h * 0.2 * k1[j]
+            for j in range(m):
+                yt[j] = y[j] + h * (0.075 * k1[j] + 0.225 * k2[j])
+            for j in range(m):
+                yt[j] = y[j] + h * (0.97 * k1[j] - 3.73 * k2[j] + 3.55 * k3[j])
+            for j in range(m):
+                yt[j] = y[j] + h * (2.95 * k1[j] - 11.59 * k2[j] + 9.82 * k3[j] - 0.29 * k4[j])
+            for j in range(m):
+                yt[j] = y[j] + h * (2.84 * k1[j] - 10.75 * k2[j] + 8.9 * k3[j] + 0.27 * k4[j] - 0.27 * k5[j])
+            for j in range(m):
+                yt[j] = y[j] + h * (0.09 * k1[j] + 0.44 * k3[j] + 0.65 * k4[j] - 0.32 * k5[j] + 0.13 * k6[j])
+            err = 0.0
+            for j in range(m):
+                e = h * (0.001 * k1[j] - 0.004 * k3[j] + 0.037 * k4[j] - 0.05 * k5[j] + 0.04 * k6[j] - 0.025 * k2[j])
+                r = e / (1e-9 + 1e-9 * max(abs(y[j]), abs(yt[j])))
+                err += r * r
+            acc += err + yt[0]
+            y[0] += 1e-12
+        return acc
+
+    n = y.size
+    dy, aux = np.zeros(n), np.zeros(L.N_AUX)
+    c = prob.ctrl
+    xi = np.zeros(int(c[L.N_GF1] + c[L.N_G1] + c[L.N_GF3] + c[L.N_G3]) + 1)
+    s = np.array([0.1, -0.2, 0.05])
+    u = np.array([prob.trim.altitude_ft + 2000.0, prob.trim.velocity_ft_s, 0.0, 0.0])
+    args = (prob.kind, y, u, prob.plant, c, *prob.centres, dy, aux, xi, s)
+
+    def per_call(fn, *a, n_calls=200_000):
+        fn(10, *a)
+        best = math.inf
+        for _ in range(reps):
+            t0 = time.perf_counter()
+            fn(n_calls, *a)
+            best = min(best, (time.perf_counter() - t0) / n_calls)
+        return best
+
+    out = [("whole core, per RHS evaluation (simulate time / nfev)", total_s / nfev),
+           ("closed_loop_rhs alone", per_call(loop_rhs, *args)),
+           ("  DSC elevator (guidance + 4 networks + update laws)",
+            per_call(loop_dsc, y.copy(), c, *prob.centres, dy, aux, xi, s)),
+           ("  plant_derivatives", per_call(loop_plant, y.copy(), prob.plant, dy))]
+    for name, cen in zip(("gf1", "g1", "gf3", "g3"), prob.centres):
+        inv = c[L.INV_ETA2_GF1 + ("gf1", "g1", "gf3", "g3").index(name)]
+        x = np.zeros(cen.shape[1])
+        out.append((f"    rbf_basis {name} ({cen.shape[1]} nodes, {cen.shape[0]} inputs)",
+                    per_call(loop_basis, cen, inv, s.copy(), x)))
+        out.append((f"    dot {name}", per_call(loop_dot, np.ones(cen.shape[1]), x)))
+    ks = [np.random.default_rng(i).standard_normal(n) for i in range(7)]
+    stage = per_call(loop_stages, y.copy(), *ks[:6], np.zeros(n), 1e-3, n_calls=20_000)
+    out.append(("dopri5 stage combinations + error norm, per step (no RHS)", stage))
+    out.append(("  the same per RHS evaluation (1/6 of a step)", stage / 6))
+    out.append(("steps, RHS evaluations, simulate time", (steps, nfev, total_s)))
+    return out
+
+
+# ---------------------------------------------------------------- main
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="a fast smoke version")
+    ap.add_argument("--profile", action="store_true", help="also profile the compiled core")
+    ap.add_argument("--reps", type=int, default=None, help="repetitions of each timing (default 7, quick 2)")
+    ap.add_argument("--profile-only", action="store_true", help="only the profile (no table)")
+    args = ap.parse_args(argv)
+    if args.profile_only:
+        from hsavctl.sim import driver
+        scen, veh = load()
+        print_profile(driver.build_problem(scen, veh))
+        return 0
+    reps = args.reps or (2 if args.quick else 7)
+    table = Table()
+    info = machine()
+
+    t_all = time.perf_counter()
+    base = bench_peer(table, reps=1 if args.quick else 3)
+    core = bench_core(table, reps, args.quick)
+    bench_process(table, reps=2 if args.quick else 5)
+    bench_monte_carlo(table, 10 if args.quick else 100)
+    bench_scaling(table, max(1, reps // 2), args.quick, core)
+    bench_compile_and_memory(table, args.quick)
+
+    print("## hsavctl benchmarks" + (" (--quick)" if args.quick else ""))
+    print()
+    for k, v in info.items():
+        print(f"- {k}: {v}")
+    print(f"- load average at end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    print(f"- benchmark wall time: {time.perf_counter() - t_all:.0f} s")
+    print()
+    print(table.markdown())
+    if args.profile:
+        print()
+        print_profile(base["prob"])
+    return 0
+
+
+def print_profile(prob) -> None:
+    print("### Where the compiled core's time goes (Fig. 1, 60 s, default settings)")
+    print()
+    print("| piece | per call |\n|---|---|")
+    for name, v in profile(prob):
+        if isinstance(v, tuple):
+            print(f"| {name} | {v[0]:,} / {v[1]:,} / {v[2] * 1e3:.1f} ms |")
+        else:
+            print(f"| {name} | {v * 1e9:,.0f} ns |")
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,451 @@
+"""A run's figures in the layout of the paper's Fig. 1 and Fig. 2 (spec section 7).
+
+``figure-response.png`` is a 3 x 2 grid whose first two rows are the paper's 2 x 2 figure:
+
+    flight-path angle gamma vs gamma_d [deg] | change of the stepped output vs its reference
+    elevator deflection [deg]                | throttle setting and command [-]
+    change of the other output [ft or ft/s]  | angle of attack [deg]
+
+The stepped output is altitude for an altitude step (paper Fig. 1) and velocity for a velocity
+step (paper Fig. 2); changes are relative to the first sample. ``figure-internals.png`` shows the
+DSC surfaces S1-S3, the velocity error and the norms of the four RBF networks' weights.
+
+matplotlib is imported inside :func:`matplotlib_api`, and figures are drawn on ``Figure`` objects
+with the Agg canvas (no pyplot, no global backend switch).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hsavctl.errors import InputError
+from hsavctl.io.atomic import atomic_path
+
+__all__ = ["RunData", "load_run", "is_run_dir", "matplotlib_api", "paper_style", "response_figure",
+           "internals_figure", "save_figure", "write_run_figures", "RESPONSE_PNG", "INTERNALS_PNG"]
+
+TIMESERIES = "timeseries.parquet"  # the names runner.py writes (kept here so that reading needs no numba)
+SUMMARY = "summary.json"
+SCENARIO = "scenario.yaml"
+RESPONSE_PNG = "figure-response.png"
+INTERNALS_PNG = "figure-internals.png"
+INSTALL_HINT = "install the report extra: pip install -e '.[report]'"
+
+MAX_POINTS = 20000  # samples drawn per line; longer series are decimated by a stride
+REQUIRED_COLUMNS = ("time_s", "altitude_ft", "velocity_ft_s")
+
+# Readable at print size: a paper figure, not a screen dashboard.
+PAPER_RC: dict[str, Any] = {
+    "font.size": 10,
+    "axes.titlesize": 10.5,
+    "axes.labelsize": 10,
+    "xtick.labelsize": 9,
+    "ytick.labelsize": 9,
+    "legend.fontsize": 8.5,
+    "legend.framealpha": 0.85,
+    "figure.titlesize": 13,
+    "axes.grid": True,
+    "grid.alpha": 0.4,
+    "grid.linestyle": ":",
+    "lines.linewidth": 1.5,
+    "axes.formatter.useoffset": False,  # 110000 ft, not "1e5 + ..."
+    "axes.formatter.limits": (-4, 6),
+    "mathtext.fontset": "dejavusans",
+    "savefig.dpi": 150,
+}
+
+ACTUAL_COLOUR, REFERENCE_COLOUR, COMMAND_COLOUR = "C0", "C3", "0.45"
+
+
+# ---------------------------------------------------------------- reading a run
+
+
+@dataclass(frozen=True)
+class RunData:
+    """One run directory's time series and summary."""
+
+    path: Path
+    columns: dict[str, np.ndarray]
+    """Column name (with unit) -> samples, as in timeseries.parquet."""
+    summary: dict = field(default_factory=dict)
+    """summary.json ({} when absent or unreadable)."""
+    scenario: dict = field(default_factory=dict)
+    """scenario.yaml ({} when absent or unreadable)."""
+
+    @property
+    def scenario_name(self) -> str:
+        return str(self.summary.get("scenario_name") or self.path.name)
+
+    @property
+    def description(self) -> str:
+        return str(self.scenario.get("description") or "")
+
+    @property
+    def status(self) -> str:
+        return str(self.summary.get("status") or "unknown")
+
+    @property
+    def reason(self) -> str:
+        return str(self.summary.get("reason") or "")
+
+    @property
+    def metrics(self) -> dict[str, Any]:
+        m = self.summary.get("metrics")
+        return m if isinstance(m, dict) else {}
+
+    def has(self, *names: str) -> bool:
+        return all(n in self.columns for n in names)
+
+
+def is_run_dir(path: Path) -> bool:
+    """Whether ``path`` is a run directory (it holds timeseries.parquet)."""
+    return (Path(path) / TIMESERIES).is_file()
+
+
+def load_run(run_dir: Path, *, columns: Sequence[str] | None = None) -> RunData:
+    """Read ``run_dir``'s timeseries.parquet (all columns, or only ``columns`` when given) and summary.json.
+
+    Raises:
+        InputError: the folder does not exist, is not a run directory, or its time series cannot be read.
+    """
+    import pyarrow.parquet as pq
+
+    run_dir = Path(run_dir)
+    if not run_dir.exists():
+        raise InputError(f"{run_dir} does not exist; pass a run directory written by `hsavctl run`.")
+    if not run_dir.is_dir():
+        raise InputError(f"{run_dir} is not a directory; pass a run directory written by `hsavctl run`.")
+    ts_path = run_dir / TIMESERIES
+    if not ts_path.is_file():
+        hint = (" Its summary.json says the run did not write a time series."
+                if (run_dir / SUMMARY).is_file() else "")
+        raise InputError(f"{run_dir} is not a run directory: it has no {TIMESERIES}.{hint} "
+                         "Pass a folder written by `hsavctl run` (OUT/<name>/).")
+    try:
+        pf = pq.ParquetFile(ts_path)
+        names = pf.schema_arrow.names
+        wanted = names if columns is None else [c for c in columns if c in names]
+        table = pf.read(columns=wanted)
+    except Exception as exc:  # pyarrow raises ArrowInvalid, OSError...: the file is not usable
+        raise InputError(f"{ts_path}: cannot read the time series ({exc}); run the scenario again.") from None
+    cols = {name: np.asarray(table.column(name).to_numpy(), dtype=float) for name in table.column_names}
+    missing = [c for c in REQUIRED_COLUMNS if c not in cols]
+    if missing:
+        raise InputError(f"{ts_path}: no column(s) {missing}; is it a time series written by `hsavctl run`?")
+    try:
+        summary = json.loads((run_dir / SUMMARY).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        summary = {}
+    import yaml
+
+    try:
+        scenario = yaml.safe_load((run_dir / SCENARIO).read_text(encoding="utf-8"))
+    except (OSError, ValueError, yaml.YAMLError):  # a missing or damaged scenario.yaml loses only the subtitle
+        scenario = {}
+    return RunData(path=run_dir, columns=cols, summary=summary if isinstance(summary, dict) else {},
+                   scenario=scenario if isinstance(scenario, dict) else {})
+
+
+# ---------------------------------------------------------------- matplotlib
+
+
+def matplotlib_api():
+    """``(Figure, FigureCanvasAgg, Line2D, rc_context)`` from matplotlib.
+
+    Raises:
+        InputError: matplotlib is not installed (the ``report`` extra).
+    """
+    try:
+        from matplotlib import rc_context
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+        from matplotlib.lines import Line2D
+    except ImportError:
+        raise InputError(INSTALL_HINT) from None
+    return Figure, FigureCanvasAgg, Line2D, rc_context
+
+
+def paper_style():
+    """A context manager applying :data:`PAPER_RC` (figures must be created inside it)."""
+    return matplotlib_api()[3](PAPER_RC)
+
+
+def new_figure(nrows: int, ncols: int, *, width_in: float, height_in: float):
+    """A constrained-layout Figure on an Agg canvas and its axes array (``nrows x ncols``)."""
+    Figure, FigureCanvasAgg, _, _ = matplotlib_api()
+    fig = Figure(figsize=(width_in, height_in), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False)
+    return fig, axes
+
+
+def save_figure(fig, path: Path) -> Path:
+    """Write ``fig`` to ``path`` as PNG, atomically; return ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png")
+    return path
+
+
+def decimate(*arrays: np.ndarray, max_points: int = MAX_POINTS) -> list[np.ndarray]:
+    """The arrays subsampled by a common stride to at most ``max_points`` samples (the last kept)."""
+    n = len(arrays[0])
+    if n <= max_points:
+        return list(arrays)
+    idx = np.unique(np.append(np.arange(0, n, math.ceil(n / max_points)), n - 1))
+    return [a[idx] for a in arrays]
+
+
+# ---------------------------------------------------------------- the response panels
+
+
+def stepped_output(run: RunData) -> str:
+    """``"velocity"`` when only the velocity command changes (paper Fig. 2), else ``"altitude"``."""
+    def departs(cmd: str, actual: str) -> bool:
+        # a step at t = 0 makes the command constant: compare it with the initial state instead
+        c = run.columns.get(cmd)
+        if c is None or not c.size:
+            return False
+        y0 = float(run.columns[actual][0])
+        return float(np.max(np.abs(c - y0))) > 1e-9 * max(1.0, abs(y0))
+
+    if departs("velocity_cmd_ft_s", "velocity_ft_s") and not departs("altitude_cmd_ft", "altitude_ft"):
+        return "velocity"
+    return "altitude"
+
+
+@dataclass(frozen=True)
+class Series:
+    """One line of a panel: a role (actual, reference, command) and how to compute it from a run."""
+
+    role: str
+    label: str
+    values: Any  # callable RunData -> np.ndarray | None
+
+
+def _col(name: str, scale: float = 1.0):
+    return lambda r: r.columns[name] * scale if name in r.columns else None
+
+
+def _change(name: str, base: str):
+    """``name - base[0]``: a change relative to the run's first sample."""
+    return lambda r: (r.columns[name] - r.columns[base][0]) if r.has(name, base) else None
+
+
+DEG = 180.0 / math.pi
+
+
+@dataclass(frozen=True)
+class Panel:
+    title: str
+    ylabel: str
+    series: tuple[Series, ...]
+    log_when_wide: bool = False
+    """Use a log y axis when the positive values span more than :data:`LOG_SPAN` (weight norms)."""
+
+
+LOG_SPAN = 30.0
+
+
+PANELS: dict[str, Panel] = {
+    "gamma": Panel("Flight-path angle", r"$\gamma$ [deg]", (
+        Series("actual", r"actual $\gamma$", _col("flight_path_angle_rad", DEG)),
+        Series("reference", r"desired $\gamma_d$", _col("flight_path_angle_ref_rad", DEG)))),
+    "altitude": Panel("Altitude change", r"$h - h_0$ [ft]", (
+        Series("actual", "actual", _change("altitude_ft", "altitude_ft")),
+        Series("reference", r"reference $h_d$", _change("altitude_ref_ft", "altitude_ft")),
+        Series("command", "command (step)", _change("altitude_cmd_ft", "altitude_ft")))),
+    "velocity": Panel("Velocity change", r"$V - V_0$ [ft/s]", (
+        Series("actual", "actual", _change("velocity_ft_s", "velocity_ft_s")),
+        Series("reference", r"reference $V_d$", _change("velocity_ref_ft_s", "velocity_ft_s")),
+        Series("command", "command (step)", _change("velocity_cmd_ft_s", "velocity_ft_s")))),
+    "elevator": Panel("Elevator deflection", r"$\delta_e$ [deg]", (
+        Series("actual", r"applied $\delta_e$", _col("elevator_rad", DEG)),)),
+    "throttle": Panel("Throttle setting", r"$\beta$ [-]", (
+        Series("actual", r"actual $\beta$", _col("throttle")),
+        Series("reference", r"command $\beta_c$", _col("throttle_cmd")))),
+    "alpha": Panel("Angle of attack", r"$\alpha$ [deg]", (
+        Series("actual", r"actual $\alpha$", _col("angle_of_attack_rad", DEG)),)),
+}
+
+INTERNAL_PANELS: dict[str, Panel] = {
+    "s1": Panel(r"Surface $S_1 = \gamma - \gamma_d$", r"$S_1$ [deg]", (
+        Series("actual", "$S_1$", _col("s1_rad", DEG)),)),
+    "s2": Panel(r"Surface $S_2 = \theta - z_2$", r"$S_2$ [deg]", (
+        Series("actual", "$S_2$", _col("s2_rad", DEG)),)),
+    "s3": Panel(r"Surface $S_3 = q - z_3$", r"$S_3$ [deg/s]", (
+        Series("actual", "$S_3$", _col("s3_rad_s", DEG)),)),
+    "verr": Panel(r"Velocity error $V_d - V$", r"$e_V$ [ft/s]", (
+        Series("actual", "$V_d - V$", _col("velocity_error_ft_s")),)),
+    "w_gamma": Panel("RBF weight norms, flight-path subsystem", r"$\|W\|_2$ [-]", (
+        Series("actual", r"$\|W_{gf1}\|$", _col("gf1_weight_norm")),
+        Series("reference", r"$\|W_{g1}\|$", _col("g1_weight_norm"))), log_when_wide=True),
+    "w_pitch": Panel("RBF weight norms, pitch-rate subsystem", r"$\|W\|_2$ [-]", (
+        Series("actual", r"$\|W_{gf3}\|$", _col("gf3_weight_norm")),
+        Series("reference", r"$\|W_{g3}\|$", _col("g3_weight_norm"))), log_when_wide=True),
+}
+
+
+def response_layout(primary: str) -> tuple[tuple[str, str], ...]:
+    """The panel keys, row by row; ``primary`` is the stepped output ("altitude" or "velocity")."""
+    other = "velocity" if primary == "altitude" else "altitude"
+    return (("gamma", primary), ("elevator", "throttle"), (other, "alpha"))
+
+
+INTERNALS_LAYOUT = (("s1", "s2"), ("s3", "verr"), ("w_gamma", "w_pitch"))
+
+_SINGLE_STYLE = {
+    "actual": dict(color=ACTUAL_COLOUR, linestyle="-", linewidth=1.6, zorder=3),
+    "reference": dict(color=REFERENCE_COLOUR, linestyle="--", linewidth=1.4, zorder=4),  # on top: tracking hides it
+    "command": dict(color=COMMAND_COLOUR, linestyle=":", linewidth=1.2, zorder=1),
+}
+_OVERLAY_STYLE = {  # colour per run; the role shows in the line style
+    "actual": dict(linestyle="-", linewidth=1.5, zorder=3),
+    "reference": dict(linestyle="--", linewidth=1.1, alpha=0.9, zorder=4),
+    "command": dict(linestyle=":", linewidth=1.0, alpha=0.8, zorder=1),
+}
+ROLE_NAMES = {"actual": "actual", "reference": "reference / desired / command", "command": "step command"}
+
+
+def _same_curve(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray]) -> bool:
+    """Whether two (time, value) curves agree where both exist (a run that stopped early is a prefix)."""
+    n = min(a[0].size, b[0].size)
+    return n > 0 and bool(np.allclose(a[0][:n], b[0][:n], rtol=0.0, atol=1e-9)
+                          and np.allclose(a[1][:n], b[1][:n], rtol=1e-9, atol=1e-9))
+
+
+def _draw_panel(ax, panel: Panel, runs: Sequence[RunData], colours: Sequence[str]) -> None:
+    single = len(runs) == 1
+    lows, highs = [], []
+    for s in panel.series:
+        curves = [(run.columns["time_s"], y, colour, i) for i, (run, colour) in enumerate(zip(runs, colours))
+                  if (y := s.values(run)) is not None]
+        if not single and s.role != "actual" and curves:
+            # references and commands the runs share are drawn once, in black, the longest one
+            longest = max(curves, key=lambda c: c[0].size)
+            if all(_same_curve(c[:2], longest[:2]) for c in curves):
+                curves = [(longest[0], longest[1], "black", longest[3])]
+            else:
+                unique: list = []
+                for c in curves:
+                    if not any(_same_curve(c[:2], u[:2]) for u in unique):
+                        unique.append(c)
+                curves = unique
+        for t, y, colour, i in curves:
+            t, yy = decimate(t, y)
+            if single:
+                ax.plot(t, yy, label=s.label, **_SINGLE_STYLE[s.role])
+            else:
+                style = dict(_OVERLAY_STYLE[s.role])
+                if s.role == "actual":  # earlier runs wider, so that coinciding runs stay visible
+                    style["linewidth"] = 2.6 - 1.4 * i / max(len(runs) - 1, 1)
+                ax.plot(t, yy, color=colour, **style)
+            finite = yy[np.isfinite(yy)]
+            if finite.size:
+                lows.append(float(finite.min()))
+                highs.append(float(finite.max()))
+    if panel.log_when_wide and lows and min(lows) > 0.0 and max(highs) > LOG_SPAN * min(lows):
+        ax.set_yscale("log")
+    ax.set_title(panel.title)
+    ax.set_ylabel(panel.ylabel)
+    ax.set_xlabel("time [s]")
+    ax.tick_params(labelbottom=True)
+    t_end = max(float(r.columns["time_s"][-1]) for r in runs)
+    t_start = min(float(r.columns["time_s"][0]) for r in runs)
+    ax.set_xlim(t_start, t_end if t_end > t_start else t_start + 1.0)
+    if single and len(panel.series) > 1 and ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="best")
+
+
+def _status_note(run: RunData, *, reason: bool = True) -> str:
+    if run.status == "ok":
+        return ""
+    stop = run.summary.get("stop_time_s")
+    when = f" at t = {stop:.3g} s" if isinstance(stop, (int, float)) else ""
+    return f"  [{run.status}{when}{': ' + run.reason if reason and run.reason else ''}]"
+
+
+def _grid_figure(layout, panels: dict[str, Panel], runs: Sequence[RunData], colours: Sequence[str],
+                 title: str, subtitle: str = ""):
+    fig, axes = new_figure(len(layout), len(layout[0]), width_in=11.0, height_in=3.0 * len(layout) + 0.9)
+    for row, keys in enumerate(layout):
+        for col, key in enumerate(keys):
+            _draw_panel(axes[row][col], panels[key], runs, colours)
+    fig.suptitle(title + (f"\n{subtitle}" if subtitle else ""), fontweight="bold")
+    return fig
+
+
+def response_figure(runs: Sequence[RunData], *, labels: Sequence[str] | None = None, title: str | None = None):
+    """The closed-loop response (see the module docstring) of one run, or of several overlaid.
+
+    Args:
+        runs: one run, or several to compare (one colour each; layout from the first run).
+        labels: legend labels of the runs (default: the run folder names).
+        title: the figure title (default: the scenario name).
+
+    Returns:
+        a matplotlib ``Figure`` (draw inside :func:`paper_style`).
+    """
+    runs = list(runs)
+    labels = list(labels) if labels is not None else [r.path.name for r in runs]
+    primary = stepped_output(runs[0])
+    fig_no = "Fig. 2" if primary == "velocity" else "Fig. 1"
+    if len(runs) == 1:
+        run = runs[0]
+        return _grid_figure(response_layout(primary), PANELS, runs, [ACTUAL_COLOUR],
+                            title or f"{run.scenario_name}: closed-loop response",
+                            (run.description or f"layout of the paper's {fig_no}") + _status_note(run))
+    colours = [f"C{i % 10}" for i in range(len(runs))]
+    names = {r.scenario_name for r in runs}
+    default_title = (f"{names.pop()}: {len(runs)} runs compared" if len(names) == 1
+                     else "Comparison: " + ", ".join(labels))
+    fig = _grid_figure(response_layout(primary), PANELS, runs, colours, title or default_title,
+                       f"layout of the paper's {fig_no}")
+    _, _, Line2D, _ = matplotlib_api()
+    runs_legend = [Line2D([], [], color=c, linewidth=2.2, label=lab + _status_note(r, reason=False))
+                   for c, lab, r in zip(colours, labels, runs)]
+    fig.legend(handles=runs_legend, loc="outside lower center", ncols=min(len(runs), 3), frameon=False,
+               fontsize=PAPER_RC["legend.fontsize"] + 1)
+    styles = [Line2D([], [], color="0.3", linestyle="-", label="actual"),
+              Line2D([], [], color="0.3", linestyle="--", label="reference / desired / command"),
+              Line2D([], [], color="0.3", linestyle=":", label="step command"),
+              Line2D([], [], color="black", linestyle="--", label="black: shared by all runs")]
+    fig.axes[0].legend(handles=styles, loc="best")
+    return fig
+
+
+def internals_figure(run: RunData, *, title: str | None = None):
+    """The DSC internals of one run: surfaces S1-S3, velocity error, RBF weight norms."""
+    return _grid_figure(INTERNALS_LAYOUT, INTERNAL_PANELS, [run], [ACTUAL_COLOUR],
+                        title or f"{run.scenario_name}: DSC internals", _status_note(run).strip())
+
+
+def write_run_figures(run_dir: Path, out_dir: Path | None = None) -> list[Path]:
+    """Draw and write ``figure-response.png`` and ``figure-internals.png`` of ``run_dir``.
+
+    Args:
+        run_dir: a run directory written by ``hsavctl run``.
+        out_dir: where to write (default: the run directory).
+
+    Returns:
+        the paths written.
+
+    Raises:
+        InputError: not a run directory, or matplotlib missing.
+    """
+    run = load_run(run_dir)
+    matplotlib_api()
+    out_dir = Path(out_dir) if out_dir is not None else run.path
+    written = []
+    with paper_style():
+        written.append(save_figure(response_figure([run]), out_dir / RESPONSE_PNG))
+        written.append(save_figure(internals_figure(run), out_dir / INTERNALS_PNG))
+    return written

@@ -1,0 +1,128 @@
+"""Accuracy of the integrators on the closed loop (Fig. 1 scenario): observed orders of
+convergence, and how far the default settings are from a finer integration.
+
+Where the error lives: the slow plant states (altitude, velocity, flight-path angle) are integrated
+to round-off already at the default settings (differences ~1e-9 ft on 112,000 ft); the error of an
+explicit integrator sits in the fast states of the DSC filters (1 / tau = 200 1/s) -- z3, the pitch
+rate and the elevator, which contains z3'. The order tests therefore measure the pitch-rate trace.
+
+Measured on the development machine (numbers in the asserts' messages when they fail):
+
+- rk4, fixed step h = 0.5, 0.25, 0.125 ms over 1 s: pitch-rate differences 1.0e-8, 5.5e-10,
+  3.2e-11 rad/s -> observed order 4.20, 4.08 (elevator 4.46, 4.25: the algebraic elevator reaches
+  the asymptotic regime later). Above h ~ 5 ms rk4 is near its stability limit (error jumps 1000x).
+- dopri5 with tolerance 1e-2 (never rejects) and step_s h = 4, 2, 1, 0.5 ms: the step is then h
+  except for the first few steps after t = 0 (1e-4 s growing by 5x); pitch-rate differences
+  2.5e-7, 6.9e-9, 1.6e-10, 4.0e-12 rad/s, orders 5.16, 5.43, 5.33 (least-squares slope 5.3).
+  Halving further hits a round-off floor (~4e-12 rad/s in q, ~3e-13 rad in z2).
+- dopri5 error against a 1e-13 run vs tolerance 1e-6 ... 1e-10: slope 1.15, 1.05, 1.06, 1.03 per
+  decade (pitch rate, elevator), i.e. global error ~ tolerance^1.05.
+- (b) default (dopri5, tolerance 1e-9, step_s 10 ms) vs quarter step: altitude 9.0e-10 ft.
+- (c) default vs half step: largest relative change 2.8e-7 of range (elevator); pitch rate 4e-9;
+  everything else <= 2e-10.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hsavctl.config.loader import load_scenario_and_vehicle
+from hsavctl.sim import driver
+from hsavctl.sim.columns import name_columns
+
+REPO = Path(__file__).resolve().parent.parent
+FIG1 = REPO / "scenarios" / "fig1-altitude-step.yaml"
+
+DEFAULT_STEP_S = 0.01  # schema defaults of Simulation (asserted below, so a change is noticed)
+DEFAULT_TOLERANCE = 1e-9
+
+
+@lru_cache(maxsize=None)
+def _run(*overrides: str) -> dict[str, np.ndarray]:
+    """Fig. 1 with ``--set`` style overrides; named columns plus ``_stats``."""
+    scenario, vehicle = load_scenario_and_vehicle(FIG1, list(overrides))
+    prob = driver.build_problem(scenario, vehicle)
+    rows, code, stats, _ = driver.run_problem(prob)
+    assert code == 0, f"run {overrides} diverged: status {code}"
+    cols = name_columns(rows)
+    cols["_stats"] = stats
+    return cols
+
+
+def _orders(traces: list[np.ndarray]) -> list[float]:
+    """Observed orders log2(|y_h - y_h/2| / |y_h/2 - y_h/4|) from traces at halving steps."""
+    d = [float(np.max(np.abs(a - b))) for a, b in zip(traces, traces[1:])]
+    return [math.log2(d[i] / d[i + 1]) for i in range(len(d) - 1)]
+
+
+def test_defaults_are_what_the_accuracy_statements_refer_to():
+    scenario, _ = load_scenario_and_vehicle(FIG1)
+    assert scenario.simulation.integrator == "dopri5"
+    assert scenario.simulation.step_s == DEFAULT_STEP_S
+    assert scenario.simulation.tolerance == DEFAULT_TOLERANCE
+
+
+def test_rk4_observed_order_is_four():
+    steps = [5e-4, 2.5e-4, 1.25e-4]  # divide the 10 ms output interval: no truncated steps
+    traces = [_run("simulation.duration_s=1", "simulation.integrator=rk4", f"simulation.step_s={h}")
+              for h in steps]
+    orders = _orders([t["pitch_rate_rad_s"] for t in traces])
+    assert all(abs(p - 4.0) <= 0.3 for p in orders), f"rk4 observed orders {orders}"
+
+
+def test_dopri5_fixed_step_observed_order_is_five():
+    # Tolerance 1e-2 (the schema's loosest): every step is accepted (checked), so the step is
+    # step_s except the first few after t = 0. That start makes the estimate a little above 5.
+    # Below h = 0.5 ms the pitch-rate differences reach a round-off floor of ~4e-12 rad/s.
+    steps = [4e-3, 2e-3, 1e-3, 5e-4]
+    traces = [_run("simulation.duration_s=1", "simulation.integrator=dopri5", "simulation.tolerance=1e-2",
+                   f"simulation.step_s={h}") for h in steps]
+    assert all(t["_stats"][5] == 0 for t in traces), "a step was rejected: not fixed-step-like"
+    d = [float(np.max(np.abs(a["pitch_rate_rad_s"] - b["pitch_rate_rad_s"]))) for a, b in zip(traces, traces[1:])]
+    slope = np.polyfit(np.log2(steps[:-1]), np.log2(d), 1)[0]
+    assert 4.7 <= slope <= 5.6, f"dopri5 observed order {slope:.2f} (differences {d})"
+
+
+def test_dopri5_error_scales_like_the_tolerance():
+    ref = _run("simulation.duration_s=5", "simulation.tolerance=1e-13")
+    tols = [1e-6, 1e-7, 1e-8, 1e-9, 1e-10]
+    for key in ("pitch_rate_rad_s", "elevator_rad"):
+        err = [float(np.max(np.abs(_run("simulation.duration_s=5", f"simulation.tolerance={t}")[key] - ref[key])))
+               for t in tols]
+        slope = np.polyfit(np.log10(tols), np.log10(err), 1)[0]
+        assert 0.85 <= slope <= 1.25, f"{key}: error ~ tolerance^{slope:.2f} (errors {err})"
+
+
+def _default():
+    return _run()
+
+
+def test_default_altitude_within_a_hundredth_of_a_foot_of_a_quarter_step_run():
+    # "A quarter of the step" for the adaptive default: a quarter of the largest step and a
+    # tolerance 4^5 tighter (dopri5's local error ~ h^5, so the adaptive steps shrink ~4x too).
+    fine = _run(f"simulation.step_s={DEFAULT_STEP_S / 4}", f"simulation.tolerance={DEFAULT_TOLERANCE / 4**5}")
+    diff = float(np.max(np.abs(_default()["altitude_ft"] - fine["altitude_ft"])))
+    assert diff <= 0.01, f"altitude differs by {diff:.3g} ft from the quarter-step run"
+    # Measured 9e-10 ft: a much tighter regression bound, to catch a loss of accuracy in the
+    # core's step control long before it reaches the requirement above.
+    assert diff <= 1e-8, f"altitude differs by {diff:.3g} ft from the quarter-step run (was 9e-10)"
+
+
+MAIN_OUTPUTS = ("altitude_ft", "velocity_ft_s", "flight_path_angle_rad", "angle_of_attack_rad",
+                "pitch_rate_rad_s", "elevator_rad", "throttle", "throttle_cmd", "altitude_ref_ft",
+                "velocity_ref_ft_s", "flight_path_angle_ref_rad")
+
+
+@pytest.mark.parametrize("column", MAIN_OUTPUTS)
+def test_halving_the_default_step_changes_main_outputs_by_under_1e_6_of_range(column):
+    # Half the largest step and a tolerance 2^5 tighter, over the whole 60 s of Fig. 1.
+    half = _run(f"simulation.step_s={DEFAULT_STEP_S / 2}", f"simulation.tolerance={DEFAULT_TOLERANCE / 2**5}")
+    base = _default()
+    span = float(np.ptp(half[column]))  # 0 for velocity_ref_ft_s in Fig. 1: then it must not move
+    diff = float(np.max(np.abs(base[column] - half[column])))
+    assert diff <= 1e-6 * span, f"{column}: changed by {diff:.3g} = {diff / span if span else math.inf:.3g} of its range {span:.3g}"
