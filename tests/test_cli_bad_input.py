@@ -185,7 +185,7 @@ def test_kind_hook_routes_files_with_base_to_a_registered_validator(monkeypatch,
 
     (tmp_path / "sweep.yaml").write_text("base: fig1.yaml\n")
     seen = []
-    monkeypatch.setitem(validate.KIND_VALIDATORS, "sweep", seen.append)
+    monkeypatch.setitem(validate.KIND_VALIDATORS, "sweep", seen.append)  # replaces the real sweep validator
     assert validate.detect_kind({"base": "fig1.yaml"}) == "sweep"
     assert validate.detect_kind({"name": "demo"}) == "scenario"
     assert validate.validate_file(tmp_path / "sweep.yaml") == "sweep"

@@ -95,7 +95,7 @@ def register(app: typer.Typer) -> None:
 
     @app.command("schema")
     def schema(
-        kind: str = typer.Option("scenario", "--kind", help="File kind: " + ", ".join(SCHEMA_MODELS) + "."),
+        kind: str = typer.Option("scenario", "--kind", help="File kind: scenario, vehicle or sweep."),
         out: Path | None = typer.Option(None, "--out", metavar="FILE", dir_okay=False,
                                         help="Write the schema to FILE instead of printing it."),
     ) -> None:

@@ -733,7 +733,8 @@ def load_scenario_and_vehicle(path: Path, overrides: Sequence[str] = ()) -> tupl
 
 def resolved_yaml(scenario: BaseModel) -> str:
     """The scenario with every default filled in, as YAML in schema order."""
-    return yaml.safe_dump(scenario.model_dump(mode="json"), sort_keys=False, allow_unicode=True)
+    dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)  # libyaml when present: ~5x faster
+    return yaml.dump(scenario.model_dump(mode="json"), Dumper=dumper, sort_keys=False, allow_unicode=True)
 
 
 def scenario_hash(scenario: BaseModel) -> str:

@@ -127,6 +127,8 @@ def _network(name: str, nodes: int, width: float, what: str) -> type[Network]:
     """A Network whose defaults are the paper's node count and this project's width, so that a
     scenario may set one field of one network (``controller.networks.gf1.width: 1.0``)."""
     return type(name, (Network,), {
+        "__module__": __name__,  # so that scenarios pickle (sweep workers)
+        "__qualname__": name,
         "__annotations__": {"nodes": int, "width": float},
         "__doc__": f"RBF network approximating {what}.",
         "nodes": Field(default=nodes, gt=0, le=5000, description="Number of Gaussian nodes"),

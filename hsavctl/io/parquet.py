@@ -12,7 +12,7 @@ import pyarrow.parquet as pq
 from hsavctl.io.atomic import atomic_path
 
 COMPRESSION = "zstd"
-COMPRESSION_LEVEL = 9  # a few x smaller than snappy for smooth float series, still fast to write
+COMPRESSION_LEVEL = 3  # zstd's default: level 9 wrote the Fig. 1 table 3x slower for ~10 % smaller files
 
 FIELD_UNIT = b"unit"
 FIELD_DESCRIPTION = b"description"

@@ -1,0 +1,239 @@
+"""``hsavctl sweep`` (many runs of one scenario from a sweep file) and ``hsavctl summarize``."""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from hsavctl.cli.common import handle_errors
+from hsavctl.errors import InputError
+
+EXECUTORS = ("local", "dask")
+LOG_EVERY_S = 10.0  # plain progress lines (not a terminal): at most this often, and at the end
+
+
+def _validate_sweep(path: Path):
+    from hsavctl.sweep.expand import load_sweep
+
+    return load_sweep(path)
+
+
+# ---------------------------------------------------------------- progress
+
+
+def _duration(seconds: float | None) -> str:
+    if seconds is None or not math.isfinite(seconds):
+        return "?"
+    seconds = int(round(seconds))
+    if seconds < 60:
+        return f"{seconds} s"
+    if seconds < 3600:
+        return f"{seconds // 60} min {seconds % 60:02d} s"
+    return f"{seconds // 3600} h {seconds % 3600 // 60:02d} min"
+
+
+class _PlainProgress:
+    """Periodic log lines on stderr, for CI logs."""
+
+    def __init__(self, name: str):
+        self.name = name
+        self.last = -math.inf
+
+    def __call__(self, p) -> None:
+        now = time.monotonic()
+        if p.done < p.total and now - self.last < LOG_EVERY_S:
+            return
+        self.last = now
+        finished = p.done == p.total
+        when = (f"finished in {_duration(p.elapsed_s)}" if finished else "starting" if p.computed == 0
+                else f"{_duration(p.remaining_s)} left")
+        typer.echo(f"sweep {self.name}: {p.done}/{p.total} done ({p.ok} ok, {p.diverged} diverged, "
+                   f"{p.failed} failed; {p.reused} reused), {p.rate_per_s:.2f} runs/s, {when}", err=True)
+
+    def close(self) -> None:
+        pass
+
+
+class _RichProgress:
+    """A progress bar on the terminal: done, diverged/failed, rate, time left."""
+
+    def __init__(self, name: str):
+        from rich.console import Console
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+        self.bar = Progress(TextColumn(f"[bold]{name}"), BarColumn(), MofNCompleteColumn(),
+                            TextColumn("{task.fields[counts]}"), TextColumn("{task.fields[rate]}"),
+                            TimeRemainingColumn(), console=Console(stderr=True), transient=False)
+        self.task = None
+
+    def __call__(self, p) -> None:
+        counts = f"[red]{p.failed} failed[/] [yellow]{p.diverged} diverged[/]"
+        rate = f"{p.rate_per_s:.2f} runs/s"
+        if self.task is None:
+            self.bar.start()
+            self.task = self.bar.add_task("runs", total=p.total, completed=p.done, counts=counts, rate=rate)
+        else:
+            self.bar.update(self.task, completed=p.done, counts=counts, rate=rate)
+
+    def close(self) -> None:
+        if self.task is not None:
+            self.bar.stop()
+            self.task = None
+
+
+def _progress(name: str, quiet: bool):
+    if quiet:
+        return None
+    return _RichProgress(name) if sys.stderr.isatty() else _PlainProgress(name)
+
+
+# ---------------------------------------------------------------- sweep
+
+
+def _console(stderr: bool = False):
+    """A rich console; off a terminal, wide enough that no table column is cut."""
+    from rich.console import Console
+
+    tty = (sys.stderr if stderr else sys.stdout).isatty()
+    return Console(stderr=stderr, highlight=False, soft_wrap=True, width=None if tty else 10_000)
+
+
+def _print_plan(plan, console) -> None:
+    from rich.table import Table
+
+    dup = plan.requested - len(plan.runs)
+    console.print(f"{plan.sweep.name}: {len(plan.runs)} runs ({plan.requested} requested, {dup} duplicate"
+                  f"{'' if dup == 1 else 's'} removed), method {plan.sweep.method}, seed {plan.sweep.seed}, "
+                  f"base {plan.base_path}")
+    table = Table(box=None, show_edge=False, pad_edge=False)
+    for col in ("index", "sample", "run_id", *plan.parameter_names):
+        table.add_column(col, justify="right" if col in ("index", "sample") else "left")
+    for run in plan.runs:
+        table.add_row(str(run.index), "" if run.sample is None else str(run.sample), run.run_id,
+                      *(_fmt(v) for v in run.values.values()))
+    console.print(table)
+
+
+def _fmt(value) -> str:
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return str(value)
+
+
+def sweep(
+    sweep_file: Path = typer.Argument(..., metavar="SWEEP", help="Sweep YAML file."),
+    out: Path = typer.Option(Path("results"), "--out", "-o", metavar="DIR", help="Folder that receives <sweep>/."),
+    workers: Optional[int] = typer.Option(None, "--workers", "-j", metavar="N",
+                                          help="Worker processes (default: the number of CPUs)."),
+    executor: str = typer.Option("local", "--executor", help="local: a process pool on this machine; "
+                                 "dask: dask.distributed."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="ADDRESS",
+                                            help="With --executor dask: connect to this scheduler "
+                                            "(tcp://host:8786) instead of starting a LocalCluster."),
+    resume: bool = typer.Option(False, "--resume", help="Keep complete runs of an earlier, interrupted "
+                                "sweep into the same folder and run only the rest."),
+    dry_run: bool = typer.Option(False, "--dry-run", help="Print the runs that would be made; run and write nothing."),
+    no_recording: bool = typer.Option(False, "--no-recording", help="Do not write recording.rrd in any run."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress; print only the result line."),
+) -> None:
+    """Run a sweep: many runs of a base scenario with keys varied (grid, random, monte-carlo, sobol,
+    latin-hypercube), each judged by the sweep's criteria.
+
+    Writes DIR/<sweep>/runs/<run_id>/ (one run directory per unique run; run_id is the hash of the
+    resolved scenario), DIR/<sweep>/summary.parquet (one row per run) and manifest.json.
+
+    Exit codes: 0 the pass rate reaches require_pass_rate; 1 it does not; 2 invalid input;
+    130 interrupted (finished runs are kept: run again with --resume)."""
+    console = _console()
+    with handle_errors():
+        from hsavctl.sweep.executors import DaskExecutor, LocalExecutor, SweepInterrupted, run_sweep
+        from hsavctl.sweep.expand import load_sweep
+
+        if executor not in EXECUTORS:
+            raise InputError(f"--executor {executor}: expected one of {', '.join(EXECUTORS)}")
+        if scheduler is not None and executor != "dask":
+            raise InputError("--scheduler needs --executor dask")
+        n = workers if workers is not None else (os.cpu_count() or 1)
+        plan = load_sweep(sweep_file)
+        if dry_run:
+            _print_plan(plan, console)
+            return
+        runner = LocalExecutor(n) if executor == "local" else DaskExecutor(n, scheduler)
+        progress = _progress(plan.sweep.name, quiet)
+        try:
+            outcome = run_sweep(plan, out=out, executor=runner, resume=resume,
+                                recording=False if no_recording else None, on_progress=progress)
+        except SweepInterrupted as exc:
+            progress is not None and progress.close()
+            typer.echo(str(exc), err=True)
+            raise typer.Exit(exc.exit_code)
+        finally:
+            if progress is not None:
+                progress.close()
+    lo, hi = outcome.interval_95
+    s = outcome.by_status
+    verdict = ">=" if outcome.exit_code == 0 else "<"
+    typer.echo(f"{'passed' if outcome.exit_code == 0 else 'FAILED'}: {plan.sweep.name}: {outcome.runs} runs "
+               f"({s['ok']} ok, {s['diverged']} diverged, {s['failed']} failed; {outcome.reused} reused), "
+               f"pass rate {outcome.pass_rate:.1%} (95% CI {lo:.1%}-{hi:.1%}) {verdict} required "
+               f"{outcome.require_pass_rate:.1%} -> {outcome.sweep_dir}")
+    raise typer.Exit(outcome.exit_code)
+
+
+# ---------------------------------------------------------------- summarize
+
+
+def _num(x: float) -> str:
+    return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.4g}"
+
+
+def summarize(
+    sweep_dir: Path = typer.Argument(..., metavar="DIR", help="A finished sweep's folder (DIR/<sweep>)."),
+    worst: int = typer.Option(5, "--worst", min=0, metavar="N", help="How many of the worst runs to list."),
+) -> None:
+    """Print a finished sweep's summary: runs by status, pass rate with its Wilson 95% interval,
+    each metric's distribution (min, p5, median, p95, max) and the worst runs with their parameters."""
+    with handle_errors():
+        from rich.table import Table
+
+        from hsavctl.sweep.summary import load_report
+
+        report = load_report(sweep_dir, worst=worst)
+    console = _console()
+    counts = ", ".join(f"{n} {k}" for k, n in sorted(report.by_status.items()))
+    console.print(f"sweep {report.name}: {report.runs} runs ({counts})")
+    lo, hi = report.interval_95
+    need = "" if report.require_pass_rate is None else f"; required {report.require_pass_rate:.1%}"
+    console.print(f"pass rate {report.pass_rate:.1%} ({report.passed}/{report.runs}), "
+                  f"Wilson 95% CI {lo:.1%} - {hi:.1%}{need}")
+    table = Table(title="metrics", title_justify="left", box=None, pad_edge=False)
+    for col in ("metric", "n", "null", "min", "p5", "median", "p95", "max"):
+        table.add_column(col, justify="left" if col == "metric" else "right")
+    for m in report.metrics:
+        table.add_row(m.name, str(m.count), str(m.missing), *(_num(v) for v in (m.min, m.p5, m.median, m.p95, m.max)))
+    console.print(table)
+    if report.worst:
+        wt = Table(title=f"worst {len(report.worst)} runs", title_justify="left", box=None, pad_edge=False)
+        for col in ("run_id", "index", "status", "pass", *report.parameters, "reason"):
+            wt.add_column(col)
+        for r in report.worst:
+            wt.add_row(r["run_id"], str(r["index"]), r["status"], "yes" if r["pass"] else "no",
+                       *(_fmt(r.get(p)) for p in report.parameters), r.get("reason") or "")
+        console.print(wt)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("sweep")(sweep)
+    app.command("summarize")(summarize)
+    try:  # plug the sweep file kind into `hsavctl validate` and `hsavctl schema --kind sweep`
+        from hsavctl.cli import validate
+    except ImportError:  # pragma: no cover - validate is part of the package
+        return
+    validate.KIND_VALIDATORS.setdefault("sweep", _validate_sweep)
+    validate.SCHEMA_MODELS.setdefault("sweep", "hsavctl.sweep.schema:Sweep")

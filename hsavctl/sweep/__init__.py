@@ -1,0 +1,11 @@
+"""Sweeps: many runs of one base scenario with some keys varied, judged by criteria.
+
+* :mod:`~hsavctl.sweep.schema` -- the sweep file's pydantic models;
+* :mod:`~hsavctl.sweep.expand` -- loading, validating and expanding a sweep file into runs;
+* :mod:`~hsavctl.sweep.executors` -- running them (local processes or dask) and the sweep loop;
+* :mod:`~hsavctl.sweep.summary` -- run-directory checks, summary.parquet, manifest.json, reports;
+* :mod:`~hsavctl.sweep.stats` -- Wilson and Clopper-Pearson intervals of the pass rate.
+
+See docs/sweeps.md. Importing this package is cheap; the modules import numpy, scipy or dask only
+when they need them.
+"""

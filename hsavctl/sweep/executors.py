@@ -1,0 +1,618 @@
+"""Running a sweep: the task one worker does, two executors, and the loop that drives them.
+
+* :func:`run_task` runs one :class:`RunTask` with :func:`hsavctl.runner.execute` (the worker writes
+  its own run directory) and returns a small :class:`RunResult`.
+* :class:`LocalExecutor`: a pool of our own worker processes (spawn), one pipe each, with
+  numeric-library threads pinned to one. ``concurrent.futures.ProcessPoolExecutor`` is not used
+  because one dying worker marks *every* pending future broken; here a dead worker (segfault,
+  ``os._exit``, OOM kill) loses only the run it held, recorded as failed, and is restarted.
+* :class:`DaskExecutor`: ``dask.distributed``, on a LocalCluster or an existing scheduler.
+* :func:`run_sweep`: resume bookkeeping, execution, then summary.parquet and manifest.json.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import datetime as _dt
+import os
+import signal
+import sys
+import threading
+import time
+from collections import deque
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from hsavctl.errors import HsavError, InputError
+
+__all__ = ["PIN_THREADS", "CRASH_HOOK", "RunTask", "RunResult", "run_task", "LocalExecutor",
+           "DaskExecutor", "Progress", "SweepOutcome", "SweepInterrupted", "SweepError", "run_sweep"]
+
+PIN_THREADS = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
+               "NUMBA_NUM_THREADS": "1"}
+"""Set in every worker's environment before it imports numpy or numba: one process per core,
+not one process times N library threads per core."""
+
+CRASH_HOOK = "HSAVCTL_TEST_CRASH_RUN"
+"""Test hook: a worker that is handed the run of this index exits at once with os._exit(9)."""
+
+_STARTUP_FAILURES = 3  # a worker that dies this many times in a row before it is ready: give up
+
+
+class SweepError(HsavError):
+    """The sweep could not go on (its workers cannot start, the output folder is busy)."""
+
+
+class SweepInterrupted(HsavError):
+    """Ctrl-C: in-flight runs abandoned, finished ones kept (exit code 130)."""
+
+    exit_code = 130
+
+
+@dataclass(frozen=True)
+class RunTask:
+    index: int
+    run_id: str
+    scenario: dict
+    """The resolved scenario, ``Scenario.model_dump(mode="json")``: plain data travels to any
+    worker (and any pickler) alike; the worker validates it again and checks its hash."""
+    vehicle: dict
+    """The vehicle, ``Vehicle.model_dump(mode="json")``."""
+    runs_dir: str
+    """Absolute folder receiving ``<run_id>/``."""
+    recording: bool | None = None
+    """False: no recording.rrd whatever the scenario says; None: as the scenario's outputs say."""
+
+
+@dataclass(frozen=True)
+class RunResult:
+    index: int
+    run_id: str
+    status: str
+    reason: str
+    summary: dict | None
+    """The run's summary (what summary.json holds); None when no run directory was written."""
+    wall_s: float
+    """Wall time of the task in the worker [s]."""
+    worker: str = ""
+
+
+def run_task(task: RunTask) -> RunResult:
+    """Run one task in this process; the run directory is written by the worker itself."""
+    if os.environ.get(CRASH_HOOK) == str(task.index):
+        os._exit(9)
+    from hsavctl.config.loader import scenario_hash
+    from hsavctl.config.schema import Scenario
+    from hsavctl.runner import execute
+    from hsavctl.vehicle.params import Vehicle
+
+    t0 = time.perf_counter()
+    where = f"{os.uname().nodename}:{os.getpid()}" if hasattr(os, "uname") else str(os.getpid())
+    try:
+        scenario = Scenario.model_validate(task.scenario)
+        if scenario_hash(scenario) != task.run_id:
+            raise RuntimeError(f"the scenario reached the worker with hash {scenario_hash(scenario)}, "
+                               f"not {task.run_id}; is the worker's hsavctl the same version?")
+        summary = execute(scenario, Vehicle.model_validate(task.vehicle), out_root=Path(task.runs_dir),
+                          run_id=task.run_id, recording=task.recording)
+    except Exception as exc:  # e.g. the output folder is not writable: no run directory
+        return RunResult(task.index, task.run_id, "failed", f"{type(exc).__name__}: {exc}", None,
+                         time.perf_counter() - t0, where)
+    return RunResult(task.index, task.run_id, summary["status"], summary.get("reason") or "", summary,
+                     time.perf_counter() - t0, where)
+
+
+def _died(task: RunTask, how: str) -> RunResult:
+    return RunResult(task.index, task.run_id, "failed", f"the worker process died while running it ({how})",
+                     None, 0.0)
+
+
+# ---------------------------------------------------------------- local processes
+
+
+def _exit_text(code: int | None) -> str:
+    if code is None:
+        return "exit status unknown"
+    if code < 0:
+        try:
+            return f"killed by signal {signal.Signals(-code).name}"
+        except ValueError:
+            return f"killed by signal {-code}"
+    return f"exit code {code}"
+
+
+def _die_with_parent() -> None:
+    """Ask Linux to send SIGTERM when the sweep process dies (even by SIGKILL): no orphan runs on."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM))  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
+def _terminate(signum, frame):
+    # SystemExit unwinds through runner.execute, which removes its .partial folder
+    raise SystemExit(128 + signum)
+
+
+def _worker_main(conn, parent_pid: int) -> None:
+    os.environ.update(PIN_THREADS)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the sweep process's to handle
+    signal.signal(signal.SIGTERM, _terminate)
+    _die_with_parent()
+    if os.getppid() != parent_pid:
+        return
+    import hsavctl.runner  # noqa: F401  -- import once; numba compiles (or loads its cache) on the first run
+
+    conn.send(("ready", os.getpid()))
+    while True:
+        try:
+            task = conn.recv()
+        except (EOFError, OSError):
+            return
+        if task is None:
+            return
+        result = run_task(task)
+        try:
+            conn.send(("done", result))
+        except (BrokenPipeError, OSError):
+            return
+
+
+@contextlib.contextmanager
+def _worker_environment():
+    """Pin threads in the environment the worker inherits, and start it with SIGINT ignored (so a
+    Ctrl-C during its start-up does not print a traceback); both restored afterwards."""
+    saved = {k: os.environ.get(k) for k in PIN_THREADS}
+    os.environ.update(PIN_THREADS)
+    main = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        yield
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, old)
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+class _Slot:
+    """One worker process, its pipe and the task it holds."""
+
+    def __init__(self, number: int):
+        self.number = number
+        self.process = None
+        self.conn = None
+        self.task: RunTask | None = None
+        self.ready = False
+        self.failures = 0  # deaths before becoming ready, in a row
+
+    def start(self, ctx) -> None:
+        parent_conn, child_conn = ctx.Pipe(duplex=True)
+        process = ctx.Process(target=_worker_main, args=(child_conn, os.getpid()), daemon=True,
+                              name=f"hsavctl-sweep-worker-{self.number}")
+        with _worker_environment():
+            process.start()
+        child_conn.close()
+        self.process, self.conn, self.task, self.ready = process, parent_conn, None, False
+
+    def close(self) -> None:
+        if self.conn is not None:
+            self.conn.close()
+        self.process = self.conn = None
+        self.task, self.ready = None, False
+
+
+class LocalExecutor:
+    """``workers`` processes on this machine (multiprocessing spawn context), each running many tasks."""
+
+    kind = "local"
+
+    def __init__(self, workers: int):
+        if workers < 1:
+            raise InputError(f"--workers {workers}: must be at least 1")
+        self.workers = workers
+
+    def map(self, tasks: Iterable[RunTask]) -> Iterator[RunResult]:
+        """Run ``tasks``; yield each result as it completes (a dead worker's task as failed).
+
+        Closing the generator early (or an exception, e.g. KeyboardInterrupt) terminates the workers:
+        their in-flight runs are abandoned and leave no run directory.
+        """
+        import multiprocessing as mp
+        from multiprocessing.connection import wait
+
+        pending = deque(tasks)
+        if not pending:
+            return
+        ctx = mp.get_context("spawn")
+        slots = [_Slot(i) for i in range(min(self.workers, len(pending)))]
+        abort = True
+        try:
+            for slot in slots:
+                slot.start(ctx)
+            while pending or any(s.task is not None for s in slots):
+                for slot in slots:
+                    if slot.process is not None and slot.ready and slot.task is None and pending:
+                        task = pending.popleft()
+                        try:
+                            slot.conn.send(task)
+                        except (BrokenPipeError, OSError):  # died while idle: the task goes back
+                            pending.appendleft(task)
+                        else:
+                            slot.task = task
+                live = [s for s in slots if s.process is not None]
+                if not live:
+                    break
+                wait([s.conn for s in live] + [s.process.sentinel for s in live], timeout=5.0)
+                for slot in live:
+                    dead = False
+                    while True:  # messages first: a worker may send its result and then die
+                        try:
+                            if not slot.conn.poll():
+                                break
+                            kind, payload = slot.conn.recv()
+                        except (EOFError, OSError):
+                            dead = True
+                            break
+                        if kind == "ready":
+                            slot.ready, slot.failures = True, 0
+                        elif kind == "done":
+                            slot.task = None
+                            yield payload
+                    if dead or not slot.process.is_alive():
+                        slot.process.join(timeout=5.0)
+                        code = slot.process.exitcode
+                        lost = slot.task
+                        if not slot.ready:
+                            slot.failures += 1
+                        failures = slot.failures
+                        slot.close()
+                        if lost is not None:
+                            yield _died(lost, _exit_text(code))
+                        if failures >= _STARTUP_FAILURES:
+                            raise SweepError(f"sweep workers die while starting ({_exit_text(code)}); "
+                                             f"check that 'python -c \"import hsavctl.runner\"' works")
+                        if pending:
+                            slot.start(ctx)
+            abort = False
+        finally:
+            self._stop(slots, abort=abort)
+
+    @staticmethod
+    def _stop(slots: list[_Slot], *, abort: bool) -> None:
+        procs = [s.process for s in slots if s.process is not None]
+        for slot in slots:
+            if slot.process is None:
+                continue
+            if abort:
+                slot.process.terminate()  # SIGTERM: runner.execute removes its .partial folder
+            else:
+                with contextlib.suppress(OSError, ValueError):
+                    slot.conn.send(None)
+        deadline = time.monotonic() + 10.0
+        for p in procs:
+            p.join(timeout=max(0.1, deadline - time.monotonic()))
+            if p.is_alive():
+                p.kill()
+                p.join(timeout=5.0)
+        for slot in slots:
+            slot.close()
+
+
+# ---------------------------------------------------------------- dask
+
+
+@contextlib.contextmanager
+def _quiet_logger(name: str):
+    """The in-process LocalCluster scheduler logs every dead worker as an ERROR; the sweep records
+    it as the run's reason instead."""
+    import logging
+
+    log = logging.getLogger(name)
+    old = log.level
+    log.setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        log.setLevel(old)
+
+
+class DaskExecutor:
+    """``dask.distributed``: an existing cluster (``scheduler``) or a LocalCluster of ``workers``
+    single-threaded processes. Workers write their run directories themselves; only the small
+    :class:`RunResult` travels back. On a multi-machine cluster the output folder must be the same
+    path on every machine (a shared filesystem)."""
+
+    kind = "dask"
+
+    def __init__(self, workers: int, scheduler: str | None = None):
+        if workers < 1:
+            raise InputError(f"--workers {workers}: must be at least 1")
+        try:
+            import distributed  # noqa: F401
+        except ImportError:
+            raise InputError("--executor dask needs dask.distributed; install it with "
+                             "pip install 'hsavctl[dask]'") from None
+        self.workers = workers
+        self.scheduler = scheduler
+
+    def map(self, tasks: Iterable[RunTask]) -> Iterator[RunResult]:
+        import logging
+
+        import dask
+        from distributed import Client, LocalCluster, as_completed
+        from distributed.scheduler import KilledWorker
+
+        tasks = list(tasks)
+        if not tasks:
+            return
+        environ = {**(dask.config.get("distributed.nanny.pre-spawn-environ", {}) or {}), **PIN_THREADS}
+        settings = {"distributed.scheduler.allowed-failures": 0,  # a crash is the run's, not retried
+                    # one task per worker thread at a time, so that a dying worker takes only its run
+                    "distributed.scheduler.worker-saturation": 1.0,
+                    "distributed.nanny.pre-spawn-environ": environ}
+        futures: dict = {}
+        with contextlib.ExitStack() as stack:
+            stack.enter_context(dask.config.set(settings))
+            if self.scheduler is None:
+                stack.enter_context(_quiet_logger("distributed"))
+                cluster = stack.enter_context(LocalCluster(
+                    n_workers=min(self.workers, len(tasks)), threads_per_worker=1, processes=True,
+                    dashboard_address=None, silence_logs=logging.ERROR))
+                client = stack.enter_context(Client(cluster))
+            else:
+                try:
+                    client = stack.enter_context(Client(self.scheduler, timeout="30s"))
+                except (OSError, TimeoutError) as exc:
+                    raise SweepError(f"--scheduler {self.scheduler}: cannot connect: {exc}") from None
+
+            @stack.callback
+            def _cancel():  # runs first: abandon what is left before the client closes
+                with contextlib.suppress(Exception):
+                    client.cancel([f for f in futures if not f.done()], force=True)
+
+            for task in tasks:
+                futures[client.submit(run_task, task, pure=False)] = task
+            for future in as_completed(list(futures)):
+                task = futures[future]
+                try:
+                    result = future.result()
+                except KilledWorker as exc:
+                    where = getattr(exc, "last_worker", None)
+                    result = _died(task, "dask KilledWorker" + (f" on {where.address}" if where else "")
+                                   + "; see that worker's log")
+                except Exception as exc:
+                    result = RunResult(task.index, task.run_id, "failed", f"{type(exc).__name__}: {exc}",
+                                       None, 0.0)
+                yield result
+
+
+# ---------------------------------------------------------------- the sweep
+
+
+@dataclass
+class Progress:
+    """Counts as the sweep goes; ``done`` includes runs reused from an earlier, resumed sweep."""
+
+    total: int
+    done: int = 0
+    ok: int = 0
+    diverged: int = 0
+    failed: int = 0
+    reused: int = 0
+    started: float = field(default_factory=time.monotonic)
+    last: RunResult | None = None
+
+    def add(self, status: str) -> None:
+        self.done += 1
+        if status == "ok":
+            self.ok += 1
+        elif status == "diverged":
+            self.diverged += 1
+        else:
+            self.failed += 1
+
+    @property
+    def computed(self) -> int:
+        return self.done - self.reused
+
+    @property
+    def elapsed_s(self) -> float:
+        return time.monotonic() - self.started
+
+    @property
+    def rate_per_s(self) -> float:
+        """Runs computed per second in this process (reused ones excluded)."""
+        return self.computed / self.elapsed_s if self.elapsed_s > 0 else 0.0
+
+    @property
+    def remaining_s(self) -> float | None:
+        rate = self.rate_per_s
+        return (self.total - self.done) / rate if rate > 0 else None
+
+
+@dataclass(frozen=True)
+class SweepOutcome:
+    sweep_dir: Path
+    runs: int
+    passed: int
+    pass_rate: float
+    interval_95: tuple[float, float]
+    require_pass_rate: float
+    by_status: dict[str, int]
+    reused: int
+    computed: int
+    duplicates: int
+    wall_s: float
+
+    @property
+    def exit_code(self) -> int:
+        """0 when the pass rate reaches ``require_pass_rate``, else 1."""
+        return 0 if self.pass_rate >= self.require_pass_rate else 1
+
+
+@contextlib.contextmanager
+def _folder_lock(sweep_dir: Path):
+    """One sweep process per output folder (an advisory lock, released even on SIGKILL)."""
+    try:
+        import fcntl
+    except ImportError:  # not POSIX
+        yield
+        return
+    path = sweep_dir / ".lock"
+    fh = open(path, "a+")
+    try:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            raise SweepError(f"{sweep_dir} is in use by another hsavctl sweep; wait for it to end "
+                             "or choose another --out") from None
+        yield
+    finally:
+        fh.close()
+
+
+def _versions(kind: str) -> dict[str, str]:
+    from importlib import metadata
+
+    from hsavctl import __version__
+
+    out = {"hsavctl": __version__, "python": sys.version.split()[0]}
+    names = ["numpy", "scipy", "numba", "pydantic", "pyarrow", "rerun-sdk"]
+    if kind == "dask":
+        names += ["dask", "distributed"]
+    for name in names:
+        with contextlib.suppress(metadata.PackageNotFoundError):
+            out[name] = metadata.version(name)
+    return out
+
+
+def _utc() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+
+
+def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: bool | None = None,
+              on_progress: Callable[[Progress], None] | None = None) -> SweepOutcome:
+    """Run every run of ``plan`` not already done into ``out/<sweep>/`` and summarise the sweep.
+
+    Args:
+        plan: the :class:`~hsavctl.sweep.expand.SweepPlan`.
+        out: the folder receiving ``<sweep name>/``.
+        executor: a :class:`LocalExecutor` or :class:`DaskExecutor`.
+        resume: reuse complete, verified run directories (and remove leftovers of killed runs);
+            without it the sweep's folder must not hold runs yet.
+        recording: False for no recording.rrd in any run; None as each scenario says.
+        on_progress: called at the start and after every run with the counts.
+
+    Returns:
+        The outcome; summary.parquet and manifest.json (last) are written atomically at the end.
+
+    Raises:
+        InputError: runs already there and not ``resume``.
+        SweepInterrupted: Ctrl-C (finished runs are kept; ``resume`` finishes the sweep).
+        SweepError: the folder is in use, or workers cannot start.
+    """
+    from hsavctl.sweep import summary as S
+    from hsavctl.sweep.expand import metric_names
+    from hsavctl.sweep.stats import wilson_interval
+
+    sweep = plan.sweep
+    sweep_dir = Path(out) / sweep.name
+    runs_dir = sweep_dir / S.RUNS
+    started_utc, t0 = _utc(), time.monotonic()
+    sweep_dir.mkdir(parents=True, exist_ok=True)
+    with _folder_lock(sweep_dir):
+        present = sorted(p.name for p in runs_dir.iterdir()) if runs_dir.is_dir() else []
+        if present and not resume:
+            raise InputError(f"{sweep_dir} already holds runs of a sweep; pass --resume to continue it, "
+                             "or remove the folder (or choose another --out) to start again")
+        S.remove_outputs(sweep_dir)
+        stale = S.clean_stale(runs_dir) if resume else 0
+        runs_dir.mkdir(exist_ok=True)
+
+        summaries: dict[str, dict] = {}
+        vehicle_data = {ref: v.model_dump(mode="json") for ref, v in plan.vehicles.items()}
+        progress = Progress(total=len(plan.runs))
+        tasks = []
+        runs_abs = str(runs_dir.resolve())
+        for run in plan.runs:
+            found = S.verify_run_dir(runs_dir / run.run_id, run.run_id) if resume else None
+            if found is not None:
+                summaries[run.run_id] = found
+                progress.add(found.get("status", "failed"))
+                progress.reused += 1
+            else:
+                tasks.append(RunTask(run.index, run.run_id, run.scenario.model_dump(mode="json"),
+                                     vehicle_data[run.scenario.vehicle], runs_abs, recording))
+        progress.started = time.monotonic()
+        if on_progress:
+            on_progress(progress)
+        run_wall_s = sim_wall_s = 0.0
+        try:
+            with contextlib.closing(executor.map(tasks)) as results:
+                for result in results:
+                    summaries[result.run_id] = result.summary or {"status": result.status,
+                                                                  "reason": result.reason}
+                    run_wall_s += result.wall_s
+                    sim_wall_s += ((result.summary or {}).get("integrator") or {}).get(
+                        "simulation_wall_time_s") or 0.0
+                    progress.add(result.status)
+                    progress.last = result
+                    if on_progress:
+                        on_progress(progress)
+        except KeyboardInterrupt:
+            raise SweepInterrupted(
+                f"interrupted: {progress.done} of {progress.total} runs are finished and kept in {runs_dir}; "
+                "run the same command with --resume to finish the sweep") from None
+
+        columns, rows, metrics = S.summary_rows(plan, summaries, metric_names=metric_names())
+        n = len(rows)
+        passed = sum(1 for r in rows if r["pass"])
+        by_status = {k: sum(1 for r in rows if r["status"] == k) for k in ("ok", "diverged", "failed")}
+        pass_rate = passed / n if n else 1.0
+        interval = wilson_interval(passed, n)
+        wall_s = time.monotonic() - t0
+        outcome = SweepOutcome(sweep_dir=sweep_dir, runs=n, passed=passed, pass_rate=pass_rate,
+                               interval_95=interval, require_pass_rate=sweep.require_pass_rate,
+                               by_status=by_status, reused=progress.reused, computed=progress.computed,
+                               duplicates=plan.requested - n, wall_s=wall_s)
+        S.write_summary_table(sweep_dir / S.SUMMARY_TABLE, columns, rows, metric_names=metrics,
+                              metadata={"hsavctl_sweep": sweep.name, "sweep_yaml": plan.text})
+        manifest = {
+            "name": sweep.name,
+            "sweep_file": str(plan.path),
+            "sweep_yaml": plan.text,
+            "base": str(plan.base_path),
+            "method": sweep.method,
+            "samples": sweep.samples,
+            "seed": sweep.seed,
+            "seeding": ("random/monte-carlo: sample s draws from SeedSequence(seed, spawn_key=(s,)); "
+                        "sobol/latin-hypercube: one scrambled sequence seeded with SeedSequence(seed)"),
+            "parameters": list(sweep.parameters),
+            "metrics": metrics,
+            "criteria": {k: v.model_dump(exclude_none=True) for k, v in sweep.criteria.items()},
+            "require_pass_rate": sweep.require_pass_rate,
+            "pass_rate": pass_rate,
+            "pass_rate_wilson_95": list(interval),
+            "passed": outcome.exit_code == 0,
+            "counts": {"requested": plan.requested, "runs": n, "duplicates": plan.requested - n,
+                       "reused": progress.reused, "computed": progress.computed, "passed": passed,
+                       **by_status, "stale_partial_removed": stale},
+            "duplicates": plan.duplicates,
+            "executor": {"kind": executor.kind, "workers": executor.workers,
+                         "scheduler": getattr(executor, "scheduler", None)},
+            "versions": _versions(executor.kind),
+            "timings": {"started_utc": started_utc, "finished_utc": _utc(), "wall_s": wall_s,
+                        "run_wall_s_total": run_wall_s, "simulation_wall_s_total": sim_wall_s,
+                        "runs_per_s": progress.computed / wall_s if wall_s > 0 else None},
+        }
+        S.write_manifest(sweep_dir / S.MANIFEST, manifest)
+    return outcome

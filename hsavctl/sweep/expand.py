@@ -1,0 +1,333 @@
+"""From a sweep file to the list of runs it asks for.
+
+:func:`load_sweep` is the boundary: it reads and validates the sweep file and its base scenario
+(errors are :class:`~hsavctl.config.loader.ScenarioError` naming the sweep file's line) and
+returns a :class:`SweepPlan`. The expansion itself (:func:`grid_points`, :func:`draw_samples`,
+:func:`expand_points`) is pure: a validated :class:`~hsavctl.sweep.schema.Sweep` in, values out.
+
+Reproducibility: every draw follows from ``seed`` alone.
+
+* random / monte-carlo: sample ``s`` draws from ``numpy.random.default_rng(SeedSequence(seed,
+  spawn_key=(s,)))`` -- the ``s``-th child of ``SeedSequence(seed).spawn(...)`` -- one value per
+  distribution parameter in file order. A sample's draw therefore depends on neither the number of
+  samples nor the grid axes.
+* sobol / latin-hypercube: one scrambled ``scipy.stats.qmc`` sequence of ``samples`` points over the
+  distribution parameters, seeded with ``SeedSequence(seed)``; a point's coordinate ``u`` in [0, 1)
+  maps to ``low + u (high - low)`` (uniform) or the normal's inverse CDF at ``u`` (normal).
+
+Grid axes (``values``) are crossed with the samples: run ``index = grid_point * samples + sample``,
+and every grid point sees the same draws (common random numbers, so that the axes compare alike).
+"""
+
+from __future__ import annotations
+
+import difflib
+import itertools
+import json
+import math
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from hsavctl.config.loader import (
+    LineMap,
+    ScenarioError,
+    apply_overrides,
+    load_scenario_and_vehicle,
+    load_yaml_mapping,
+    scenario_hash,
+    validate_model,
+)
+from hsavctl.config.schema import Scenario
+from hsavctl.errors import InputError
+from hsavctl.sweep.schema import SAMPLED_METHODS, Sweep
+
+__all__ = ["RunSpec", "SweepPlan", "metric_names", "grid_points", "draw_samples", "expand_points",
+           "load_sweep"]
+
+SWEEP_EMPTY_HINT = "a sweep needs at least 'name', 'base', 'method' and 'parameters'"
+
+# u is clipped into [_U_EPS, 1 - _U_EPS] before the normal's inverse CDF, so that a (measure-zero)
+# coordinate of exactly 0 cannot map to -inf.
+_U_EPS = 1e-12
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a sweep: where it sits in the expansion, its swept values and its scenario."""
+
+    index: int
+    """Position in the expansion (grid point * samples + sample)."""
+    sample: int | None
+    """Sample index of the sampled methods (the SeedSequence spawn key), None for grid."""
+    values: dict[str, Any]
+    """Dotted scenario key -> value, for every swept parameter in file order."""
+    scenario: Scenario
+    run_id: str
+    """scenario_hash of the resolved scenario: the run's folder name."""
+
+
+@dataclass(frozen=True)
+class SweepPlan:
+    """A validated sweep and its unique runs."""
+
+    sweep: Sweep
+    path: Path
+    """The sweep file, as given."""
+    text: str
+    """The sweep file's text (recorded in manifest.json)."""
+    base_path: Path
+    runs: tuple[RunSpec, ...]
+    """Unique runs in index order (the first of identical runs is kept)."""
+    requested: int
+    """Runs the expansion produced, duplicates included."""
+    duplicates: dict[str, list[int]] = field(default_factory=dict)
+    """run_id -> indices of the later runs identical to it."""
+    vehicles: dict[str, Any] = field(default_factory=dict)
+    """Vehicle reference (scenario.vehicle) -> validated Vehicle."""
+
+    @property
+    def parameter_names(self) -> list[str]:
+        return list(self.sweep.parameters)
+
+
+# ---------------------------------------------------------------- metric names
+
+
+class _Zeros(dict):
+    def __missing__(self, key):
+        import numpy as np
+
+        return np.zeros(3)
+
+
+def metric_names() -> list[str]:
+    """The metric names a run's summary.json has, in its order (from the metrics code itself)."""
+    import warnings
+
+    from hsavctl.sim.metrics import compute_metrics
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        cols = _Zeros()
+        cols["time_s"] = __import__("numpy").array([0.0, 1.0, 2.0])
+        return list(compute_metrics(cols, elevator_saturated_s=0.0, throttle_saturated_s=0.0,
+                                    wall_time_s=0.0))
+
+
+# ---------------------------------------------------------------- pure expansion
+
+
+def grid_points(sweep: Sweep) -> list[dict[str, Any]]:
+    """The cartesian product of the ``values`` axes, in file order (last axis fastest)."""
+    axes = [(name, p.values) for name, p in sweep.parameters.items() if p.kind == "values"]
+    return [dict(zip([n for n, _ in axes], combo)) for combo in itertools.product(*[v for _, v in axes])]
+
+
+def draw_samples(sweep: Sweep) -> list[dict[str, float]]:
+    """``samples`` draws of the distribution parameters (see the module docstring); ``[{}]`` for grid."""
+    if sweep.method not in SAMPLED_METHODS:
+        return [{}]
+    import numpy as np
+
+    dists = [(name, p) for name, p in sweep.parameters.items() if p.kind != "values"]
+    n = int(sweep.samples or 0)
+    if sweep.method in ("random", "monte-carlo"):
+        out = []
+        for s in range(n):
+            rng = np.random.default_rng(np.random.SeedSequence(sweep.seed, spawn_key=(s,)))
+            draw = {}
+            for name, p in dists:
+                if p.kind == "uniform":
+                    draw[name] = float(rng.uniform(p.uniform[0], p.uniform[1]))
+                else:
+                    draw[name] = float(rng.normal(p.normal.mean, p.normal.std))
+            out.append(draw)
+        return out
+    from scipy.stats import norm, qmc
+
+    rng = np.random.default_rng(np.random.SeedSequence(sweep.seed))
+    d = len(dists)
+    if sweep.method == "sobol":
+        # Sobol points keep their balance in blocks of powers of two: draw the next one, keep n
+        u = qmc.Sobol(d=d, scramble=True, rng=rng).random_base2(max(0, math.ceil(math.log2(n))))[:n]
+    else:
+        u = qmc.LatinHypercube(d=d, rng=rng).random(n)
+    out = []
+    for row in u:
+        draw = {}
+        for (name, p), x in zip(dists, row):
+            if p.kind == "uniform":
+                lo, hi = p.uniform
+                draw[name] = float(lo + x * (hi - lo))
+            else:
+                x = min(max(float(x), _U_EPS), 1.0 - _U_EPS)
+                draw[name] = float(norm.ppf(x, loc=p.normal.mean, scale=p.normal.std))
+        out.append(draw)
+    return out
+
+
+def expand_points(sweep: Sweep) -> list[tuple[int, int | None, dict[str, Any]]]:
+    """Every run as ``(index, sample, values)``: grid points crossed with the samples.
+
+    ``values`` holds every swept parameter in file order. ``sample`` is None for grid.
+    """
+    grid = grid_points(sweep)
+    samples = draw_samples(sweep)
+    sampled = sweep.method in SAMPLED_METHODS
+    order = list(sweep.parameters)
+    out = []
+    for g, point in enumerate(grid):
+        for s, draw in enumerate(samples):
+            merged = {**point, **draw}
+            out.append((g * len(samples) + s, s if sampled else None, {k: merged[k] for k in order}))
+    return out
+
+
+# ---------------------------------------------------------------- loading and checking
+
+
+def _setting(path: str, value: Any) -> str:
+    """``KEY=VALUE`` for apply_overrides; JSON is YAML, so the value comes back exactly."""
+    return f"{path}={json.dumps(value)}"
+
+
+def _strip_set(message: str, text: str) -> str:
+    prefix = f"--set {text}: "
+    return message[len(prefix):] if message.startswith(prefix) else message
+
+
+def _where(display: str, lines: LineMap, key: str) -> str:
+    line = lines.get(key)
+    return f"{display}:{line}: {key}: " if line is not None else f"{display}: {key}: "
+
+
+def _apply(data: dict, settings: Sequence[tuple[str, str]], *, display: str, lines: LineMap) -> dict:
+    """Apply ``(sweep key, KEY=VALUE)`` settings; a malformed one names its sweep file line."""
+    for key, text in settings:
+        try:
+            data = apply_overrides(data, [text])
+        except ScenarioError as exc:
+            raise ScenarioError(_where(display, lines, key) + _strip_set(str(exc), text)) from None
+    return data
+
+
+def _check(data: dict, *, display: str, line_map: LineMap, suffix: str = "") -> Scenario:
+    try:
+        return validate_model(Scenario, data, path=display, line_map=line_map)
+    except ScenarioError as exc:
+        if not suffix:
+            raise
+        raise ScenarioError(str(exc) + suffix, problems=[p + suffix for p in exc.problems]) from None
+
+
+def _fail(display: str, lines: LineMap, key: str, text: str) -> None:
+    raise ScenarioError(_where(display, lines, key) + text)
+
+
+def _check_method(sweep: Sweep, display: str, lines: LineMap) -> None:
+    sampled = sweep.method in SAMPLED_METHODS
+    if sampled and sweep.samples is None:
+        _fail(display, lines, "method", f"{sweep.method} draws samples; add 'samples: N' (the number of draws)")
+    if not sampled and sweep.samples is not None:
+        _fail(display, lines, "samples", "grid runs every combination of the values axes and draws no "
+              "samples; remove 'samples' or use a sampled method (" + ", ".join(SAMPLED_METHODS) + ")")
+    for name, p in sweep.parameters.items():
+        if not sampled and p.kind != "values":
+            _fail(display, lines, f"parameters.{name}",
+                  f"method grid needs 'values: [...]', not a {p.kind} distribution; "
+                  "list the values or use a sampled method")
+    if sampled and not any(p.kind != "values" for p in sweep.parameters.values()):
+        _fail(display, lines, "method", f"{sweep.method} has nothing to draw: give a parameter "
+              "'uniform: [low, high]' or 'normal: {mean: M, std: S}', or use method grid")
+
+
+def _check_criteria(sweep: Sweep, display: str, lines: LineMap) -> None:
+    names = metric_names()
+    for metric in sweep.criteria:
+        if metric not in names:
+            close = difflib.get_close_matches(metric, names, n=1, cutoff=0.6)
+            hint = f"did you mean '{close[0]}'?" if close else "metrics are " + ", ".join(names)
+            _fail(display, lines, f"criteria.{metric}", f"unknown metric; {hint}")
+
+
+def load_sweep(path: Path | str) -> SweepPlan:
+    """Read, validate and expand a sweep file.
+
+    Checks, in order: the sweep file against :class:`~hsavctl.sweep.schema.Sweep`; method and
+    samples; the base scenario (its own errors name the base file); every ``overrides`` entry and
+    every parameter path and value against the scenario schema (errors name the sweep file line of
+    that entry); the criteria against the metric names; then every run's resolved scenario.
+
+    Returns:
+        The plan, with identical runs (same scenario_hash) deduplicated.
+
+    Raises:
+        ScenarioError: ``<sweep file>:<line>: <key>: <what is wrong>``.
+    """
+    from hsavctl.config.vehicles import load_vehicle
+
+    path = Path(path)
+    display = str(path)
+    data, lines = load_yaml_mapping(path, empty_hint=SWEEP_EMPTY_HINT)
+    sweep = validate_model(Sweep, data, path=display, line_map=lines)
+    _check_method(sweep, display, lines)
+
+    base_path = Path(os.path.normpath(path.parent / sweep.base))
+    if not base_path.is_file():
+        _fail(display, lines, "base", f"no scenario file {str(base_path)!r} (paths are relative to the "
+              "sweep file's folder)")
+    load_scenario_and_vehicle(base_path)  # the base's own errors name the base file
+    base_data, _ = load_yaml_mapping(base_path)
+
+    # overrides: applied to every run first; errors point at their item in the list
+    settings = [(f"overrides.{i}", text) for i, text in enumerate(sweep.overrides)]
+    base_data = _apply(base_data, settings, display=display, lines=lines)
+    override_lines = {"": lines.get("overrides", 1)}
+    for key, text in settings:
+        override_lines[text.partition("=")[0].strip()] = lines.get(key, override_lines[""])
+    _check(base_data, display=display, line_map=override_lines)
+
+    # parameters: every grid value, both uniform bounds and the normal's mean must make a valid scenario
+    for name, p in sweep.parameters.items():
+        key = f"parameters.{name}"
+        line_map = {"": lines.get(key, 1), name: lines.get(key, 1)}
+        probes = p.values if p.kind == "values" else p.uniform if p.kind == "uniform" else [p.normal.mean]
+        for value in probes:
+            trial = _apply(base_data, [(key, _setting(name, value))], display=display, lines=lines)
+            _check(trial, display=display, line_map=line_map)
+
+    _check_criteria(sweep, display, lines)
+
+    param_lines = {name: lines.get(f"parameters.{name}", 1) for name in sweep.parameters}
+    runs: list[RunSpec] = []
+    first: dict[str, int] = {}
+    duplicates: dict[str, list[int]] = {}
+    vehicles: dict[str, Any] = {}
+    points = expand_points(sweep)
+    for index, sample, values in points:
+        trial = apply_overrides(base_data, [_setting(k, v) for k, v in values.items()])
+        line_map = {"": lines.get("parameters", 1), **param_lines}
+        scenario = _check(trial, display=display, line_map=line_map,
+                          suffix=f" (in run {index}: {_describe_values(values)})")
+        run_id = scenario_hash(scenario)
+        if run_id in first:
+            duplicates.setdefault(run_id, []).append(index)
+            continue
+        first[run_id] = index
+        if scenario.vehicle not in vehicles:
+            try:
+                vehicles[scenario.vehicle] = load_vehicle(scenario.vehicle, base_path.parent)
+            except InputError as exc:
+                key = "parameters.vehicle" if "vehicle" in values else "overrides"
+                _fail(display, lines, key, f"vehicle: {exc}")
+        runs.append(RunSpec(index=index, sample=sample, values=values, scenario=scenario, run_id=run_id))
+    text = path.read_text(encoding="utf-8-sig")
+    return SweepPlan(sweep=sweep, path=path, text=text, base_path=base_path, runs=tuple(runs),
+                     requested=len(points), duplicates=duplicates, vehicles=vehicles)
+
+
+def _describe_values(values: Mapping[str, Any]) -> str:
+    return ", ".join(f"{k}={v!r}" for k, v in values.items())

@@ -1,0 +1,95 @@
+"""The sweep file schema: a base scenario, how its parameters vary, and what counts as a pass.
+
+Like the scenario schema, every model is frozen and forbids unknown keys, and every field has a
+description. Checks that need the base scenario or the metric names (parameter paths, criteria)
+live in :mod:`hsavctl.sweep.expand`, which knows the file's lines.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import Field, model_validator
+
+from hsavctl.config.schema import Strict
+
+__all__ = ["METHODS", "SAMPLED_METHODS", "Normal", "Parameter", "Criterion", "Sweep"]
+
+Method = Literal["grid", "random", "latin-hypercube", "sobol", "monte-carlo"]
+METHODS: tuple[str, ...] = ("grid", "random", "latin-hypercube", "sobol", "monte-carlo")
+SAMPLED_METHODS: tuple[str, ...] = ("random", "latin-hypercube", "sobol", "monte-carlo")
+"""Methods that draw ``samples`` points; ``grid`` only crosses the ``values`` axes."""
+
+
+class Normal(Strict):
+    mean: float = Field(description="Mean of the normal distribution [unit of the parameter]")
+    std: float = Field(gt=0, description="Standard deviation [unit of the parameter]")
+
+
+class Parameter(Strict):
+    """One swept scenario key: exactly one of ``values`` (a grid axis), ``uniform`` or ``normal``."""
+
+    values: list[Any] | None = Field(
+        default=None, min_length=1,
+        description="A grid axis: every value is run (crossed with the other axes and the samples)")
+    uniform: list[float] | None = Field(
+        default=None, min_length=2, max_length=2, description="[low, high]: drawn uniformly between the bounds [unit of the parameter]")
+    normal: Normal | None = Field(default=None, description="Drawn from a normal distribution")
+
+    @model_validator(mode="after")
+    def _one_kind(self):
+        given = [k for k in ("values", "uniform", "normal") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError("give exactly one of 'values: [...]', 'uniform: [low, high]' or "
+                             f"'normal: {{mean: M, std: S}}', got {len(given)}")
+        if self.uniform is not None and not self.uniform[0] < self.uniform[1]:
+            raise ValueError(f"uniform: low ({self.uniform[0]}) must be below high ({self.uniform[1]})")
+        return self
+
+    @property
+    def kind(self) -> str:
+        """``"values"``, ``"uniform"`` or ``"normal"``."""
+        return "values" if self.values is not None else "uniform" if self.uniform is not None else "normal"
+
+
+class Criterion(Strict):
+    """Bounds one metric of a run must satisfy; a metric that is null (never settled, run failed) fails."""
+
+    max: float | None = Field(default=None, description="Largest passing value [unit of the metric]")
+    min: float | None = Field(default=None, description="Smallest passing value [unit of the metric]")
+
+    @model_validator(mode="after")
+    def _some_bound(self):
+        if self.max is None and self.min is None:
+            raise ValueError("give 'max: X', 'min: X' or both")
+        if self.max is not None and self.min is not None and self.min > self.max:
+            raise ValueError(f"min ({self.min}) must not be above max ({self.max})")
+        return self
+
+    def passes(self, value: float | None) -> bool:
+        """Whether ``value`` is within the bounds; None and NaN fail."""
+        if value is None or value != value:
+            return False
+        return (self.max is None or value <= self.max) and (self.min is None or value >= self.min)
+
+
+class Sweep(Strict):
+    """Many runs of one base scenario with some of its keys varied."""
+
+    name: str = Field(min_length=1, max_length=120, pattern=r"^[A-Za-z0-9][A-Za-z0-9._-]*$",
+                      description="Sweep name; also its output folder's name")
+    description: str = Field(default="", description="What the sweep studies")
+    base: str = Field(min_length=1, description="The base scenario file, relative to this file")
+    method: Method = Field(description="grid: cross the values axes; random / monte-carlo: independent "
+                                       "draws; sobol, latin-hypercube: quasi-random draws (scipy.stats.qmc)")
+    samples: int | None = Field(default=None, ge=1, le=1_000_000,
+                                description="Draws of the sampled methods (crossed with the grid axes)")
+    seed: int = Field(default=0, ge=0, description="Seed of every draw (numpy SeedSequence)")
+    parameters: dict[str, Parameter] = Field(
+        default_factory=dict, description="Dotted scenario key (as for --set) -> how it varies")
+    overrides: list[str] = Field(
+        default_factory=list, description="KEY=VALUE overrides (as for --set) applied to every run first")
+    criteria: dict[str, Criterion] = Field(
+        default_factory=dict, description="Metric name (a key of summary.json 'metrics') -> its bounds")
+    require_pass_rate: float = Field(default=1.0, ge=0, le=1,
+                                     description="Fraction of runs that must pass for exit code 0 [-]")
