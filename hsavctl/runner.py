@@ -20,6 +20,8 @@ import traceback
 import uuid
 from pathlib import Path
 
+import numpy as np
+
 from hsavctl import __version__
 from hsavctl.config.loader import resolved_yaml, scenario_hash
 from hsavctl.config.schema import Scenario
@@ -45,6 +47,25 @@ def _json_safe(value):
     return value
 
 
+def _preload_recording() -> None:
+    try:
+        importlib.import_module("hsavctl.io.recording").preload()
+    except Exception:  # the real import, later, reports any problem
+        pass
+
+
+_PRELOAD: threading.Thread | None = None
+
+
+def start_preload() -> threading.Thread:
+    """Start importing rerun (~0.3 s) on a thread, once per process: it overlaps with the work
+    that releases the GIL (loading compiled code, the simulation core)."""
+    global _PRELOAD
+    if _PRELOAD is None:
+        _PRELOAD = threading.Thread(target=_preload_recording, daemon=True)
+        _PRELOAD.start()
+    return _PRELOAD
+
 def _logger(path: Path) -> logging.Logger:
     log = logging.getLogger(f"hsavctl.run.{uuid.uuid4().hex}")
     log.setLevel(logging.INFO)
@@ -66,12 +87,15 @@ def run_dir_for(out_root: Path, scenario: Scenario, run_id: str | None = None) -
 
 
 def execute(scenario: Scenario, vehicle: Vehicle, *, out_root: Path, run_id: str | None = None,
-            recording: bool | None = None, timeseries: bool | None = None) -> dict:
+            recording: bool | None = None, timeseries: bool | None = None, recording_writer=None) -> dict:
     """Simulate ``scenario`` and write its run directory ``out_root/<run_id or name>/``.
 
     Returns the summary (also written as summary.json): status ``ok`` / ``diverged`` / ``failed``,
     the reason, metrics, trim, integrator statistics, version and scenario hash.
     ``recording`` / ``timeseries`` override the scenario's ``outputs`` block when not None.
+    ``recording_writer`` (a :class:`hsavctl.io.recording_worker.RecordingWriter`) writes the
+    recording in a helper process that imported rerun while this one simulated; without it, or
+    if it fails, the recording is written here.
     """
     from hsavctl.sim.columns import COLUMNS
     from hsavctl.sim.driver import simulate_scenario
@@ -89,12 +113,7 @@ def execute(scenario: Scenario, vehicle: Vehicle, *, out_root: Path, run_id: str
     s_hash = scenario_hash(scenario)
     created = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
     log = _logger(work / LOG)
-    preload = None
-    if want_rec:
-        # Importing rerun takes ~0.3 s; the core runs without the GIL, so import it meanwhile.
-        preload = threading.Thread(target=importlib.import_module, args=("hsavctl.io.recording",),
-                                   daemon=True)
-        preload.start()
+    preload = start_preload() if want_rec and recording_writer is None else None
     summary: dict = {
         "scenario_name": scenario.name, "run_id": rid, "status": "failed", "reason": "",
         "hsavctl_version": __version__, "scenario_hash": s_hash, "created_utc": created,
@@ -135,11 +154,24 @@ def execute(scenario: Scenario, vehicle: Vehicle, *, out_root: Path, run_id: str
                                  descriptions={k: v[1] for k, v in COLUMNS.items()}, metadata=meta)
                 log.info("wrote %s (%d rows)", TIMESERIES, len(result.columns["time_s"]))
             if want_rec:
-                preload.join()
-                from hsavctl.io.recording import write_recording
+                title = scenario.description or scenario.name
+                done = False
+                if recording_writer is not None:
+                    cols_path = work / TIMESERIES
+                    if not want_ts:
+                        cols_path = work / ".columns.npz"
+                        np.savez(cols_path, **result.columns)
+                    done = recording_writer.write(columns_path=cols_path, out=work / RECORDING, run_id=rid,
+                                                  scenario_yaml_path=work / SCENARIO, title=title)
+                    if not want_ts:
+                        cols_path.unlink(missing_ok=True)
+                if not done:
+                    if preload is not None:
+                        preload.join()
+                    from hsavctl.io.recording import write_recording
 
-                write_recording(work / RECORDING, result.columns, run_id=rid, scenario_yaml=scen_yaml,
-                                title=scenario.description or scenario.name)
+                    write_recording(work / RECORDING, result.columns, run_id=rid, scenario_yaml=scen_yaml,
+                                    title=title)
                 log.info("wrote %s", RECORDING)
             summary["metrics"] = compute_metrics(
                 result.columns, elevator_saturated_s=result.elevator_saturated_s,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 from typing import List, Optional
 
@@ -23,11 +24,16 @@ def run(
 
     Exit codes: 0 ok; 1 the run diverged or failed (results still written); 2 invalid input."""
     with handle_errors():
-        from hsavctl.config.loader import load_scenario_and_vehicle
-        from hsavctl.runner import execute, exit_code, run_dir_for
+        from hsavctl.io.recording_worker import RecordingWriter
 
-        scen, vehicle = load_scenario_and_vehicle(scenario, set_ or ())
-        summary = execute(scen, vehicle, out_root=out, recording=False if no_recording else None)
+        # Started first: it imports rerun on the other core while this process works.
+        with (contextlib.nullcontext() if no_recording else RecordingWriter()) as writer:
+            from hsavctl.config.loader import load_scenario_and_vehicle
+            from hsavctl.runner import execute, exit_code, run_dir_for
+
+            scen, vehicle = load_scenario_and_vehicle(scenario, set_ or ())
+            summary = execute(scen, vehicle, out_root=out, recording=False if no_recording else None,
+                              recording_writer=writer)
         code = exit_code(summary)
     if not quiet:
         m = summary.get("metrics", {})

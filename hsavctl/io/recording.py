@@ -254,3 +254,11 @@ def _release_finished_streams() -> None:
     import rerun_bindings as bindings
 
     bindings.flush_and_cleanup_orphaned_recordings()
+
+
+def preload() -> None:
+    """Import rerun ahead of use (~0.3 s). The runner calls it on a thread while the GIL-free
+    simulation core runs, so that the import costs no wall time."""
+    import rerun  # noqa: F401
+    import rerun.blueprint  # noqa: F401
+    import rerun_bindings  # noqa: F401

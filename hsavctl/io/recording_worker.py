@@ -1,0 +1,100 @@
+"""A helper process that writes one run's recording.
+
+``hsavctl run`` starts it first thing, so that importing rerun-sdk (about 0.5 s of Python) happens
+on the second core while the main process loads, trims and simulates. The main process then sends
+one JSON request on stdin, naming the time series to read (the run's Parquet file, or an .npz of
+the columns) and the recording to write; the worker answers ``done`` or ``error: <message>``.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+
+def _read_columns(path: Path) -> dict[str, np.ndarray]:
+    if path.suffix == ".npz":
+        with np.load(path) as z:
+            return {k: z[k] for k in z.files}
+    from hsavctl.io.parquet import read_timeseries
+
+    return read_timeseries(path)[0]
+
+
+def main() -> int:
+    from hsavctl.io.recording import preload, write_recording
+
+    preload()
+    import pyarrow.parquet  # noqa: F401  (read_timeseries, ready before it is needed)
+
+    print("ready", flush=True)
+    line = sys.stdin.readline()
+    if not line.strip():
+        return 0  # the parent needs no recording after all
+    try:
+        req = json.loads(line)
+        write_recording(Path(req["out"]), _read_columns(Path(req["columns"])), run_id=req["run_id"],
+                        scenario_yaml=Path(req["scenario_yaml"]).read_text(encoding="utf-8"),
+                        title=req.get("title", ""))
+    except Exception as exc:  # reported to the parent, which writes the recording itself
+        print(f"error: {type(exc).__name__}: {exc}", flush=True)
+        return 1
+    print("done", flush=True)
+    return 0
+
+
+class RecordingWriter:
+    """The parent's handle on a worker process; falls back to nothing (returns False) on failure."""
+
+    def __init__(self) -> None:
+        try:
+            self._proc: subprocess.Popen | None = subprocess.Popen(
+                [sys.executable, "-m", "hsavctl.io.recording_worker"], stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+        except OSError:
+            self._proc = None
+
+    def write(self, *, columns_path: Path, out: Path, run_id: str, scenario_yaml_path: Path, title: str) -> bool:
+        """Ask the worker to write ``out``; True when it did."""
+        proc, self._proc = self._proc, None
+        if proc is None:
+            return False
+        try:
+            if proc.stdout.readline().strip() != "ready":
+                return False
+            proc.stdin.write(json.dumps({"columns": str(columns_path), "out": str(out), "run_id": run_id,
+                                         "scenario_yaml": str(scenario_yaml_path), "title": title}) + "\n")
+            proc.stdin.flush()
+            # "done" comes after the recording was renamed into place: the worker's interpreter
+            # teardown (~0.15 s of rerun's threads) is of no use, so it is not waited for.
+            return proc.stdout.readline().strip() == "done"
+        except (OSError, ValueError):
+            return False
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+
+    def close(self) -> None:
+        proc, self._proc = self._proc, None
+        if proc is not None:
+            try:
+                proc.stdin.close()
+                proc.wait(timeout=5)
+            except (OSError, subprocess.TimeoutExpired):
+                proc.kill()
+                proc.wait()
+
+    def __enter__(self) -> RecordingWriter:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,69 @@
+"""`hsavctl run` end to end: the run directory, its files, exit codes and reproducibility."""
+
+import json
+
+import pyarrow.parquet as pq
+
+from conftest import REPO
+
+
+def test_run_writes_a_complete_directory_and_reruns_to_the_same_numbers(hsavctl, tmp_path):
+    fig1 = str(REPO / "scenarios/fig1-altitude-step.yaml")
+    r = hsavctl("run", fig1, "--out", "out", "--set", "simulation.duration_s=5")
+    assert r.returncode == 0, r.stderr
+    run = tmp_path / "out/fig1-altitude-step"
+    names = sorted(p.name for p in run.iterdir())
+    assert names == ["recording.rrd", "run.log", "scenario.yaml", "summary.json", "timeseries.parquet",
+                     "vehicle.yaml"]
+    summary = json.loads((run / "summary.json").read_text())
+    assert summary["status"] == "ok" and summary["reason"] == ""
+    for key in ("altitude_final_error_ft", "altitude_rise_time_s", "altitude_settling_time_s",
+                "altitude_overshoot_pct", "velocity_final_error_ft_s", "velocity_rise_time_s",
+                "velocity_settling_time_s", "velocity_overshoot_pct", "elevator_max_abs_deg", "throttle_max",
+                "elevator_saturated_s", "wall_time_s"):
+        assert key in summary["metrics"], key
+    first = pq.read_table(run / "timeseries.parquet")
+    assert first.num_rows == 501
+    # The resolved scenario reproduces the run to the bit.
+    again = hsavctl("run", str(run / "scenario.yaml"), "--out", "again", "--no-recording")
+    assert again.returncode == 0, again.stderr
+    second = pq.read_table(tmp_path / "again/fig1-altitude-step/timeseries.parquet")
+    assert second.column_names == first.column_names
+    for name in first.column_names:
+        assert first.column(name).equals(second.column(name)), name
+    assert not (tmp_path / "again/fig1-altitude-step/recording.rrd").exists()
+    assert not [p for p in (tmp_path / "out").iterdir() if p.name.startswith(".")]  # no partial folders
+
+
+def test_a_diverged_run_exits_1_and_keeps_its_data(hsavctl, tmp_path):
+    (tmp_path / "div.yaml").write_text(
+        "name: div\ninitial: {altitude_ft: 110000, velocity_ft_s: 15060}\n"
+        "controller: {kind: open-loop, elevator: [{time_s: 0, delta_deg: 10}]}\n"
+        "simulation: {duration_s: 30, divergence: {max_abs_angle_of_attack_deg: 5}}\n")
+    r = hsavctl("run", "div.yaml", "--out", "out", "--no-recording")
+    assert r.returncode == 1
+    assert r.stdout.startswith("diverged: div -> out/div (the angle of attack left the envelope at t = ")
+    summary = json.loads((tmp_path / "out/div/summary.json").read_text())
+    assert summary["status"] == "diverged"
+    table = pq.read_table(tmp_path / "out/div/timeseries.parquet")
+    assert 1 < table.num_rows < 3001
+    assert table.schema.metadata[b"status"] == b"diverged"
+
+
+def test_trim_command_prints_the_specification_numbers(hsavctl):
+    r = hsavctl("trim", "--altitude-ft", "110000", "--velocity-ft-s", "15060", "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert round(d["alpha_rad"], 6) == 0.031227
+    assert round(d["throttle"], 5) == 0.17619
+    assert round(d["elevator_rad"], 6) == -0.006945
+    assert abs(d["alpha_deg"] - 1.789159) < 1e-6
+    assert max(abs(v) for v in d["residuals"].values()) < 1e-10
+
+
+def test_trim_command_without_a_trim_exits_2_with_the_reason(hsavctl):
+    r = hsavctl("trim", "--altitude-ft", "110000", "--velocity-ft-s", "15060", "--flight-path-angle-deg", "-10")
+    assert r.returncode == 2
+    assert r.stderr.startswith("error: no trim at altitude 110000 ft, velocity 15060.0 ft/s, flight-path angle "
+                               "-10.000 deg: it needs negative thrust")
+    assert "Traceback" not in r.stderr
