@@ -252,7 +252,7 @@ before = int(open("/proc/self/statm").read().split()[1]) * resource.getpagesize(
 rows, code, stats, wall = driver.run_problem(prob)
 cols = name_columns(rows)
 after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-print(json.dumps({{"rss_before_kib": before, "after_kib": after, "rows": len(rows), "code": code, "wall": wall}}))
+print(json.dumps({{"rss_before_kib": before, "after_kib": after, "rows": rows.shape[1], "code": code, "wall": wall}}))
 """
 
 

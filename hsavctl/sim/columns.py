@@ -102,8 +102,8 @@ _SOURCE = {
 
 
 def name_columns(rows: np.ndarray, speed_of_sound=None) -> dict[str, np.ndarray]:
-    """The named columns of the core's output rows (each a contiguous float64 array)."""
-    cols = {name: np.ascontiguousarray(rows[:, idx]) for name, idx in _SOURCE.items()}
+    """The named columns of the core's output (N_COLS x rows; each a contiguous float64 view)."""
+    cols = {name: rows[idx] for name, idx in _SOURCE.items()}  # views: no copy of the output
     cols["pitch_angle_rad"] = cols["flight_path_angle_rad"] + cols["angle_of_attack_rad"]
     h = cols["altitude_ft"]
     a = 996.0 - 9.16e-4 * h + 8.99e-9 * h * h if speed_of_sound is None else speed_of_sound(h)

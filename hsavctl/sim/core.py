@@ -259,7 +259,8 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
     integrator: RK4 with steps of at most ``step_s``, or Dormand-Prince 5(4) with steps of at most
     ``step_s`` chosen so that each component's local error stays below atol_i + rtol |y_i|.
     Steps never straddle an output time or an event time (``breaks``, sorted).
-    Rows of ``out`` receive the state every ``output_dt_s`` (row 0 at t = 0). Event values are
+    Columns of ``out`` (N_COLS x rows, so that each signal is contiguous) receive the state every
+    ``output_dt_s`` (column 0 at t = 0). Event values are
     offsets from trim (altitude [ft], velocity [ft/s], elevator [rad], throttle [-]).
     ``stats`` receives [rows written, stop time [s], accepted steps, elevator saturated [s],
     throttle saturated [s], rejected steps, right-hand-side evaluations]. Returns the status code.
@@ -279,13 +280,13 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
     xi = np.empty(c_gf1.shape[1] + c_g1.shape[1] + c_gf3.shape[1] + c_g3.shape[1] + 1)
     s = np.zeros(16)
     u = np.zeros(N_INPUT)
-    n_out = out.shape[0]
+    n_out = out.shape[1]
     nb = breaks.shape[0]
 
     t = 0.0
     _set_inputs(u, c, t, h_evt_t, h_evt_v, v_evt_t, v_evt_v, el_evt_t, el_evt_v, th_evt_t, th_evt_v)
     closed_loop_rhs(kind, t, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
-    _record(out[0], t, y, aux, c)
+    _record(out[:, 0], t, y, aux, c)
     rows = 1
     steps = 0
     rejected = 0
@@ -413,14 +414,14 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
         if status != L.OK:
             if rows < n_out:
                 closed_loop_rhs(kind, t, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
-                _record(out[rows], t, y, aux, c)
+                _record(out[:, rows], t, y, aux, c)
                 rows += 1
             break
         if not fresh:
             closed_loop_rhs(kind, t_target, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
             nfev += 1
             fresh = integrator == INTEGRATOR_DOPRI5
-        _record(out[rows], t_target, y, aux, c)
+        _record(out[:, rows], t_target, y, aux, c)
         rows += 1
         k += 1
     stats[0] = rows

@@ -294,8 +294,8 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
 
 
 def run_problem(prob: CoreProblem) -> tuple[np.ndarray, int, np.ndarray, float]:
-    """Run the compiled core; returns (rows, status code, stats, wall time [s])."""
-    out = np.full((prob.n_rows, core.N_COLS), np.nan)
+    """Run the compiled core; returns (output (N_COLS x rows), status code, stats, wall time [s])."""
+    out = np.full((core.N_COLS, prob.n_rows), np.nan)  # signal-major: each column a contiguous row
     stats = np.zeros(7)
     t0 = time.perf_counter()
     code = core.simulate(prob.kind, prob.integrator, prob.y0, prob.duration_s, prob.step_s,
@@ -303,7 +303,7 @@ def run_problem(prob: CoreProblem) -> tuple[np.ndarray, int, np.ndarray, float]:
                          prob.plant, prob.ctrl, *prob.centres, *prob.events, prob.breaks,
                          prob.envelope, out, stats)
     wall = time.perf_counter() - t0
-    return out[: int(stats[0])], int(code), stats, wall
+    return out[:, : int(stats[0])], int(code), stats, wall
 
 
 def simulate_scenario(scenario: Scenario, vehicle: Vehicle) -> SimulationResult:
