@@ -11,7 +11,7 @@ __version__ = "0.1.0"
 # spans several modules, so the cache lives in a folder named after a hash of all of them: any
 # change to any compiled source starts a fresh cache. Set before numba is first imported.
 _COMPILED_SOURCES = ("vehicle/model.py", "vehicle/layout.py", "control/layout.py", "control/rbf.py",
-                     "control/dsc_nn.py", "sim/core.py")
+                     "control/dsc_nn.py", "control/backstepping_generated.py", "sim/core.py")
 
 
 def cache_root() -> str:

@@ -12,7 +12,7 @@ from tests_support import make_scenario
 FIG1 = {"altitude": [{"time_s": 0, "step_ft": 2000}]}
 
 
-@pytest.mark.parametrize("kind,max_overshoot_pct", [("dsc-nominal", 5.0), ("linear", 25.0)])
+@pytest.mark.parametrize("kind,max_overshoot_pct", [("dsc-nominal", 5.0), ("linear", 25.0), ("backstepping", 5.0)])
 def test_baseline_flies_the_fig1_command(winged_cone, kind, max_overshoot_pct):
     r = simulate_scenario(make_scenario(commands=FIG1, controller={"kind": kind}), winged_cone)
     c = r.columns
@@ -89,3 +89,29 @@ def test_sine_scenario_tracks_within_the_filter_lag(winged_cone):
     err = c["altitude_ft"] - c["altitude_ref_ft"]
     assert np.abs(err[c["time_s"] > 20]).max() < 100.0  # follows the filtered reference
     assert np.abs(c["altitude_ft"] - 110000.0).max() > 30.0  # and actually moves
+
+
+def test_backstepping_on_the_nominal_model_matches_the_dsc_with_the_nominal_model(winged_cone):
+    """Both use the exact nominal functions; they differ only in how x2_bar' and x3_bar' are
+    obtained (analytic derivative versus 5 ms filters), so their responses nearly coincide."""
+    bs = simulate_scenario(make_scenario(commands=FIG1, controller={"kind": "backstepping"}), winged_cone)
+    dn = simulate_scenario(make_scenario(commands=FIG1, controller={"kind": "dsc-nominal"}), winged_cone)
+    assert np.abs(bs.columns["altitude_ft"] - dn.columns["altitude_ft"]).max() < 1.0
+    assert bs.info["ns_per_rhs_evaluation"] > 0
+
+
+def test_the_generated_backstepping_law_is_current():
+    """tools/generate_backstepping.py regenerates the committed module (golden file)."""
+    import importlib.util
+    from pathlib import Path
+
+    if importlib.util.find_spec("sympy") is None:
+        pytest.skip("sympy (a development tool, not a dependency) is not installed")
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[1]
+    target = root / "hsavctl/control/backstepping_generated.py"
+    before = target.read_text()
+    subprocess.run([sys.executable, str(root / "tools/generate_backstepping.py")], check=True, capture_output=True)
+    assert target.read_text() == before

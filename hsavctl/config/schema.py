@@ -186,6 +186,16 @@ class DscNominalController(Strict):
     velocity: VelocityLoop = Field(default_factory=VelocityLoop, description="PI velocity loop")
 
 
+class BacksteppingController(Strict):
+    """The same three steps without the first-order filters: the virtual controls are
+    differentiated analytically along the nominal model (tools/generate_backstepping.py), the
+    "explosion of complexity" the DSC avoids. tau2_s and tau3_s are not used."""
+
+    kind: Literal["backstepping"] = "backstepping"
+    altitude: AltitudeLoop = Field(default_factory=AltitudeLoop, description="Gains k1, k2, k3 and k_h")
+    velocity: VelocityLoop = Field(default_factory=VelocityLoop, description="PI velocity loop")
+
+
 class LqrWeights(Strict):
     """Bryson's rule: each state or input is weighted by 1 / (its largest acceptable value)^2."""
 
@@ -246,7 +256,8 @@ def _controller_kind(v) -> str | None:
 
 Controller = Annotated[
     Union[Annotated[DscNnController, Tag("dsc-nn")], Annotated[DscNominalController, Tag("dsc-nominal")],
-          Annotated[LinearController, Tag("linear")], Annotated[OpenLoopController, Tag("open-loop")]],
+          Annotated[LinearController, Tag("linear")], Annotated[BacksteppingController, Tag("backstepping")],
+          Annotated[OpenLoopController, Tag("open-loop")]],
     Discriminator(_controller_kind, custom_error_type="unknown_controller_kind",
                   custom_error_message="unknown controller kind"),
 ]

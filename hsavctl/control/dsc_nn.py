@@ -10,7 +10,9 @@ import numpy as np
 from numba import njit
 
 from hsavctl.control import layout as L
+from hsavctl.control.backstepping_generated import backstepping_law
 from hsavctl.control.rbf import rbf_eval
+from hsavctl.vehicle import layout as P
 from hsavctl.vehicle.layout import ALPHA, BETA, BETA_DOT, GAMMA, H, N_PARAMS, N_PLANT, Q, V
 from hsavctl.vehicle.model import strict_feedback_terms
 
@@ -175,3 +177,31 @@ def linear_controls(y: np.ndarray, c: np.ndarray, dy: np.ndarray, aux: np.ndarra
     de -= c[k + N_PLANT] * (-y[L.H_INT]) + c[k + N_PLANT + 1] * (-y[L.V_INT])
     bc -= c[k + L.N_LQR + N_PLANT] * (-y[L.H_INT]) + c[k + L.N_LQR + N_PLANT + 1] * (-y[L.V_INT])
     return de, bc
+
+
+@njit(cache=True)
+def backstepping_elevator(y: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float, aux: np.ndarray) -> float:
+    """The backstepping baseline (tools/generate_backstepping.py): the nominal model's exact
+    derivatives of the virtual controls in place of the DSC filters."""
+    n = L.C_NOMINAL
+    if y[BETA] < 1.0:
+        ct0, ct1 = c[n + P.CT_LO0], c[n + P.CT_LO1]
+    else:
+        ct0, ct1 = c[n + P.CT_HI0], c[n + P.CT_HI1]
+    de, s1, s2, s3, a1, a2, yr = backstepping_law(
+        y[V], y[GAMMA], y[H], y[ALPHA], y[Q], y[BETA], y[BETA_DOT], y[L.H_REF], y[L.H_REF_D1], y[L.H_REF_D2],
+        y[L.V_REF], y[L.V_REF_D1], y[L.V_REF_D2], y[L.V_INT],
+        c[n + P.MASS], c[n + P.IYY], c[n + P.AREA], c[n + P.CHORD], c[n + P.R_EARTH], c[n + P.MU],
+        c[n + P.RHO0], c[n + P.SCALE_HEIGHT], c[n + P.CL0], c[n + P.CL1], c[n + P.CD0], c[n + P.CD1],
+        c[n + P.CD2], ct0, ct1, c[n + P.CMA0], c[n + P.CMA1], c[n + P.CMA2], c[n + P.CMQ0], c[n + P.CMQ1],
+        c[n + P.CMQ2], c[n + P.CE], c[n + P.ENGINE_ZETA], c[n + P.ENGINE_WN],
+        c[L.K1], c[L.K2], c[L.K3], c[L.K_H], c[L.FILTER_WN], c[L.FILTER_ZETA], h_cmd, v_cmd,
+        c[L.KP], c[L.KI], c[L.V_ERR_SCALE], c[L.THROTTLE_FF])
+    aux[L.A_S1] = s1
+    aux[L.A_S2] = s2
+    aux[L.A_S3] = s3
+    aux[L.A_X2BAR] = a1
+    aux[L.A_X3BAR] = a2
+    aux[L.A_GAMMA_D] = yr
+    aux[L.A_GAMMA_D_DOT] = math.nan
+    return de

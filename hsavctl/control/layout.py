@@ -27,6 +27,7 @@ KIND_OPEN_LOOP = 0
 KIND_DSC_NN = 1
 KIND_DSC_NOMINAL = 2  # the same DSC with the nominal model's f1, g1, f3, g3 in place of the networks
 KIND_LINEAR = 3  # LQR with integral action, designed at trim
+KIND_BACKSTEPPING = 4  # the three DSC steps without filters, virtual controls differentiated analytically
 
 # Controller parameter vector c.
 K1 = 0

@@ -14,7 +14,7 @@ import numpy as np
 from numba import njit
 
 from hsavctl.control import layout as L
-from hsavctl.control.dsc_nn import dsc_elevator, linear_controls, pi_throttle, saturate
+from hsavctl.control.dsc_nn import backstepping_elevator, dsc_elevator, linear_controls, pi_throttle, saturate
 from hsavctl.vehicle.layout import ALPHA, BETA, GAMMA, H, N_PLANT, Q, V
 from hsavctl.vehicle.model import plant_derivatives
 
@@ -134,6 +134,9 @@ def closed_loop_rhs(kind: int, t: float, y: np.ndarray, u: np.ndarray, p: np.nda
         thr_cmd = pi_throttle(y, c, dy, aux)
     elif kind == L.KIND_LINEAR:
         elev_cmd, thr_cmd = linear_controls(y, c, dy, aux)
+    elif kind == L.KIND_BACKSTEPPING:
+        elev_cmd = backstepping_elevator(y, c, h_cmd, v_cmd, aux)
+        thr_cmd = pi_throttle(y, c, dy, aux)
     else:  # open loop: trim plus the scheduled changes
         elev_cmd = c[L.ELEV_TRIM] + u[U_ELEV_DELTA]
         thr_cmd = c[L.THR_TRIM] + u[U_THR_DELTA]

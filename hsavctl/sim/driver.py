@@ -9,8 +9,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hsavctl.config.schema import (DscNnController, DscNominalController, LinearController, OpenLoopController,
-                                   Profile, Scenario)
+from hsavctl.config.schema import (BacksteppingController, DscNnController, DscNominalController, LinearController,
+                                   OpenLoopController, Profile, Scenario)
 from hsavctl.control import layout as L
 from hsavctl.control.weights import NetworkSet, build_networks
 from hsavctl.sim import core
@@ -19,7 +19,7 @@ from hsavctl.vehicle.params import Vehicle, pack
 from hsavctl.vehicle.trim import Trim, trim
 
 KINDS = {"open-loop": L.KIND_OPEN_LOOP, "dsc-nn": L.KIND_DSC_NN, "dsc-nominal": L.KIND_DSC_NOMINAL,
-         "linear": L.KIND_LINEAR}
+         "linear": L.KIND_LINEAR, "backstepping": L.KIND_BACKSTEPPING}
 
 INTEGRATORS = {"rk4": core.INTEGRATOR_RK4, "dopri5": core.INTEGRATOR_DOPRI5}
 
@@ -218,7 +218,7 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     nets = None
     weights0 = np.zeros(0)
     centres = tuple(np.zeros((d, 1)) for d in (2, 2, 3, 2))
-    if isinstance(ctl, (DscNnController, DscNominalController)):
+    if isinstance(ctl, (DscNnController, DscNominalController, BacksteppingController)):
         a, vl = ctl.altitude, ctl.velocity
         c[L.K1], c[L.K2], c[L.K3] = a.k1, a.k2, a.k3
         c[L.TAU2], c[L.TAU3], c[L.K_H] = a.tau2_s, a.tau3_s, a.k_h
@@ -316,7 +316,8 @@ def simulate_scenario(scenario: Scenario, vehicle: Vehicle) -> SimulationResult:
     reason = STATUS_REASON[code]
     if code != L.OK:
         reason = f"{reason} at t = {stats[1]:.3f} s"
-    info = {"rejected_steps": int(stats[5]), "rhs_evaluations": int(stats[6])}
+    info = {"rejected_steps": int(stats[5]), "rhs_evaluations": int(stats[6]),
+            "ns_per_rhs_evaluation": wall / max(stats[6], 1.0) * 1e9}
     if prob.networks is not None:
         info["network_fit_relative_rms"] = prob.networks.fit_rms
     return SimulationResult(
