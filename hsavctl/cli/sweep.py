@@ -212,6 +212,14 @@ def summarize(
     need = "" if report.require_pass_rate is None else f"; required {report.require_pass_rate:.1%}"
     console.print(f"pass rate {report.pass_rate:.1%} ({report.passed}/{report.runs}), "
                   f"Wilson 95% CI {lo:.1%} - {hi:.1%}{need}")
+    crit = list(report.groups[0].criteria) if report.groups else []
+    rob = Table(title="robustness (probability, Wilson 95% CI)", title_justify="left", box=None, pad_edge=False)
+    for col in ("group", "n", "pass", "diverged", *crit):
+        rob.add_column(col, justify="left" if col == "group" else "right")
+    for g in report.groups:
+        label = ", ".join(f"{k}={_fmt(v)}" for k, v in g.group.items()) or "all runs"
+        rob.add_row(label, str(g.n), _prob(g.passed), _prob(g.diverged), *(_prob(g.criteria[c]) for c in crit))
+    console.print(rob)
     table = Table(title="metrics", title_justify="left", box=None, pad_edge=False)
     for col in ("metric", "n", "null", "min", "p5", "median", "p95", "max"):
         table.add_column(col, justify="left" if col == "metric" else "right")
@@ -226,6 +234,11 @@ def summarize(
             wt.add_row(r["run_id"], str(r["index"]), r["status"], "yes" if r["pass"] else "no",
                        *(_fmt(r.get(p)) for p in report.parameters), r.get("reason") or "")
         console.print(wt)
+
+
+def _prob(p) -> str:
+    lo, hi = p.interval_95
+    return f"{p.value:.1%} [{lo:.1%}, {hi:.1%}]"
 
 
 def register(app: typer.Typer) -> None:

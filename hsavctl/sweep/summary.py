@@ -168,6 +168,64 @@ class MetricSpread:
 
 
 @dataclass(frozen=True)
+class Probability:
+    """An estimated probability with its Wilson 95 % interval."""
+
+    successes: int
+    n: int
+    interval_95: tuple[float, float]
+
+    @property
+    def value(self) -> float:
+        return self.successes / self.n if self.n else math.nan
+
+
+@dataclass(frozen=True)
+class GroupRobustness:
+    """Robustness statistics of the runs sharing one value of every grid axis (Wang & Stengel
+    style): the probability of passing, of diverging, and of meeting each criterion."""
+
+    group: dict[str, Any]
+    n: int
+    passed: Probability
+    diverged: Probability
+    criteria: dict[str, Probability]
+
+
+def _probability(k: int, n: int) -> Probability:
+    return Probability(k, n, wilson_interval(k, n) if n else (math.nan, math.nan))
+
+
+def grid_axes(manifest: Mapping[str, Any]) -> list[str]:
+    """The swept parameters given as ``values`` (grid axes) in the sweep file."""
+    import yaml
+
+    try:
+        spec = yaml.safe_load(manifest.get("sweep_yaml") or "") or {}
+    except yaml.YAMLError:
+        return []
+    params = spec.get("parameters") or {}
+    return [k for k, v in params.items() if isinstance(v, dict) and "values" in v]
+
+
+def robustness_by_group(rows: Sequence[Mapping], criteria: Mapping[str, Mapping],
+                        axes: Sequence[str]) -> list[GroupRobustness]:
+    """One :class:`GroupRobustness` per combination of the grid axes' values (one group without axes)."""
+    groups: dict[tuple, list[Mapping]] = {}
+    for r in rows:
+        groups.setdefault(tuple(r.get(a) for a in axes), []).append(r)
+    out = []
+    for key, members in groups.items():
+        n = len(members)
+        out.append(GroupRobustness(
+            group=dict(zip(axes, key)), n=n,
+            passed=_probability(sum(1 for r in members if r["pass"]), n),
+            diverged=_probability(sum(1 for r in members if r["status"] == "diverged"), n),
+            criteria={c: _probability(sum(1 for r in members if r.get(f"pass_{c}")), n) for c in criteria}))
+    return out
+
+
+@dataclass(frozen=True)
 class SweepReport:
     """What ``hsavctl summarize`` prints, computed from summary.parquet and manifest.json."""
 
@@ -183,6 +241,8 @@ class SweepReport:
     parameters: list[str]
     worst: list[dict]
     """The worst runs (failed, diverged, then by the largest relative criterion excess), with parameters."""
+    groups: list[GroupRobustness]
+    """Robustness statistics per combination of the grid axes (all runs when there is none)."""
 
 
 def _badness(row: Mapping, criteria: Mapping[str, Mapping]) -> tuple:
@@ -241,7 +301,8 @@ def load_report(sweep_dir: Path, *, worst: int = 5) -> SweepReport:
     return SweepReport(name=manifest.get("name", sweep_dir.name), runs=n, by_status=by_status,
                        passed=passed, pass_rate=passed / n if n else math.nan,
                        interval_95=wilson_interval(passed, n), require_pass_rate=manifest.get("require_pass_rate"),
-                       metrics=spreads, parameters=params, worst=bad)
+                       metrics=spreads, parameters=params, worst=bad,
+                       groups=robustness_by_group(rows, criteria, grid_axes(manifest)))
 
 
 def remove_outputs(sweep_dir: Path) -> None:
