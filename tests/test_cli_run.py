@@ -67,3 +67,24 @@ def test_trim_command_without_a_trim_exits_2_with_the_reason(hsavctl):
     assert r.stderr.startswith("error: no trim at altitude 110000 ft, velocity 15060.0 ft/s, flight-path angle "
                                "-10.000 deg: it needs negative thrust")
     assert "Traceback" not in r.stderr
+
+
+def test_parquet_explains_itself_and_its_scenario_rebuilds_the_run(hsavctl, tmp_path):
+    from hsavctl.sim.columns import COLUMNS
+
+    r = hsavctl("run", str(REPO / "scenarios/fig2-velocity-step.yaml"), "--out", "out", "--no-recording",
+                "--set", "simulation.duration_s=4")
+    assert r.returncode == 0, r.stderr
+    table = pq.read_table(tmp_path / "out/fig2-velocity-step/timeseries.parquet")
+    meta = table.schema.metadata
+    assert meta[b"status"] == b"ok" and meta[b"hsavctl_version"] == b"0.1.0"
+    for field in table.schema:
+        assert field.metadata[b"unit"].decode() == COLUMNS[field.name][0], field.name
+        assert field.metadata[b"description"]
+    (tmp_path / "from-parquet.yaml").write_bytes(meta[b"scenario_yaml"])
+    again = hsavctl("run", "from-parquet.yaml", "--out", "again", "--no-recording")
+    assert again.returncode == 0, again.stderr
+    rebuilt = pq.read_table(tmp_path / "again/fig2-velocity-step/timeseries.parquet")
+    assert rebuilt.schema.metadata[b"scenario_hash"] == meta[b"scenario_hash"]
+    for name in table.column_names:
+        assert table.column(name).equals(rebuilt.column(name)), name
