@@ -157,14 +157,6 @@ def test_sweep_report_without_manifest(runs, tmp_path):
     assert "[r1](../fake-sweep/runs/r1)" in md  # links relative to the report
 
 
-def test_wilson_fallback_matches_the_sweep_stats():
-    from hsavctl.report.sweep_report import _wilson
-    from hsavctl.sweep.stats import wilson_interval
-
-    for k, n in ((0, 5), (1, 2), (7, 8), (95, 100), (100, 100)):
-        assert _wilson(k, n) == pytest.approx(wilson_interval(k, n))
-
-
 def test_bad_input_exits_2_without_a_traceback(tmp_path):
     _assert_input_error(run_hsavctl("report", "nowhere", cwd=tmp_path),
                         "nowhere does not exist; pass a run directory (OUT/<name>/ of `hsavctl run`) "

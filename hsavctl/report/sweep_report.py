@@ -22,10 +22,7 @@ from hsavctl.errors import InputError
 from hsavctl.io.atomic import write_text_atomic
 from hsavctl.report import figures as F
 
-try:  # the sweep package's interval, when it exists, so that every command prints the same numbers
-    from hsavctl.sweep.stats import wilson_interval
-except ImportError:  # pragma: no cover - only without hsavctl.sweep
-    wilson_interval = None
+from hsavctl.sweep.stats import wilson_interval  # the same numbers as `hsavctl summarize`
 
 __all__ = ["SweepData", "is_sweep_dir", "markdown_table", "load_sweep", "pass_rate_interval", "metric_spreads", "worst_runs",
            "envelope_figure", "histograms_figure", "report_markdown", "write_sweep_report",
@@ -170,25 +167,11 @@ def load_sweep(sweep_dir: Path) -> SweepData:
 # ---------------------------------------------------------------- numbers
 
 
-def _wilson(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
-    """Wilson score interval of ``k / n`` (Wilson 1927; Brown, Cai & DasGupta 2001, eq. 4)."""
-    from statistics import NormalDist
-
-    if n == 0:
-        return 0.0, 1.0
-    z = NormalDist().inv_cdf(0.5 + confidence / 2.0)
-    p = k / n
-    denom = 1.0 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z / denom * math.sqrt(p * (1.0 - p) / n + z * z / (4 * n * n))
-    return (0.0 if k == 0 else max(0.0, centre - half)), (1.0 if k == n else min(1.0, centre + half))
-
-
 def pass_rate_interval(sweep: SweepData) -> tuple[int, int, float, tuple[float, float]]:
     """``(passed, runs, rate, (low, high))``: the pass rate and its Wilson 95 % interval."""
     n = sweep.runs
     k = sum(1 for r in sweep.rows if sweep.passed(r))
-    interval = (wilson_interval or _wilson)(k, n, 0.95)
+    interval = wilson_interval(k, n, 0.95) if n else (0.0, 1.0)
     return k, n, (k / n if n else math.nan), (float(interval[0]), float(interval[1]))
 
 
