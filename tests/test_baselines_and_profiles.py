@@ -1,6 +1,5 @@
 """Baseline controllers fly the Fig. 1 command; command profiles reach the filter as specified."""
 
-import math
 
 import numpy as np
 import pytest

@@ -88,3 +88,13 @@ def test_parquet_explains_itself_and_its_scenario_rebuilds_the_run(hsavctl, tmp_
     assert rebuilt.schema.metadata[b"scenario_hash"] == meta[b"scenario_hash"]
     for name in table.column_names:
         assert table.column(name).equals(rebuilt.column(name)), name
+
+
+def test_run_without_a_trim_is_invalid_input_and_writes_nothing(hsavctl, tmp_path):
+    fig1 = str(REPO / "scenarios/fig1-altitude-step.yaml")
+    r = hsavctl("run", fig1, "--out", "out", "--set", "initial.flight_path_angle_deg=-10")
+    assert r.returncode == 2
+    assert r.stderr == (f"error: {fig1}: initial: no trim at altitude 110000 ft, velocity 15060.0 ft/s, "
+                        "flight-path angle -10.000 deg: it needs negative thrust (-6258 lbf); the descent is "
+                        "steeper than drag alone can hold\n")
+    assert not (tmp_path / "out").exists()

@@ -1,6 +1,5 @@
 """The paper's two figures, on the numbers the core issue sets (spec section 7)."""
 
-import math
 
 import numpy as np
 import pytest

@@ -1,6 +1,5 @@
 """Seeded sensor noise, measurement delay and actuator rate limits."""
 
-import math
 
 import numpy as np
 import pytest

@@ -32,6 +32,7 @@ def run(
             from hsavctl.runner import execute, exit_code, run_dir_for
 
             scen, vehicle = load_scenario_and_vehicle(scenario, set_ or ())
+            _require_trim(scenario, scen, vehicle)
             summary = execute(scen, vehicle, out_root=out, recording=False if no_recording else None,
                               recording_writer=writer)
         code = exit_code(summary)
@@ -48,6 +49,18 @@ def run(
                        f"elevator_max_abs_deg={m['elevator_max_abs_deg']:.3f} "
                        f"throttle_max={m['throttle_max']:.4f} wall_time_s={m['wall_time_s']:.3f}")
     raise typer.Exit(code)
+
+
+def _require_trim(path: Path, scen, vehicle) -> None:
+    """An initial condition without a trim is invalid input (exit 2, nothing written)."""
+    from hsavctl.errors import InputError
+    from hsavctl.sim.driver import check_trim
+    from hsavctl.vehicle.trim import TrimError
+
+    try:
+        check_trim(scen, vehicle)
+    except TrimError as exc:
+        raise InputError(f"{path}: initial: {exc}") from None
 
 
 def register(app: typer.Typer) -> None:

@@ -15,7 +15,7 @@ from numba import njit
 
 from hsavctl.control import layout as L
 from hsavctl.control.dsc_nn import backstepping_elevator, dsc_elevator, linear_controls, pi_throttle, saturate
-from hsavctl.vehicle.layout import ALPHA, BETA, GAMMA, H, N_PLANT, Q, V
+from hsavctl.vehicle.layout import ALPHA, GAMMA, H, Q, V
 from hsavctl.vehicle.model import plant_derivatives
 
 # Input vector u: the piecewise-constant commands of the current step.

@@ -167,16 +167,22 @@ def _pl(t: np.ndarray, v: np.ndarray, x: float, left: bool) -> float:
     return float(v[i - 1] + (v[i] - v[i - 1]) * (x - ta) / (tb - ta))
 
 
+def check_trim(scenario: Scenario, vehicle: Vehicle) -> Trim:
+    """The plant's trim at the scenario's initial condition; raises TrimError where none exists."""
+    ini = scenario.initial
+    return trim(pack(vehicle, scenario.uncertainty), ini.altitude_ft, ini.velocity_ft_s,
+                math.radians(ini.flight_path_angle_deg))
+
+
 def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
-    """Trim the nominal... no: trim the simulated plant at the initial condition, pack the
-    controller, fit the networks to the nominal model, and lay out the initial state."""
+    """Trim the simulated plant at the initial condition, pack the controller (designed on the
+    nominal model at its own trim), fit the networks, and lay out the initial state."""
     nominal = pack(vehicle)
     plant = pack(vehicle, scenario.uncertainty)
     ini = scenario.initial
     gamma0 = math.radians(ini.flight_path_angle_deg)
     tr = trim(plant, ini.altitude_ft, ini.velocity_ft_s, gamma0)  # the real vehicle starts trimmed
-    tr_nominal = tr if scenario.uncertainty == type(scenario.uncertainty)() else trim(
-        nominal, ini.altitude_ft, ini.velocity_ft_s, gamma0)
+    tr_nominal = trim(nominal, ini.altitude_ft, ini.velocity_ft_s, gamma0)  # the controller's design point
 
     ctl = scenario.controller
     act = scenario.actuators
@@ -254,8 +260,8 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     y0[L.V_REF] = tr.velocity_ft_s
     y0[L.Z2] = tr.pitch_angle_rad  # z2(0) = x2(0) (paper eq. 20)
     y0[L.Z3] = 0.0  # z3(0) = x3(0) = q(0)
-    if isinstance(ctl, DscNnController) and not ctl.velocity.trim_feedforward and ctl.velocity.ki > 0:
-        y0[L.V_INT] = 0.0  # the integrator builds the trim throttle up from zero (spec section 6)
+    # V_INT starts at 0: without trim feed-forward the integrator builds the trim throttle up
+    # from zero (spec section 6).
     y0[L.N_FIXED:] = weights0
     for ch, i in enumerate(core.MEAS_STATE):
         y0[L.DELAY0 + ch] = y0[i]  # the delay line starts in trim
