@@ -23,7 +23,7 @@ jobs:
     timeout-minutes: 120
     env:
       SWEEP: ${{ github.event.inputs.sweep || 'scenarios/sweeps/fig1-monte-carlo.yaml' }}
-      NUMBA_CACHE_DIR: ${{ github.workspace }}/.numba-cache
+      HSAVCTL_CACHE_DIR: ${{ github.workspace }}/.hsavctl-cache   # numba code and network fits, keyed by source hash
     steps:
       - uses: actions/checkout@v4
 
@@ -38,7 +38,7 @@ jobs:
       - name: numba cache
         uses: actions/cache@v4
         with:
-          path: .numba-cache
+          path: .hsavctl-cache
           key: numba-${{ runner.os }}-${{ hashFiles('hsavctl/**/*.py', 'pyproject.toml') }}
 
       - name: Restore the runs of an earlier attempt
