@@ -153,9 +153,9 @@ class Networks(Strict):
     initial_weights: Literal["nominal", "zero"] = Field(
         default="nominal", description="nominal: least-squares fit to the nominal model over the box; zero: all weights 0")
     flight_path_angle_range_deg: float = Field(
-        default=3.0, gt=0, description="Half range of x1 = gamma mapped to [-1, 1], about trim [deg]")
+        default=10.0, gt=0, description="Half range of x1 = gamma mapped to [-1, 1], about trim [deg]")
     pitch_angle_range_deg: float = Field(
-        default=3.0, gt=0, description="Half range of x2 = theta mapped to [-1, 1], about trim [deg]")
+        default=10.0, gt=0, description="Half range of x2 = theta mapped to [-1, 1], about trim [deg]")
     pitch_rate_range_deg_s: float = Field(
         default=5.0, gt=0, description="Half range of x3 = q mapped to [-1, 1], about 0 [deg/s]")
     fit_points: int = Field(default=4096, ge=16, le=1_000_000,
