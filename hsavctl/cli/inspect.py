@@ -112,20 +112,18 @@ def _print_rich(run_dir: Path, summary: dict[str, Any], files: list[tuple[str, i
     for k, v in _header(summary, run_dir):
         head.add_row(Text(k), Text(v))
     console.print(head)
-    metrics = _metrics(summary)
-    if metrics:
-        table = Table(title="metrics", title_justify="left")
-        table.add_column("metric")
-        table.add_column("value", justify="right")
-        for k, v in metrics:
+    def two_columns(title: str, left: str, right: str, rows) -> None:
+        table = Table(title=title, title_justify="left")
+        table.add_column(left)
+        table.add_column(right, justify="right")
+        for k, v in rows:
             table.add_row(Text(k), Text(v))
         console.print(table)
-    table = Table(title="files", title_justify="left")
-    table.add_column("file")
-    table.add_column("size", justify="right")
-    for name, size in files:
-        table.add_row(Text(name), human_size(size))
-    console.print(table)
+
+    metrics = _metrics(summary)
+    if metrics:
+        two_columns("metrics", "metric", "value", metrics)
+    two_columns("files", "file", "size", [(name, human_size(size)) for name, size in files])
 
 
 def inspect(run_dir: Path = typer.Argument(..., help="A run folder written by `hsavctl run`.")) -> None:

@@ -23,6 +23,8 @@ from hsavctl.io.atomic import write_text_atomic
 from hsavctl.report import figures as F
 
 from hsavctl.sweep.stats import wilson_interval  # the same numbers as `hsavctl summarize`
+from hsavctl.sweep.summary import SPREAD_PERCENTILES, spread
+from hsavctl.sweep.summary import worst_runs as summary_worst_runs
 
 __all__ = ["SweepData", "is_sweep_dir", "markdown_table", "load_sweep", "pass_rate_interval", "metric_spreads", "worst_runs",
            "envelope_figure", "histograms_figure", "report_markdown", "write_sweep_report",
@@ -39,7 +41,7 @@ MAX_RUNS_DRAWN = 500  # thin lines drawn in envelope.png (failing runs first); t
 MAX_RUNS_READ = 5000  # time series read for the envelope
 ENVELOPE_POINTS = 1200  # samples of the common time grid the runs are interpolated onto
 WORST_RUNS = 5
-PERCENTILES = (5, 50, 95)
+PERCENTILES = SPREAD_PERCENTILES[1:-1]  # p5, median, p95 (min and max are their own columns)
 # Histogrammed besides the criteria's metrics (when the sweep has them).
 STANDARD_METRICS = ("altitude_settling_time_s", "altitude_overshoot_pct", "altitude_final_error_ft",
                     "velocity_max_abs_error_ft_s", "elevator_max_abs_after_1s_deg", "throttle_max")
@@ -193,35 +195,17 @@ def metric_spreads(sweep: SweepData) -> list[dict[str, Any]]:
     """Per metric: count, null, min, the :data:`PERCENTILES` and max (NaN when no run has a value)."""
     out = []
     for name in sweep.metrics:
-        v = metric_values(sweep, name)
-        q = np.percentile(v, (0, *PERCENTILES, 100)) if v.size else [math.nan] * (len(PERCENTILES) + 2)
-        out.append({"metric": name, "count": int(v.size), "null": sweep.runs - int(v.size),
-                    **dict(zip(["min", *[f"p{p}" for p in PERCENTILES], "max"], map(float, q)))})
+        count, q = spread([_number(r.get(name)) for r in sweep.rows])
+        out.append({"metric": name, "count": count, "null": sweep.runs - count,
+                    **dict(zip(["min", *[f"p{p}" for p in PERCENTILES], "max"], q))})
     return out
 
 
-def criterion_excess(value: float | None, bounds: Mapping[str, float | None]) -> float:
-    """How far ``value`` is beyond its bounds, relative to each bound (> 0 fails; inf when null)."""
-    if value is None:
-        return math.inf
-    excess = -math.inf
-    for key, sign in (("max", 1.0), ("min", -1.0)):
-        limit = bounds.get(key)
-        if limit is not None:
-            excess = max(excess, sign * (value - limit) / max(abs(limit), 1e-12))
-    return excess
-
-
 def worst_runs(sweep: SweepData, count: int = WORST_RUNS) -> list[dict]:
-    """The ``count`` worst runs: failed, diverged, failing the criteria, then closest to a bound."""
-    def badness(item):
-        i, r = item
-        rank = {"failed": 0, "diverged": 1}.get(r.get("status"), 2 if not sweep.passed(r) else 3)
-        excess = max((criterion_excess(_number(r.get(c)), b) for c, b in sweep.criteria.items()),
-                     default=-math.inf)
-        return rank, -excess, i
-
-    return [r for _, r in sorted(enumerate(sweep.rows), key=badness)[:count]]
+    """The ``count`` worst runs, ranked as ``hsavctl summarize`` ranks them."""
+    rows = [{**r, **{c: _number(r.get(c)) for c in sweep.criteria}, "_row": i} for i, r in enumerate(sweep.rows)]
+    chosen = summary_worst_runs(rows, sweep.criteria, count, passed=sweep.passed)
+    return [sweep.rows[r["_row"]] for r in chosen]
 
 
 # ---------------------------------------------------------------- labels

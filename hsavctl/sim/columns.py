@@ -94,6 +94,7 @@ _SOURCE = {
     "altitude_measured_ft": _A + L.A_MEAS0 + 2,
     "angle_of_attack_measured_rad": _A + L.A_MEAS0 + 3,
     "pitch_rate_measured_rad_s": _A + L.A_MEAS0 + 4,
+    "mach": core.COL_MACH,
     "gf1_weight_norm": core.COL_WNORM + 0,
     "g1_weight_norm": core.COL_WNORM + 1,
     "gf3_weight_norm": core.COL_WNORM + 2,
@@ -101,11 +102,8 @@ _SOURCE = {
 }
 
 
-def name_columns(rows: np.ndarray, speed_of_sound=None) -> dict[str, np.ndarray]:
+def name_columns(rows: np.ndarray) -> dict[str, np.ndarray]:
     """The named columns of the core's output (N_COLS x rows; each a contiguous float64 view)."""
     cols = {name: rows[idx] for name, idx in _SOURCE.items()}  # views: no copy of the output
     cols["pitch_angle_rad"] = cols["flight_path_angle_rad"] + cols["angle_of_attack_rad"]
-    h = cols["altitude_ft"]
-    a = 996.0 - 9.16e-4 * h + 8.99e-9 * h * h if speed_of_sound is None else speed_of_sound(h)
-    cols["mach"] = cols["velocity_ft_s"] / a
     return {name: cols[name] for name in COLUMNS}

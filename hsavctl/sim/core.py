@@ -16,7 +16,7 @@ from numba import njit
 from hsavctl.control import layout as L
 from hsavctl.control.dsc_nn import backstepping_elevator, dsc_elevator, linear_controls, pi_throttle, saturate
 from hsavctl.vehicle.layout import ALPHA, GAMMA, H, Q, V
-from hsavctl.vehicle.model import plant_derivatives
+from hsavctl.vehicle.model import plant_derivatives, speed_of_sound
 
 # Input vector u: the piecewise-constant commands of the current step.
 U_H_CMD = 0  # altitude command [ft]
@@ -41,7 +41,8 @@ COL_TIME = 0
 COL_STATE = 1
 COL_AUX = COL_STATE + L.N_FIXED
 COL_WNORM = COL_AUX + L.N_AUX
-N_COLS = COL_WNORM + 4
+COL_MACH = COL_WNORM + 4
+N_COLS = COL_MACH + 1
 
 
 @njit(cache=True)
@@ -166,7 +167,7 @@ def closed_loop_rhs(kind: int, t: float, y: np.ndarray, u: np.ndarray, p: np.nda
 
 
 @njit(cache=True)
-def _record(row: np.ndarray, t: float, y: np.ndarray, aux: np.ndarray, c: np.ndarray) -> None:
+def _record(row: np.ndarray, t: float, y: np.ndarray, aux: np.ndarray, c: np.ndarray, p: np.ndarray) -> None:
     row[COL_TIME] = t
     for i in range(L.N_FIXED):
         row[COL_STATE + i] = y[i]
@@ -180,6 +181,7 @@ def _record(row: np.ndarray, t: float, y: np.ndarray, aux: np.ndarray, c: np.nda
             acc += y[j] * y[j]
         row[COL_WNORM + k] = math.sqrt(acc)
         o += nk
+    row[COL_MACH] = y[V] / speed_of_sound(y[H], p)
 
 
 @njit(cache=True)
@@ -289,7 +291,7 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
     t = 0.0
     _set_inputs(u, c, t, h_evt_t, h_evt_v, v_evt_t, v_evt_v, el_evt_t, el_evt_v, th_evt_t, th_evt_v)
     closed_loop_rhs(kind, t, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
-    _record(out[:, 0], t, y, aux, c)
+    _record(out[:, 0], t, y, aux, c, p)
     rows = 1
     steps = 0
     rejected = 0
@@ -417,14 +419,14 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
         if status != L.OK:
             if rows < n_out:
                 closed_loop_rhs(kind, t, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
-                _record(out[:, rows], t, y, aux, c)
+                _record(out[:, rows], t, y, aux, c, p)
                 rows += 1
             break
         if not fresh:
             closed_loop_rhs(kind, t_target, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
             nfev += 1
             fresh = integrator == INTEGRATOR_DOPRI5
-        _record(out[:, rows], t_target, y, aux, c)
+        _record(out[:, rows], t_target, y, aux, c, p)
         rows += 1
         k += 1
     stats[0] = rows

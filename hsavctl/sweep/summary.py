@@ -14,7 +14,7 @@ import json
 import math
 import os
 import shutil
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -245,19 +245,46 @@ class SweepReport:
     """Robustness statistics per combination of the grid axes (all runs when there is none)."""
 
 
-def _badness(row: Mapping, criteria: Mapping[str, Mapping]) -> tuple:
-    rank = {"failed": 0, "diverged": 1}.get(row["status"], 2)
-    excess = 0.0
-    for name, bounds in criteria.items():
-        v = row.get(name)
-        if v is None or v != v:
-            excess = math.inf
-            continue
-        for key, sign in (("max", 1.0), ("min", -1.0)):
-            limit = bounds.get(key)
-            if limit is not None:
-                excess = max(excess, sign * (v - limit) / max(abs(limit), 1e-12))
-    return rank, -excess
+SPREAD_PERCENTILES = (0, 5, 50, 95, 100)  # min, p5, median, p95, max
+
+
+def spread(values: Sequence[Any]) -> tuple[int, list[float]]:
+    """(count, [min, p5, median, p95, max]) of the finite values (nulls and NaN left out)."""
+    import numpy as np
+
+    vals = np.array([float(v) for v in values if _finite(v)], dtype=float)
+    if not vals.size:
+        return 0, [math.nan] * len(SPREAD_PERCENTILES)
+    return int(vals.size), [float(q) for q in np.percentile(vals, SPREAD_PERCENTILES)]
+
+
+def _finite(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def criterion_excess(value: Any, bounds: Mapping[str, Any]) -> float:
+    """How far ``value`` is beyond its bounds, relative to each bound (> 0 fails; inf when null)."""
+    if not _finite(value):
+        return math.inf
+    excess = -math.inf
+    for key, sign in (("max", 1.0), ("min", -1.0)):
+        limit = bounds.get(key)
+        if limit is not None:
+            excess = max(excess, sign * (value - limit) / max(abs(limit), 1e-12))
+    return excess
+
+
+def worst_runs(rows: Sequence[Mapping], criteria: Mapping[str, Mapping], count: int,
+               passed: Callable[[Mapping], bool] = lambda r: bool(r["pass"])) -> list[Mapping]:
+    """The ``count`` worst runs: failed, diverged, failing the criteria, then closest to a bound
+    (what both ``hsavctl summarize`` and ``hsavctl report`` list)."""
+    def badness(item):
+        i, r = item
+        rank = {"failed": 0, "diverged": 1}.get(r.get("status"), 2 if not passed(r) else 3)
+        excess = max((criterion_excess(r.get(c), b) for c, b in criteria.items()), default=-math.inf)
+        return rank, -excess, i
+
+    return [r for _, r in sorted(enumerate(rows), key=badness)[:count]]
 
 
 def load_report(sweep_dir: Path, *, worst: int = 5) -> SweepReport:
@@ -266,7 +293,6 @@ def load_report(sweep_dir: Path, *, worst: int = 5) -> SweepReport:
     Raises:
         InputError: no finished sweep there.
     """
-    import numpy as np
     import pyarrow.parquet as pq
 
     sweep_dir = Path(sweep_dir)
@@ -289,15 +315,9 @@ def load_report(sweep_dir: Path, *, worst: int = 5) -> SweepReport:
     n = len(rows)
     spreads = []
     for name in metrics:
-        vals = np.array([r[name] for r in rows if r.get(name) is not None], dtype=float)
-        if vals.size:
-            q = np.percentile(vals, [0, 5, 50, 95, 100])
-            spreads.append(MetricSpread(name, int(vals.size), n - int(vals.size), *map(float, q)))
-        else:
-            nan = math.nan
-            spreads.append(MetricSpread(name, 0, n, nan, nan, nan, nan, nan))
-    ranked = sorted(rows, key=lambda r: (_badness(r, criteria), r["index"]))
-    bad = ranked[:worst]
+        count, q = spread([r.get(name) for r in rows])
+        spreads.append(MetricSpread(name, count, n - count, *q))
+    bad = worst_runs(rows, criteria, worst)
     return SweepReport(name=manifest.get("name", sweep_dir.name), runs=n, by_status=by_status,
                        passed=passed, pass_rate=passed / n if n else math.nan,
                        interval_95=wilson_interval(passed, n), require_pass_rate=manifest.get("require_pass_rate"),
