@@ -304,11 +304,10 @@ def profile(prob, reps: int = 5) -> list[tuple[str, float]]:
     command; the cost does not depend on the values (the exp is branch-free)."""
     from numba import njit
 
-    import inspect
 
     from hsavctl.control import dsc_nn
     from hsavctl.control import layout as L
-    from hsavctl.control.rbf import dot, rbf_basis
+    from hsavctl.control.rbf import rbf_eval_update
     from hsavctl.sim import core, driver
     from hsavctl.vehicle.model import plant_derivatives
 
@@ -317,23 +316,14 @@ def profile(prob, reps: int = 5) -> list[tuple[str, float]]:
     nfev, steps = int(stats[6]), int(stats[2])
     y = prob.y0.copy()
 
-    # The core's internal signatures change as it is optimised: adapt to the two known forms.
     rhs = core.closed_loop_rhs
-    rhs_takes_t = "t" in inspect.signature(rhs.py_func).parameters
-    if hasattr(dsc_nn, "dsc_nn_elevator"):
-        dsc_fn, dsc_takes_flag = dsc_nn.dsc_nn_elevator, False
-    else:
-        dsc_fn, dsc_takes_flag = dsc_nn.dsc_elevator, True  # dsc_elevator(networks: bool, ...)
 
     @njit
-    def loop_rhs(n, kind, y, u, p, c, a, b, cc, d, dy, aux, xi, s):
+    def loop_rhs(n, kind, y, u, p, c, a, b, cc, d, dy, aux, s):
         acc = 0.0
         for i in range(n):
             y[0] += 1e-12  # defeat hoisting
-            if rhs_takes_t:
-                rhs(kind, 0.0, y, u, p, c, a, b, cc, d, dy, aux, xi, s)
-            else:
-                rhs(kind, y, u, p, c, a, b, cc, d, dy, aux, xi, s)
+            rhs(kind, 0.0, y, u, p, c, a, b, cc, d, dy, aux, s)
             acc += dy[0]
         return acc
 
@@ -347,34 +337,22 @@ def profile(prob, reps: int = 5) -> list[tuple[str, float]]:
         return acc
 
     @njit
-    def loop_basis(n, centres, inv, s, xi):
+    def loop_network(n, w, centres, inv, s, dw):
         acc = 0.0
         for i in range(n):
             s[0] += 1e-12
-            rbf_basis(centres, inv, s, xi)
-            acc += xi[0]
+            acc += rbf_eval_update(w, centres, inv, s, 1.0, 0.05, 1e-3, dw)
         return acc
 
     @njit
-    def loop_dot(n, w, xi):
-        acc = 0.0
-        for i in range(n):
-            xi[0] += 1e-12
-            acc += dot(w, xi)
-        return acc
-
-    @njit
-    def loop_dsc(n, y, c, a, b, cc, d, dy, aux, xi, s):
+    def loop_dsc(n, y, c, a, b, cc, d, dy, aux, s):
         acc = 0.0
         for i in range(n):
             y[1] += 1e-15
-            if dsc_takes_flag:
-                acc += dsc_fn(True, y, c, a, b, cc, d, dy, aux, xi, s)
-            else:
-                acc += dsc_fn(y, c, a, b, cc, d, dy, aux, xi, s)
+            acc += dsc_nn.dsc_elevator(True, y, c, a, b, cc, d, dy, aux, s)
         return acc
 
-    @njit
+    @njit(error_model="numpy")  # as the core is compiled: no Python zero-division checks
     def loop_stages(n, y, k1, k2, k3, k4, k5, k6, yt, h):
         # the dopri5 stage combinations of one step (6 of them + the error norm), no RHS
         m = y.shape[0]
@@ -404,10 +382,14 @@ def profile(prob, reps: int = 5) -> list[tuple[str, float]]:
     n = y.size
     dy, aux = np.zeros(n), np.zeros(L.N_AUX)
     c = prob.ctrl
-    xi = np.zeros(int(c[L.N_GF1] + c[L.N_G1] + c[L.N_GF3] + c[L.N_G3]) + 1)
-    s = np.array([0.1, -0.2, 0.05])
-    u = np.array([prob.trim.altitude_ft + 2000.0, prob.trim.velocity_ft_s, 0.0, 0.0])
-    args = (prob.kind, y, u, prob.plant, c, *prob.centres, dy, aux, xi, s)
+    # Workspaces sized as core.simulate sizes them: s of 16 (the DSC writes scaled inputs and
+    # nominal terms there), u of N_INPUT.
+    s = np.zeros(16)
+    s[:3] = (0.1, -0.2, 0.05)
+    u = np.zeros(core.N_INPUT)
+    u[core.U_H_CMD] = prob.trim.altitude_ft + 2000.0
+    u[core.U_V_CMD] = prob.trim.velocity_ft_s
+    args = (prob.kind, y, u, prob.plant, c, *prob.centres, dy, aux, s)
 
     def per_call(fn, *a, n_calls=200_000):
         fn(10, *a)
@@ -421,14 +403,13 @@ def profile(prob, reps: int = 5) -> list[tuple[str, float]]:
     out = [("whole core, per RHS evaluation (simulate time / nfev)", total_s / nfev),
            ("closed_loop_rhs alone", per_call(loop_rhs, *args)),
            ("  DSC elevator (guidance + 4 networks + update laws)",
-            per_call(loop_dsc, y.copy(), c, *prob.centres, dy, aux, xi, s)),
+            per_call(loop_dsc, y.copy(), c, *prob.centres, dy, aux, s)),
            ("  plant_derivatives", per_call(loop_plant, y.copy(), prob.plant, dy))]
     for name, cen in zip(("gf1", "g1", "gf3", "g3"), prob.centres):
         inv = c[L.INV_ETA2_GF1 + ("gf1", "g1", "gf3", "g3").index(name)]
-        x = np.zeros(cen.shape[1])
-        out.append((f"    rbf_basis {name} ({cen.shape[1]} nodes, {cen.shape[0]} inputs)",
-                    per_call(loop_basis, cen, inv, s.copy(), x)))
-        out.append((f"    dot {name}", per_call(loop_dot, np.ones(cen.shape[1]), x)))
+        nodes = cen.shape[1]
+        out.append((f"    rbf_eval_update {name} ({nodes} nodes, {cen.shape[0]} inputs: basis, W^T xi, update law)",
+                    per_call(loop_network, np.ones(nodes), cen, inv, s.copy(), np.zeros(nodes))))
     ks = [np.random.default_rng(i).standard_normal(n) for i in range(7)]
     stage = per_call(loop_stages, y.copy(), *ks[:6], np.zeros(n), 1e-3, n_calls=20_000)
     out.append(("dopri5 stage combinations + error norm, per step (no RHS)", stage))

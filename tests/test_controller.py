@@ -9,7 +9,7 @@ from numba import njit
 from scipy import signal
 
 from hsavctl.control import layout as L
-from hsavctl.control.rbf import basis_matrix, exp_nonpositive, rbf_eval, sobol_centres
+from hsavctl.control.rbf import basis_matrix, exp_nonpositive, rbf_eval_update, sobol_centres
 from hsavctl.sim import core
 from hsavctl.sim.driver import build_problem, simulate_scenario
 from hsavctl.vehicle import layout as P
@@ -30,18 +30,18 @@ def test_vectorisable_exp_is_accurate_to_a_few_ulp():
     np.testing.assert_allclose(got, np.exp(x), rtol=5e-16, atol=0)
 
 
-def test_rbf_eval_matches_the_gaussian_definition():
+def test_rbf_eval_update_matches_the_gaussian_definition_and_the_update_law():
     rng = np.random.default_rng(1)
     for d in (2, 3):
         centres = sobol_centres(41, d, seed=3)
         w = rng.normal(size=41)
         s = np.array([0.3, -0.2, 0.1])
-        xi = np.empty(41)
-        eta = 0.7
-        got = rbf_eval(w, np.ascontiguousarray(centres.T), 1.0 / eta**2, s, xi)
+        eta, gain, sigma, coef = 0.7, 3.0, 0.05, -0.4
+        dw = np.empty(41)
+        got = rbf_eval_update(w, np.ascontiguousarray(centres.T), 1.0 / eta**2, s, gain, sigma, coef, dw)
         want_xi = np.exp(-((s[:d] - centres) ** 2).sum(axis=1) / eta**2)
-        np.testing.assert_allclose(xi, want_xi, rtol=1e-14)
         assert got == pytest.approx(w @ want_xi, rel=1e-13)
+        np.testing.assert_allclose(dw, gain * (coef * want_xi - sigma * w), rtol=1e-13, atol=1e-15)
         np.testing.assert_allclose(basis_matrix(centres, eta, s[None, :d])[0], want_xi, rtol=1e-14)
 
 
@@ -54,11 +54,11 @@ def cruise(winged_cone):
 def _rhs(prob, y, h_cmd=None, v_cmd=None):
     dy = np.zeros_like(y)
     aux = np.zeros(L.N_AUX)
-    xi = np.zeros(400)
-    u = np.array([prob.trim.altitude_ft if h_cmd is None else h_cmd,
-                  prob.trim.velocity_ft_s if v_cmd is None else v_cmd, 0.0, 0.0])
-    core.closed_loop_rhs(prob.kind, 0.0, y, u, prob.plant, prob.ctrl, *prob.centres, dy, aux, xi, np.zeros(8))
-    return dy, aux, xi
+    u = np.zeros(core.N_INPUT)
+    u[core.U_H_CMD] = prob.trim.altitude_ft if h_cmd is None else h_cmd
+    u[core.U_V_CMD] = prob.trim.velocity_ft_s if v_cmd is None else v_cmd
+    core.closed_loop_rhs(prob.kind, 0.0, y, u, prob.plant, prob.ctrl, *prob.centres, dy, aux, np.zeros(16))
+    return dy, aux
 
 
 def test_nominal_weights_are_exact_at_trim_and_start_the_loop_at_rest(cruise):
@@ -73,7 +73,7 @@ def test_nominal_weights_are_exact_at_trim_and_start_the_loop_at_rest(cruise):
         net = getattr(scen.controller.networks, name)
         xi0 = basis_matrix(nets.centres[name], net.width, np.zeros((1, nets.centres[name].shape[1])))[0]
         assert xi0 @ nets.weights[name] == pytest.approx(target, rel=1e-9)
-    dy, aux, _ = _rhs(prob, prob.y0)
+    dy, aux = _rhs(prob, prob.y0)
     # x2_bar(0) = theta_trim: the DSC filters start at rest and the elevator at its trim value.
     assert aux[L.A_X2BAR] == pytest.approx(tr.pitch_angle_rad, abs=1e-12)
     assert abs(dy[L.Z2]) < 1e-9 and abs(dy[L.Z3]) < 1e-6
@@ -83,7 +83,7 @@ def test_nominal_weights_are_exact_at_trim_and_start_the_loop_at_rest(cruise):
 
 def test_guidance_sign_and_magnitude(cruise):
     _, prob = cruise
-    _, aux, _ = _rhs(prob, _with(prob.y0, {L.H_REF: prob.trim.altitude_ft + 1000.0}))
+    _, aux = _rhs(prob, _with(prob.y0, {L.H_REF: prob.trim.altitude_ft + 1000.0}))
     k_h = 0.15
     assert aux[L.A_GAMMA_D] == pytest.approx(math.asin(k_h * 1000.0 / 15060.0), rel=1e-12)  # climb when below
 
@@ -103,14 +103,19 @@ def test_update_laws_are_the_papers_sigma_modification(cruise):
     y[P.Q] += 0.003
     y[L.H_REF_D1] = 40.0
     y[L.N_FIXED:] += rng.normal(scale=0.1, size=y.size - L.N_FIXED)
-    dy, aux, xi = _rhs(prob, y)
+    dy, aux = _rhs(prob, y)
     nw = scen.controller.networks
     n1, n2, n3, n4 = (getattr(nw, n).nodes for n in ("gf1", "g1", "gf3", "g3"))
     o = L.N_FIXED
     w = np.split(y[o:], np.cumsum([n1, n2, n3]))
     dw = np.split(dy[o:], np.cumsum([n1, n2, n3]))
-    padded = [c.shape[1] for c in prob.centres]  # xi holds each network's padded block
-    x = [blk[:n] for blk, n in zip(np.split(xi[: sum(padded)], np.cumsum(padded[:3])), (n1, n2, n3, n4))]
+    # The basis, independently of the core: the networks' inputs (gamma, theta, q) scaled to the box.
+    nets = prob.networks
+    scaled = (np.array([y[P.GAMMA], y[P.GAMMA] + y[P.ALPHA], y[P.Q]]) - nets.scale_centre) / nets.scale_half
+    x = []
+    for name in ("gf1", "g1", "gf3", "g3"):
+        cen = nets.centres[name]
+        x.append(basis_matrix(cen, getattr(nw, name).width, scaled[None, :cen.shape[1]])[0])
     s1, s3, yr_dot = aux[L.A_S1], aux[L.A_S3], aux[L.A_GAMMA_D_DOT]
     z3_dot = dy[L.Z3]
     np.testing.assert_allclose(dw[0], 50 * (s1 * x[0] - 0.001 * w[0]), rtol=1e-12, atol=1e-15)
@@ -126,7 +131,7 @@ def test_update_laws_are_the_papers_sigma_modification(cruise):
 def test_pi_velocity_loop_with_trim_feedforward(cruise):
     _, prob = cruise
     y = _with(prob.y0, {L.V_REF: prob.trim.velocity_ft_s + 1.0, L.V_INT: 0.25})
-    dy, aux, _ = _rhs(prob, y)
+    dy, aux = _rhs(prob, y)
     e = 1.0 / 5.0  # error_scale_ft_s = 5
     assert aux[L.A_THR_CMD] == pytest.approx(prob.trim.throttle + 0.6 * e + 0.8 * 0.25, rel=1e-12)
     assert dy[L.V_INT] == pytest.approx(e, rel=1e-12)

@@ -11,13 +11,13 @@ from numba import njit
 
 from hsavctl.control import layout as L
 from hsavctl.control.backstepping_generated import backstepping_law
-from hsavctl.control.rbf import rbf_eval
+from hsavctl.control.rbf import rbf_eval_update
 from hsavctl.vehicle import layout as P
 from hsavctl.vehicle.layout import ALPHA, BETA, BETA_DOT, GAMMA, H, N_PARAMS, N_PLANT, Q, V
 from hsavctl.vehicle.model import strict_feedback_terms
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def saturate(u: float, lo: float, hi: float) -> float:
     if u < lo:
         return lo
@@ -26,7 +26,7 @@ def saturate(u: float, lo: float, hi: float) -> float:
     return u
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def guidance(y: np.ndarray, c: np.ndarray, aux: np.ndarray) -> tuple[float, float]:
     """gamma_d = arcsin(k_h (h_d - h) / V) (paper eq. 7, with the sign that converges) and its
     derivative from hdot = V sin(gamma) and the filtered h_d' (V' neglected, spec section 8)."""
@@ -47,7 +47,7 @@ def guidance(y: np.ndarray, c: np.ndarray, aux: np.ndarray) -> tuple[float, floa
     return gamma_d, gamma_d_dot
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def pi_throttle(y: np.ndarray, c: np.ndarray, dy: np.ndarray, aux: np.ndarray) -> float:
     """beta_c = beta_ff + k_p e + k_i int(e), e = (V_d - V) / scale (spec section 6)."""
     err_ft_s = y[L.V_REF] - y[V]
@@ -57,38 +57,18 @@ def pi_throttle(y: np.ndarray, c: np.ndarray, dy: np.ndarray, aux: np.ndarray) -
     return c[L.THROTTLE_FF] + c[L.KP] * e + c[L.KI] * y[L.V_INT]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def dsc_elevator(networks: bool, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray, c_g1: np.ndarray,
                  c_gf3: np.ndarray, c_g3: np.ndarray, dy: np.ndarray, aux: np.ndarray,
-                 xi: np.ndarray, s: np.ndarray) -> float:
+                 s: np.ndarray) -> float:
     """Elevator command of the DSC (paper eqs. 12-32); writes z2', z3' and, with ``networks``, the
     weight derivatives into ``dy``. Without ``networks`` (kind dsc-nominal), the nominal model's
     f1/g1, 1/g1, f3/g3 and 1/g3 at the measured state replace the four networks, with no
-    adaptation. xi: workspace of the padded node counts; s: workspace of 16."""
-    n1 = int(c[L.N_GF1])
-    n2 = int(c[L.N_G1])
-    n3 = int(c[L.N_GF3])
-    n4 = int(c[L.N_G3])
-    o1 = L.N_FIXED
-    o2 = o1 + n1
-    o3 = o2 + n2
-    o4 = o3 + n3
-    o5 = o4 + n4
-    w_gf1 = y[o1:o2]
-    w_g1 = y[o2:o3]
-    w_gf3 = y[o3:o4]
-    w_g3 = y[o4:o5]
-    # The centre arrays may be padded (to whole SIMD widths) with far-away centres whose basis
-    # values underflow; xi holds the padded blocks, the weights only the real nodes.
-    p1 = c_gf1.shape[1]
-    p2 = c_g1.shape[1]
-    p3 = c_gf3.shape[1]
-    p4 = c_g3.shape[1]
-    xi_gf1 = xi[0:p1]
-    xi_g1 = xi[p1:p1 + p2]
-    xi_gf3 = xi[p1 + p2:p1 + p2 + p3]
-    xi_g3 = xi[p1 + p2 + p3:p1 + p2 + p3 + p4]
+    adaptation. s: workspace of 16.
 
+    Each network is evaluated together with its update law (eqs. 18, 19, 31, 32) in one pass over
+    its nodes: the coefficient each law multiplies the basis by (S1, -S1 yr', S3, -S3 z3') is
+    known before that network is needed, in the order gf1, g1 (step 1), then gf3, g3 (step 3)."""
     x1 = y[GAMMA]
     x2 = y[GAMMA] + y[ALPHA]  # pitch angle theta
     x3 = y[Q]
@@ -97,22 +77,28 @@ def dsc_elevator(networks: bool, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray
     s[2] = (x3 - c[L.X3_CENTRE]) / c[L.X3_HALF]
 
     yr, yr_dot = guidance(y, c, aux)
-
+    s1 = x1 - yr
+    s3 = x3 - y[L.Z3]
     if networks:
-        gf1 = rbf_eval(w_gf1, c_gf1, c[L.INV_ETA2_GF1], s, xi_gf1)
-        g1 = rbf_eval(w_g1, c_g1, c[L.INV_ETA2_G1], s, xi_g1)
-        gf3 = rbf_eval(w_gf3, c_gf3, c[L.INV_ETA2_GF3], s, xi_gf3)
-        g3 = rbf_eval(w_g3, c_g3, c[L.INV_ETA2_G3], s, xi_g3)
+        n1 = int(c[L.N_GF1])
+        n2 = int(c[L.N_G1])
+        n3 = int(c[L.N_GF3])
+        n4 = int(c[L.N_G3])
+        o1 = L.N_FIXED
+        o2 = o1 + n1
+        o3 = o2 + n2
+        o4 = o3 + n3
+        o5 = o4 + n4
+        gf1 = rbf_eval_update(y[o1:o2], c_gf1, c[L.INV_ETA2_GF1], s, c[L.GAMMA_GF1], c[L.SIGMA1], s1, dy[o1:o2])
+        g1 = rbf_eval_update(y[o2:o3], c_g1, c[L.INV_ETA2_G1], s, c[L.GAMMA_G1], c[L.SIGMA2], -s1 * yr_dot,
+                             dy[o2:o3])
     else:
         out = s[4:8]
         strict_feedback_terms(x1, x2, x3, y[V], y[H], y[BETA], c[L.C_NOMINAL:L.C_NOMINAL + N_PARAMS], out)
         gf1 = out[0] / out[1]
         g1 = 1.0 / out[1]
-        gf3 = out[2] / out[3]
-        g3 = 1.0 / out[3]
 
     # Step 1 (eqs. 12-20).
-    s1 = x1 - yr
     x2_bar = -gf1 + g1 * yr_dot - c[L.K1] * s1
     z2_dot = (x2_bar - y[L.Z2]) / c[L.TAU2]
     # Step 2 (eqs. 21-24).
@@ -120,7 +106,13 @@ def dsc_elevator(networks: bool, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray
     x3_bar = -c[L.K2] * s2 + z2_dot
     z3_dot = (x3_bar - y[L.Z3]) / c[L.TAU3]
     # Step 3 (eqs. 25-30).
-    s3 = x3 - y[L.Z3]
+    if networks:
+        gf3 = rbf_eval_update(y[o3:o4], c_gf3, c[L.INV_ETA2_GF3], s, c[L.GAMMA_GF3], c[L.SIGMA3], s3, dy[o3:o4])
+        g3 = rbf_eval_update(y[o4:o5], c_g3, c[L.INV_ETA2_G3], s, c[L.GAMMA_G3], c[L.SIGMA4], -s3 * z3_dot,
+                             dy[o4:o5])
+    else:
+        gf3 = out[2] / out[3]
+        g3 = 1.0 / out[3]
     elevator = -gf3 + g3 * z3_dot - c[L.K3] * s3
 
     dy[L.Z2] = z2_dot
@@ -130,29 +122,10 @@ def dsc_elevator(networks: bool, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray
     aux[L.A_S3] = s3
     aux[L.A_X2BAR] = x2_bar
     aux[L.A_X3BAR] = x3_bar
-    if not networks:
-        return elevator
-    # Update laws with sigma-modification (eqs. 18, 19, 31, 32).
-    ga = c[L.GAMMA_GF1]
-    sg = c[L.SIGMA1]
-    for j in range(n1):
-        dy[o1 + j] = ga * (s1 * xi_gf1[j] - sg * w_gf1[j])
-    ga = c[L.GAMMA_G1]
-    sg = c[L.SIGMA2]
-    for j in range(n2):
-        dy[o2 + j] = ga * (-s1 * xi_g1[j] * yr_dot - sg * w_g1[j])
-    ga = c[L.GAMMA_GF3]
-    sg = c[L.SIGMA3]
-    for j in range(n3):
-        dy[o3 + j] = ga * (s3 * xi_gf3[j] - sg * w_gf3[j])
-    ga = c[L.GAMMA_G3]
-    sg = c[L.SIGMA4]
-    for j in range(n4):
-        dy[o4 + j] = ga * (-s3 * xi_g3[j] * z3_dot - sg * w_g3[j])
     return elevator
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def linear_controls(y: np.ndarray, c: np.ndarray, dy: np.ndarray, aux: np.ndarray) -> tuple[float, float]:
     """LQR with integral action: [delta_e, beta_c] = u_trim - K [x - x_ref; int(h - h_d); int(e_V)],
     x_ref the nominal trim with h and V replaced by the filtered references."""
@@ -179,7 +152,7 @@ def linear_controls(y: np.ndarray, c: np.ndarray, dy: np.ndarray, aux: np.ndarra
     return de, bc
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def backstepping_elevator(y: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float, aux: np.ndarray) -> float:
     """The backstepping baseline (tools/generate_backstepping.py): the nominal model's exact
     derivatives of the virtual controls in place of the DSC filters."""

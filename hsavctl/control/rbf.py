@@ -32,7 +32,7 @@ def _bits_as_float64(typingctx, x):
     return sig, codegen
 
 
-@njit(inline="always")
+@njit(inline="always", error_model="numpy")
 def exp_nonpositive(x: float) -> float:
     """exp(x) for x <= 0, branch-free so that LLVM vectorises loops over it (libm's exp does not
     vectorise without SVML). Range reduction x = k ln2 + r, |r| <= ln2/2, and the degree-12
@@ -57,29 +57,27 @@ def exp_nonpositive(x: float) -> float:
     return p * _bits_as_float64((np.int64(kf) + 1023) << 52)
 
 
-@njit(cache=True, fastmath={"reassoc", "contract", "nsz"})
-def dot(a: np.ndarray, b: np.ndarray) -> float:
-    """a . b, vectorised (reassociated sums: deterministic for a given build and machine)."""
-    acc = 0.0
-    for j in range(a.shape[0]):
-        acc += a[j] * b[j]
-    return acc
-
-
-@njit(cache=True)
-def rbf_basis(centres_t: np.ndarray, inv_eta2: float, s: np.ndarray, xi: np.ndarray) -> None:
-    """Write xi_j(s) = exp(-|s - c_j|^2 / eta^2) into ``xi``. centres_t: (d, N), d = 2 or 3,
-    the centres transposed so that each coordinate is contiguous; s: scaled input (>= d)."""
-    d, n = centres_t.shape
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
+def rbf_eval_update(weights: np.ndarray, centres_t: np.ndarray, inv_eta2: float, s: np.ndarray,
+                    gain: float, sigma: float, coef: float, dw: np.ndarray) -> float:
+    """Return W^T xi(s) and write the update law dW = gain (coef xi(s) - sigma W) into ``dw`` in
+    the same pass over the nodes (paper eqs. 18, 19, 31, 32 have this form), so that xi is never
+    stored. Only the first ``weights.shape[0]`` columns of ``centres_t`` (d, N') are used."""
+    d = centres_t.shape[0]
+    n = weights.shape[0]
     c0 = centres_t[0]
     c1 = centres_t[1]
     s0 = s[0]
     s1 = s[1]
+    acc = 0.0
     if d == 2:
         for j in range(n):
             a = s0 - c0[j]
             b = s1 - c1[j]
-            xi[j] = exp_nonpositive(-(a * a + b * b) * inv_eta2)
+            x = exp_nonpositive(-(a * a + b * b) * inv_eta2)
+            w = weights[j]
+            acc += w * x
+            dw[j] = gain * (coef * x - sigma * w)
     else:
         c2 = centres_t[2]
         s2 = s[2]
@@ -87,15 +85,11 @@ def rbf_basis(centres_t: np.ndarray, inv_eta2: float, s: np.ndarray, xi: np.ndar
             a = s0 - c0[j]
             b = s1 - c1[j]
             e = s2 - c2[j]
-            xi[j] = exp_nonpositive(-(a * a + b * b + e * e) * inv_eta2)
-
-
-@njit(cache=True)
-def rbf_eval(weights: np.ndarray, centres_t: np.ndarray, inv_eta2: float, s: np.ndarray,
-             xi: np.ndarray) -> float:
-    """Write xi(s) into ``xi`` and return W^T xi(s) (paper eq. 9)."""
-    rbf_basis(centres_t, inv_eta2, s, xi)
-    return dot(weights, xi)
+            x = exp_nonpositive(-(a * a + b * b + e * e) * inv_eta2)
+            w = weights[j]
+            acc += w * x
+            dw[j] = gain * (coef * x - sigma * w)
+    return acc
 
 
 def basis_matrix(centres: np.ndarray, eta: float, s: np.ndarray) -> np.ndarray:

@@ -45,7 +45,7 @@ COL_MACH = COL_WNORM + 4
 N_COLS = COL_MACH + 1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def command_filter(y: np.ndarray, i0: int, u: float, wn: float, zeta: float, dy: np.ndarray) -> None:
     """Third-order filter wn^3 / ((s + wn)(s^2 + 2 zeta wn s + wn^2)) on states y[i0:i0+3]."""
     a = (1.0 + 2.0 * zeta) * wn
@@ -54,7 +54,7 @@ def command_filter(y: np.ndarray, i0: int, u: float, wn: float, zeta: float, dy:
     dy[i0 + 2] = wn * wn * wn * (u - y[i0]) - a * wn * y[i0 + 1] - a * y[i0 + 2]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def profile_value(c: np.ndarray, o: int, t: float) -> float:
     """The command profile block at c[o:] at time t: a piecewise-linear table (0 before its first
     point, held after its last) plus sinusoids amplitude sin(omega (t - t_start) + phase) on
@@ -88,10 +88,10 @@ def profile_value(c: np.ndarray, o: int, t: float) -> float:
     return v
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def closed_loop_rhs(kind: int, t: float, y: np.ndarray, u: np.ndarray, p: np.ndarray, c: np.ndarray,
                     c_gf1: np.ndarray, c_g1: np.ndarray, c_gf3: np.ndarray, c_g3: np.ndarray,
-                    dy: np.ndarray, aux: np.ndarray, xi: np.ndarray, s: np.ndarray) -> None:
+                    dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> None:
     """dy = f(t, y) for the whole closed loop; the algebraic signals go to ``aux``."""
     dy[L.Z2] = 0.0
     dy[L.Z3] = 0.0
@@ -131,7 +131,7 @@ def closed_loop_rhs(kind: int, t: float, y: np.ndarray, u: np.ndarray, p: np.nda
             aux[L.A_MEAS0 + ch] = y[MEAS_STATE[ch]]
 
     if kind == L.KIND_DSC_NN or kind == L.KIND_DSC_NOMINAL:
-        elev_cmd = dsc_elevator(kind == L.KIND_DSC_NN, y, c, c_gf1, c_g1, c_gf3, c_g3, dy, aux, xi, s)
+        elev_cmd = dsc_elevator(kind == L.KIND_DSC_NN, y, c, c_gf1, c_g1, c_gf3, c_g3, dy, aux, s)
         thr_cmd = pi_throttle(y, c, dy, aux)
     elif kind == L.KIND_LINEAR:
         elev_cmd, thr_cmd = linear_controls(y, c, dy, aux)
@@ -166,7 +166,7 @@ def closed_loop_rhs(kind: int, t: float, y: np.ndarray, u: np.ndarray, p: np.nda
     plant_derivatives(y, elev, thr, p, dy)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _record(row: np.ndarray, t: float, y: np.ndarray, aux: np.ndarray, c: np.ndarray, p: np.ndarray) -> None:
     row[COL_TIME] = t
     for i in range(L.N_FIXED):
@@ -184,7 +184,7 @@ def _record(row: np.ndarray, t: float, y: np.ndarray, aux: np.ndarray, c: np.nda
     row[COL_MACH] = y[V] / speed_of_sound(y[H], p)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _check(y: np.ndarray, env: np.ndarray) -> int:
     # Non-finite controller states reach the plant within a step, and NaN errors make the
     # adaptive step fail; checking the plant and fixed states is enough.
@@ -200,7 +200,7 @@ def _check(y: np.ndarray, env: np.ndarray) -> int:
     return L.OK
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _event_value(times: np.ndarray, values: np.ndarray, t: float, default: float) -> float:
     v = default
     for i in range(times.shape[0]):
@@ -225,7 +225,7 @@ _E1, _E3, _E4, _E5, _E6, _E7 = (71.0 / 57600.0, -71.0 / 16695.0, 71.0 / 1920.0, 
                                 22.0 / 525.0, -1.0 / 40.0)
 
 
-@njit(cache=True, fastmath={"reassoc", "contract", "nsz"})
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
 def _error_norm(h: float, y: np.ndarray, yn: np.ndarray, k1: np.ndarray, k3: np.ndarray,
                 k4: np.ndarray, k5: np.ndarray, k6: np.ndarray, k7: np.ndarray, rtol: float,
                 atol: np.ndarray) -> float:
@@ -239,7 +239,7 @@ def _error_norm(h: float, y: np.ndarray, yn: np.ndarray, k1: np.ndarray, k3: np.
     return math.sqrt(err2 / n)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _set_inputs(u: np.ndarray, c: np.ndarray, t: float, h_evt_t, h_evt_v, v_evt_t, v_evt_v,
                 el_evt_t, el_evt_v, th_evt_t, th_evt_v) -> None:
     u[U_H_CMD] = c[L.H_TRIM] + _event_value(h_evt_t, h_evt_v, t, 0.0)
@@ -251,7 +251,7 @@ def _set_inputs(u: np.ndarray, c: np.ndarray, t: float, h_evt_t, h_evt_v, v_evt_
         u[U_NOISE_IDX] = min(n - 1, int(math.floor(t * c[L.NOISE_RATE] + 1e-9)))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step_s: float,
              output_dt_s: float, rtol: float, atol: np.ndarray,
              p: np.ndarray, c: np.ndarray,
@@ -282,7 +282,6 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
     yt = np.empty(n)
     yn = np.empty(n)
     aux = np.zeros(L.N_AUX)
-    xi = np.empty(c_gf1.shape[1] + c_g1.shape[1] + c_gf3.shape[1] + c_g3.shape[1] + 1)
     s = np.zeros(16)
     u = np.zeros(N_INPUT)
     n_out = out.shape[1]
@@ -290,7 +289,7 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
 
     t = 0.0
     _set_inputs(u, c, t, h_evt_t, h_evt_v, v_evt_t, v_evt_v, el_evt_t, el_evt_v, th_evt_t, th_evt_v)
-    closed_loop_rhs(kind, t, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
+    closed_loop_rhs(kind, t, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, s)
     _record(out[:, 0], t, y, aux, c, p)
     rows = 1
     steps = 0
@@ -325,18 +324,18 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
                 h = length / m
                 for i in range(m):
                     ts = seg_t0 + i * h
-                    closed_loop_rhs(kind, ts, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
+                    closed_loop_rhs(kind, ts, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, s)
                     sat_e += h * aux[L.A_ELEV_SAT]
                     sat_t += h * aux[L.A_THR_SAT]
                     for j in range(n):
                         yt[j] = y[j] + 0.5 * h * k1[j]
-                    closed_loop_rhs(kind, ts + 0.5 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k2, aux, xi, s)
+                    closed_loop_rhs(kind, ts + 0.5 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k2, aux, s)
                     for j in range(n):
                         yt[j] = y[j] + 0.5 * h * k2[j]
-                    closed_loop_rhs(kind, ts + 0.5 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k3, aux, xi, s)
+                    closed_loop_rhs(kind, ts + 0.5 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k3, aux, s)
                     for j in range(n):
                         yt[j] = y[j] + h * k3[j]
-                    closed_loop_rhs(kind, ts + h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k4, aux, xi, s)
+                    closed_loop_rhs(kind, ts + h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k4, aux, s)
                     for j in range(n):
                         y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
                     steps += 1
@@ -352,7 +351,7 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
                 # Dormand-Prince 5(4), first same as last: k1 = f(y) is the last stage of the
                 # previous accepted step unless an event changed the inputs.
                 if not fresh:
-                    closed_loop_rhs(kind, t, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
+                    closed_loop_rhs(kind, t, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, s)
                     nfev += 1
                 sat_flag_e = aux[L.A_ELEV_SAT]
                 sat_flag_t = aux[L.A_THR_SAT]
@@ -364,24 +363,24 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
                         last = True
                     for j in range(n):
                         yt[j] = y[j] + h * _A21 * k1[j]
-                    closed_loop_rhs(kind, t + 0.2 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k2, aux, xi, s)
+                    closed_loop_rhs(kind, t + 0.2 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k2, aux, s)
                     for j in range(n):
                         yt[j] = y[j] + h * (_A31 * k1[j] + _A32 * k2[j])
-                    closed_loop_rhs(kind, t + 0.3 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k3, aux, xi, s)
+                    closed_loop_rhs(kind, t + 0.3 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k3, aux, s)
                     for j in range(n):
                         yt[j] = y[j] + h * (_A41 * k1[j] + _A42 * k2[j] + _A43 * k3[j])
-                    closed_loop_rhs(kind, t + 0.8 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k4, aux, xi, s)
+                    closed_loop_rhs(kind, t + 0.8 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k4, aux, s)
                     for j in range(n):
                         yt[j] = y[j] + h * (_A51 * k1[j] + _A52 * k2[j] + _A53 * k3[j] + _A54 * k4[j])
-                    closed_loop_rhs(kind, t + 8.0 / 9.0 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k5, aux, xi, s)
+                    closed_loop_rhs(kind, t + 8.0 / 9.0 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k5, aux, s)
                     for j in range(n):
                         yt[j] = y[j] + h * (_A61 * k1[j] + _A62 * k2[j] + _A63 * k3[j] + _A64 * k4[j]
                                             + _A65 * k5[j])
-                    closed_loop_rhs(kind, t + h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k6, aux, xi, s)
+                    closed_loop_rhs(kind, t + h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k6, aux, s)
                     for j in range(n):
                         yn[j] = y[j] + h * (_B1 * k1[j] + _B3 * k3[j] + _B4 * k4[j] + _B5 * k5[j]
                                             + _B6 * k6[j])
-                    closed_loop_rhs(kind, t + h, yn, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k7, aux, xi, s)
+                    closed_loop_rhs(kind, t + h, yn, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k7, aux, s)
                     nfev += 6
                     err = _error_norm(h, y, yn, k1, k3, k4, k5, k6, k7, rtol, atol)
                     if not math.isfinite(err):
@@ -418,12 +417,12 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
                     h_next = h_first  # an event is next: its transient starts small
         if status != L.OK:
             if rows < n_out:
-                closed_loop_rhs(kind, t, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
+                closed_loop_rhs(kind, t, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, s)
                 _record(out[:, rows], t, y, aux, c, p)
                 rows += 1
             break
         if not fresh:
-            closed_loop_rhs(kind, t_target, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, xi, s)
+            closed_loop_rhs(kind, t_target, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, s)
             nfev += 1
             fresh = integrator == INTEGRATOR_DOPRI5
         _record(out[:, rows], t_target, y, aux, c, p)

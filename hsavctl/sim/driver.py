@@ -85,18 +85,9 @@ def _events(items, time_attr: str, value_attr: str, scale: float = 1.0) -> tuple
     return t, v
 
 
-SIMD_WIDTH = 8  # doubles per AVX-512 register: the basis loop runs whole vectors only
-FAR_CENTRE = 1.0e3  # scaled units: exp(-|s - c|^2 / eta^2) underflows to the clamp exp(-700)
-
-
-def _padded(centres: np.ndarray) -> np.ndarray:
-    """Centres (N, d) as the core wants them: transposed (d, N') and padded to N' a multiple of
-    SIMD_WIDTH with far-away centres. Their basis values are ~1e-304 and they have no weights."""
-    n, d = centres.shape
-    n_pad = -(-n // SIMD_WIDTH) * SIMD_WIDTH
-    out = np.full((d, n_pad), FAR_CENTRE)
-    out[:, :n] = centres.T
-    return out
+def _transposed(centres: np.ndarray) -> np.ndarray:
+    """Centres (N, d) as the core wants them: (d, N), each coordinate contiguous."""
+    return np.ascontiguousarray(centres.T)
 
 
 def _noise_block(scenario: Scenario) -> np.ndarray:
@@ -251,7 +242,7 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
         nets = build_networks(nw, nominal, tr_nominal)
         c[L.X1_CENTRE:L.X3_CENTRE + 1] = nets.scale_centre
         c[L.X1_HALF:L.X3_HALF + 1] = nets.scale_half
-        centres = tuple(_padded(nets.centres[n]) for n in ("gf1", "g1", "gf3", "g3"))
+        centres = tuple(_transposed(nets.centres[n]) for n in ("gf1", "g1", "gf3", "g3"))
         weights0 = np.concatenate([nets.weights[n] for n in ("gf1", "g1", "gf3", "g3")])
 
     y0 = np.zeros(L.N_FIXED + weights0.size)

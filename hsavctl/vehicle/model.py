@@ -54,19 +54,19 @@ from hsavctl.vehicle.layout import (
 _CACHE = True
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, error_model="numpy")
 def density(h_ft: float, p: np.ndarray) -> float:
     """Exponential atmosphere rho(h) [slug/ft^3]."""
     return p[RHO0] * math.exp(-h_ft / p[SCALE_HEIGHT])
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, error_model="numpy")
 def speed_of_sound(h_ft: float, p: np.ndarray) -> float:
     """Speed of sound a(h) [ft/s] (Wang & Stengel's quadratic fit)."""
     return p[SOS0] + h_ft * (p[SOS1] + h_ft * p[SOS2])
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, error_model="numpy")
 def thrust_coefficient(beta: float, p: np.ndarray) -> float:
     """C_T(beta): linear below beta = 1, a flatter line above (spec section 1)."""
     if beta < 1.0:
@@ -74,7 +74,7 @@ def thrust_coefficient(beta: float, p: np.ndarray) -> float:
     return p[CT_HI0] + p[CT_HI1] * beta
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, error_model="numpy")
 def plant_derivatives(x: np.ndarray, elevator_rad: float, throttle_cmd: float, p: np.ndarray,
                       dx: np.ndarray) -> None:
     """Write the plant state derivative into ``dx`` (spec section 1, all seven states).
@@ -123,7 +123,7 @@ def plant_derivatives(x: np.ndarray, elevator_rad: float, throttle_cmd: float, p
     dx[BETA_DOT] = -2.0 * zeta * wn * x[BETA_DOT] - wn * wn * beta + wn * wn * throttle_cmd
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, error_model="numpy")
 def strict_feedback_terms(x1: float, x2: float, x3: float, vel: float, alt: float, beta: float,
                           p: np.ndarray, out: np.ndarray) -> None:
     """f1, g1, f3, g3 of the strict/pure-feedback form (spec section 3), into ``out[0:4]``.
