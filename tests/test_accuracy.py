@@ -11,15 +11,16 @@ Measured on the development machine (numbers in the asserts' messages when they 
 - rk4, fixed step h = 0.5, 0.25, 0.125 ms over 1 s: pitch-rate differences 1.0e-8, 5.5e-10,
   3.2e-11 rad/s -> observed order 4.20, 4.08 (elevator 4.46, 4.25: the algebraic elevator reaches
   the asymptotic regime later). Above h ~ 5 ms rk4 is near its stability limit (error jumps 1000x).
-- dopri5 with tolerance 1e-2 (never rejects) and step_s h = 4, 2, 1, 0.5 ms: the step is then h
-  except for the first few steps after t = 0 (1e-4 s growing by 5x); pitch-rate differences
-  2.5e-7, 6.9e-9, 1.6e-10, 4.0e-12 rad/s, orders 5.16, 5.43, 5.33 (least-squares slope 5.3).
-  Halving further hits a round-off floor (~4e-12 rad/s in q, ~3e-13 rad in z2).
-- dopri5 error against a 1e-13 run vs tolerance 1e-6 ... 1e-10: slope 1.15, 1.05, 1.06, 1.03 per
-  decade (pitch rate, elevator), i.e. global error ~ tolerance^1.05.
-- (b) default (dopri5, tolerance 1e-9, step_s 10 ms) vs quarter step: altitude 9.0e-10 ft.
-- (c) default vs half step: largest relative change 2.8e-7 of range (elevator); pitch rate 4e-9;
-  everything else <= 2e-10.
+- the 5(4) pairs with tolerance 1e-2 (never rejects) and step_s h = 4, 2, 1, 0.5 ms over 1 s: the
+  step is then h except for the first few steps after t = 0 (1e-4 s growing by 5x). Pitch-rate
+  differences: tsit5 1.2e-7, 2.6e-9, 4.6e-11 rad/s (least-squares slope 5.67); dopri5 2.5e-7,
+  6.9e-9, 1.6e-10 (5.29). Both approach 5 from above as h shrinks (the stiff filter modes add
+  h^6 lambda terms), until a round-off floor (~3e-12 rad/s in q) below h = 0.5 ms.
+- tsit5 (the default) error against a 1e-13 run vs tolerance 1e-6 ... 1e-10, over 5 s: slope 1.05
+  (pitch rate), 1.09 (elevator) per decade, i.e. global error ~ tolerance^1.05.
+- (b) default (tsit5, tolerance 1e-9, step_s 10 ms) vs quarter step: altitude 6.7e-10 ft.
+- (c) default vs half step: largest relative change 1.9e-7 of range (elevator); pitch rate 2.9e-9;
+  everything else <= 2e-10. (dopri5 at the same settings: 2.8e-7, with 15 % more steps.)
 """
 
 from __future__ import annotations
@@ -62,7 +63,7 @@ def _orders(traces: list[np.ndarray]) -> list[float]:
 
 def test_defaults_are_what_the_accuracy_statements_refer_to():
     scenario, _ = load_scenario_and_vehicle(FIG1)
-    assert scenario.simulation.integrator == "dopri5"
+    assert scenario.simulation.integrator == "tsit5"
     assert scenario.simulation.step_s == DEFAULT_STEP_S
     assert scenario.simulation.tolerance == DEFAULT_TOLERANCE
 
@@ -75,20 +76,22 @@ def test_rk4_observed_order_is_four():
     assert all(abs(p - 4.0) <= 0.3 for p in orders), f"rk4 observed orders {orders}"
 
 
-def test_dopri5_fixed_step_observed_order_is_five():
+@pytest.mark.parametrize("integrator", ["tsit5", "dopri5"])
+def test_embedded_pairs_at_fixed_step_observe_order_five(integrator):
     # Tolerance 1e-2 (the schema's loosest): every step is accepted (checked), so the step is
-    # step_s except the first few after t = 0. That start makes the estimate a little above 5.
-    # Below h = 0.5 ms the pitch-rate differences reach a round-off floor of ~4e-12 rad/s.
+    # step_s except the first few after t = 0. The stiff filter modes (h^6 lambda terms) make the
+    # estimate a little above 5 at these steps (tsit5 5.67, dopri5 5.29); an order-4 or order-6
+    # method would be outside the bounds. Below h = 0.5 ms the differences reach round-off.
     steps = [4e-3, 2e-3, 1e-3, 5e-4]
-    traces = [_run("simulation.duration_s=1", "simulation.integrator=dopri5", "simulation.tolerance=1e-2",
+    traces = [_run("simulation.duration_s=1", f"simulation.integrator={integrator}", "simulation.tolerance=1e-2",
                    f"simulation.step_s={h}") for h in steps]
     assert all(t["_stats"][5] == 0 for t in traces), "a step was rejected: not fixed-step-like"
     d = [float(np.max(np.abs(a["pitch_rate_rad_s"] - b["pitch_rate_rad_s"]))) for a, b in zip(traces, traces[1:])]
     slope = np.polyfit(np.log2(steps[:-1]), np.log2(d), 1)[0]
-    assert 4.7 <= slope <= 5.6, f"dopri5 observed order {slope:.2f} (differences {d})"
+    assert 4.7 <= slope <= 5.85, f"{integrator} observed order {slope:.2f} (differences {d})"
 
 
-def test_dopri5_error_scales_like_the_tolerance():
+def test_default_integrator_error_scales_like_the_tolerance():
     ref = _run("simulation.duration_s=5", "simulation.tolerance=1e-13")
     tols = [1e-6, 1e-7, 1e-8, 1e-9, 1e-10]
     for key in ("pitch_rate_rad_s", "elevator_rad"):
@@ -98,19 +101,49 @@ def test_dopri5_error_scales_like_the_tolerance():
         assert 0.85 <= slope <= 1.25, f"{key}: error ~ tolerance^{slope:.2f} (errors {err})"
 
 
+def _order_conditions(a: np.ndarray, b: np.ndarray, c: np.ndarray, order: int) -> list[float]:
+    """Residuals of the Runge-Kutta order conditions (the rooted trees) up to ``order`` (<= 5)."""
+    ac = a @ c
+    trees = [(1, b.sum(), 1.0), (2, b @ c, 1 / 2),
+             (3, b @ c**2, 1 / 3), (3, b @ ac, 1 / 6),
+             (4, b @ c**3, 1 / 4), (4, (b * c) @ ac, 1 / 8), (4, b @ a @ c**2, 1 / 12), (4, b @ a @ ac, 1 / 24),
+             (5, b @ c**4, 1 / 5), (5, (b * c**2) @ ac, 1 / 10), (5, (b * c) @ a @ c**2, 1 / 15),
+             (5, (b * c) @ a @ ac, 1 / 30), (5, b @ ac**2, 1 / 20), (5, b @ a @ c**3, 1 / 20),
+             (5, b @ a @ (c * ac), 1 / 40), (5, b @ a @ a @ c**2, 1 / 60), (5, b @ a @ a @ ac, 1 / 120)]
+    return [got - want for p, got, want in trees if p <= order]
+
+
+@pytest.mark.parametrize("name", ["_TSIT5", "_DOPRI5"])
+def test_embedded_pair_coefficients_satisfy_the_order_conditions(name):
+    # The tableau as the core reads it: rows 0-6 a_ij (row 6 = b, first same as last), row 7 the
+    # error weights e = b - b_hat, row 8 the nodes. Tsitouras' coefficients are given to 16
+    # digits (the residuals reach 1e-14 on coefficients near -13); a digit mistyped anywhere in
+    # the first 12 breaks a condition by 1e-12 or more.
+    from hsavctl.sim import core
+
+    tab = getattr(core, name)
+    a, e, c = tab[:7], tab[7], tab[8]
+    b = a[6]
+    np.testing.assert_allclose(a.sum(axis=1), c, atol=1e-15)
+    assert max(abs(r) for r in _order_conditions(a, b, c, 5)) < 1e-13  # the solution: order 5
+    b_hat = b - e
+    assert max(abs(r) for r in _order_conditions(a, b_hat, c, 4)) < 1e-13  # the estimate: order 4
+    assert max(abs(r) for r in _order_conditions(a, b_hat, c, 5)) > 1e-4  # and not order 5
+
+
 def _default():
     return _run()
 
 
 def test_default_altitude_within_a_hundredth_of_a_foot_of_a_quarter_step_run():
     # "A quarter of the step" for the adaptive default: a quarter of the largest step and a
-    # tolerance 4^5 tighter (dopri5's local error ~ h^5, so the adaptive steps shrink ~4x too).
+    # tolerance 4^5 tighter (the pair's local error ~ h^5, so the adaptive steps shrink ~4x too).
     fine = _run(f"simulation.step_s={DEFAULT_STEP_S / 4}", f"simulation.tolerance={DEFAULT_TOLERANCE / 4**5}")
     diff = float(np.max(np.abs(_default()["altitude_ft"] - fine["altitude_ft"])))
     assert diff <= 0.01, f"altitude differs by {diff:.3g} ft from the quarter-step run"
-    # Measured 9e-10 ft: a much tighter regression bound, to catch a loss of accuracy in the
+    # Measured 6.7e-10 ft: a much tighter regression bound, to catch a loss of accuracy in the
     # core's step control long before it reaches the requirement above.
-    assert diff <= 1e-8, f"altitude differs by {diff:.3g} ft from the quarter-step run (was 9e-10)"
+    assert diff <= 1e-8, f"altitude differs by {diff:.3g} ft from the quarter-step run (was 6.7e-10)"
 
 
 MAIN_OUTPUTS = ("altitude_ft", "velocity_ft_s", "flight_path_angle_rad", "angle_of_attack_rad",

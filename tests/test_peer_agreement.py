@@ -3,10 +3,13 @@
 The peer (``benchmarks/peers/scipy_peer.py``) is the model and controller written again from the
 spec with numpy and integrated by ``scipy.integrate.solve_ivp`` (RK45); it shares only design data
 (trim, network centres and initial weights) with hsavctl. On the first 10 s of Fig. 1, hsavctl's
-dopri5 at tolerance 1e-12 and the peer at rtol 1e-10 were measured to differ by at most
+default integrator (tsit5) at tolerance 1e-12 and the peer at rtol 1e-10 were measured to differ
+by at most
 
-    altitude 1.2e-9 ft, velocity 1.0e-10 ft/s, flight-path angle 1.8e-14 rad,
-    angle of attack 7.9e-13 rad, pitch rate 1.0e-11 rad/s, throttle 1.2e-11, elevator 7.1e-10 rad
+    altitude 7.0e-10 ft, velocity 7.3e-11 ft/s, flight-path angle 7.4e-15 rad,
+    angle of attack 8.0e-13 rad, pitch rate 1.1e-11 rad/s, throttle 7.2e-12, elevator 6.7e-10 rad
+
+(with dopri5 before it: 1.2e-9 ft, 1.0e-10 ft/s, 1.8e-14, 7.9e-13, 1.0e-11, 1.2e-11, 7.1e-10)
 
 (round-off for the slow states; the elevator difference is the peer's rtol). The bounds below are
 10x those. A C_M(alpha) with -0.036617 alpha, or a gammadot without T sin(alpha), moves the same

@@ -334,12 +334,14 @@ class Divergence(Strict):
 
 class Simulation(Strict):
     duration_s: float = Field(default=60.0, gt=0, le=100_000, description="Simulated time [s]")
-    integrator: Literal["dopri5", "rk4"] = Field(
-        default="dopri5", description="dopri5: Dormand-Prince 5(4) with error control; rk4: classical RK4, fixed step")
+    integrator: Literal["tsit5", "dopri5", "rk4"] = Field(
+        default="tsit5",
+        description="tsit5: Tsitouras 5(4) with error control; dopri5: Dormand-Prince 5(4) with error control; "
+                    "rk4: classical RK4, fixed step")
     step_s: float = Field(default=0.01, gt=0, le=0.1,
-                          description="rk4: the step; dopri5: the largest step [s]")
+                          description="rk4: the step; tsit5, dopri5: the largest step [s]")
     tolerance: float = Field(default=1e-9, gt=0, le=1e-2,
-                             description="dopri5: relative local error tolerance (absolute = tolerance x a typical size per state) [-]")
+                             description="tsit5, dopri5: relative local error tolerance (absolute = tolerance x a typical size per state) [-]")
     output_rate_hz: float = Field(default=100.0, gt=0, le=100_000, description="Rows per second in the time series [Hz]")
     divergence: Divergence = Field(default_factory=Divergence, description="When a run counts as diverged")
 

@@ -1,9 +1,10 @@
-"""The compiled simulation core: the closed-loop right-hand side and a fixed-step RK4 loop.
+"""The compiled simulation core: the closed-loop right-hand side, and the integrators (adaptive
+Tsitouras or Dormand-Prince 5(4) pairs, fixed-step RK4) around it.
 
 Everything here works on flat float64 arrays laid out by :mod:`hsavctl.vehicle.layout` and
 :mod:`hsavctl.control.layout`; nothing allocates inside the step loop. Piecewise-constant inputs
 (command steps, open-loop schedules) change only at step boundaries: a step that would straddle
-an event time is split there, so RK4 never integrates across a discontinuity.
+an event time is split there, so no step integrates across a discontinuity.
 """
 
 from __future__ import annotations
@@ -213,28 +214,68 @@ def _event_value(times: np.ndarray, values: np.ndarray, t: float, default: float
 
 INTEGRATOR_RK4 = 0  # classical RK4, fixed step
 INTEGRATOR_DOPRI5 = 1  # Dormand-Prince 5(4), adaptive step with error control
+INTEGRATOR_TSIT5 = 2  # Tsitouras 5(4), adaptive step with error control
 
-# Dormand-Prince 5(4) tableau (Hairer, Norsett & Wanner, Solving ODEs I, table 5.2).
-_A21 = 1.0 / 5.0
-_A31, _A32 = 3.0 / 40.0, 9.0 / 40.0
-_A41, _A42, _A43 = 44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0
-_A51, _A52, _A53, _A54 = 19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0
-_A61, _A62, _A63, _A64, _A65 = 9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0
-_B1, _B3, _B4, _B5, _B6 = 35.0 / 384.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0
-_E1, _E3, _E4, _E5, _E6, _E7 = (71.0 / 57600.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0,
-                                22.0 / 525.0, -1.0 / 40.0)
+
+def _embedded_rk54(a_rows: list[list[float]], e: list[float]) -> np.ndarray:
+    """A 7-stage first-same-as-last 5(4) pair as one (9, 7) array: rows 0-6 the stage
+    coefficients a_ij (row 6 = the weights b_j, FSAL), row 7 the error weights e_j (b_j minus
+    the embedded weights), row 8 the nodes c_i = sum_j a_ij."""
+    t = np.zeros((9, 7))
+    for i, row in enumerate(a_rows):
+        t[i + 1, : len(row)] = row
+    t[7] = e
+    t[8] = t[:7].sum(axis=1)
+    return t
+
+
+# Dormand-Prince 5(4) (Hairer, Norsett & Wanner, Solving ODEs I, table 5.2).
+_DOPRI5 = _embedded_rk54(
+    [[1.0 / 5.0],
+     [3.0 / 40.0, 9.0 / 40.0],
+     [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0],
+     [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0],
+     [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0],
+     [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0]],
+    [71.0 / 57600.0, 0.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0, 22.0 / 525.0, -1.0 / 40.0])
+
+
+def _tsit5() -> np.ndarray:
+    """Tsitouras 5(4) (Ch. Tsitouras, "Runge-Kutta pairs of order 5(4) satisfying only the first
+    column simplifying assumption", Comput. Math. Appl. 62 (2011) 770-775, table 1). The paper
+    gives a_ij for j >= 2; a_i1 follows from c_i = sum_j a_ij."""
+    c = [0.161, 0.327, 0.9, 0.9800255409045097, 1.0]
+    rows = [[0.0],
+            [0.0, 0.3354806554923570],
+            [0.0, -6.359448489975075, 4.362295432869581],
+            [0.0, -11.74888356406283, 7.495539342889836, -0.09249506636175525],
+            [0.0, -12.92096931784711, 8.159367898576159, -0.07158497328140100, -0.02826905039406838],
+            [0.09646076681806523, 0.01, 0.4798896504144996, 1.379008574103742, -3.290069515436081,
+             2.324710524099774]]
+    for row, ci in zip(rows, c):
+        row[0] = ci - sum(row[1:])
+    e = [-0.00178001105222577714, -0.0008164344596567469, 0.007880878010261995, -0.1447110071732629,
+         0.5823571654525552, -0.45808210592918697, 1.0 / 66.0]
+    return _embedded_rk54(rows, e)
+
+
+_TSIT5 = _tsit5()
+# Indexed by integrator - 1 in the core.
+_RK54_TABLEAUX = np.stack([_DOPRI5, _TSIT5])
 
 
 @njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
-def _error_norm(h: float, y: np.ndarray, yn: np.ndarray, k1: np.ndarray, k3: np.ndarray,
-                k4: np.ndarray, k5: np.ndarray, k6: np.ndarray, k7: np.ndarray, rtol: float,
+def _error_norm(h: float, y: np.ndarray, yn: np.ndarray, k1: np.ndarray, k2: np.ndarray, k3: np.ndarray,
+                k4: np.ndarray, k5: np.ndarray, k6: np.ndarray, k7: np.ndarray, e: np.ndarray, rtol: float,
                 atol: np.ndarray) -> float:
-    """RMS of the embedded error estimate, each component scaled by atol_i + rtol max|y_i|."""
+    """RMS of the embedded error estimate h sum_j e_j k_j, each component scaled by
+    atol_i + rtol max(|y_i|, |yn_i|)."""
     n = y.shape[0]
+    e1, e2, e3, e4, e5, e6, e7 = e[0], e[1], e[2], e[3], e[4], e[5], e[6]
     err2 = 0.0
     for j in range(n):
-        e = h * (_E1 * k1[j] + _E3 * k3[j] + _E4 * k4[j] + _E5 * k5[j] + _E6 * k6[j] + _E7 * k7[j])
-        r = e / (atol[j] + rtol * max(abs(y[j]), abs(yn[j])))
+        d = h * (e1 * k1[j] + e2 * k2[j] + e3 * k3[j] + e4 * k4[j] + e5 * k5[j] + e6 * k6[j] + e7 * k7[j])
+        r = d / (atol[j] + rtol * max(abs(y[j]), abs(yn[j])))
         err2 += r * r
     return math.sqrt(err2 / n)
 
@@ -261,8 +302,9 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
              breaks: np.ndarray, env: np.ndarray, out: np.ndarray, stats: np.ndarray) -> int:
     """Integrate the closed loop from y0 over ``duration_s``.
 
-    integrator: RK4 with steps of at most ``step_s``, or Dormand-Prince 5(4) with steps of at most
-    ``step_s`` chosen so that each component's local error stays below atol_i + rtol |y_i|.
+    integrator: RK4 with steps of at most ``step_s``, or an embedded 5(4) pair (Dormand-Prince or
+    Tsitouras) with steps of at most ``step_s`` chosen so that the RMS of the local error, each
+    component scaled by atol_i + rtol |y_i|, stays below 1.
     Steps never straddle an output time or an event time (``breaks``, sorted).
     Columns of ``out`` (N_COLS x rows, so that each signal is contiguous) receive the state every
     ``output_dt_s`` (column 0 at t = 0). Event values are
@@ -286,6 +328,16 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
     u = np.zeros(N_INPUT)
     n_out = out.shape[1]
     nb = breaks.shape[0]
+    # The adaptive pair's coefficients as scalars (RK4 uses none of them).
+    tab = _RK54_TABLEAUX[max(integrator - 1, 0)]
+    a21 = tab[1, 0]
+    a31, a32 = tab[2, 0], tab[2, 1]
+    a41, a42, a43 = tab[3, 0], tab[3, 1], tab[3, 2]
+    a51, a52, a53, a54 = tab[4, 0], tab[4, 1], tab[4, 2], tab[4, 3]
+    a61, a62, a63, a64, a65 = tab[5, 0], tab[5, 1], tab[5, 2], tab[5, 3], tab[5, 4]
+    b1, b2, b3, b4, b5, b6 = tab[6, 0], tab[6, 1], tab[6, 2], tab[6, 3], tab[6, 4], tab[6, 5]
+    c2, c3, c4, c5 = tab[8, 1], tab[8, 2], tab[8, 3], tab[8, 4]
+    err_w = tab[7].copy()
 
     t = 0.0
     _set_inputs(u, c, t, h_evt_t, h_evt_v, v_evt_t, v_evt_v, el_evt_t, el_evt_v, th_evt_t, th_evt_v)
@@ -300,7 +352,7 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
     status = _check(y, env)
     bi = 0
     k = 1
-    fresh = False  # dopri5: k1 and aux hold f(y) and aux(y) for the current y and inputs
+    fresh = False  # adaptive pair: k1 and aux hold f(y) and aux(y) for the current y and inputs
     h_first = min(step_s, 1e-4)  # adaptive: small first step after t = 0 and every event
     h_next = h_first
     while status == L.OK and k < n_out:
@@ -348,7 +400,7 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
                     break
                 t = seg_end
             else:
-                # Dormand-Prince 5(4), first same as last: k1 = f(y) is the last stage of the
+                # The 5(4) pair, first same as last: k1 = f(y) is the last stage of the
                 # previous accepted step unless an event changed the inputs.
                 if not fresh:
                     closed_loop_rhs(kind, t, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, s)
@@ -362,27 +414,26 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
                         h = seg_end - t
                         last = True
                     for j in range(n):
-                        yt[j] = y[j] + h * _A21 * k1[j]
-                    closed_loop_rhs(kind, t + 0.2 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k2, aux, s)
+                        yt[j] = y[j] + h * a21 * k1[j]
+                    closed_loop_rhs(kind, t + c2 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k2, aux, s)
                     for j in range(n):
-                        yt[j] = y[j] + h * (_A31 * k1[j] + _A32 * k2[j])
-                    closed_loop_rhs(kind, t + 0.3 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k3, aux, s)
+                        yt[j] = y[j] + h * (a31 * k1[j] + a32 * k2[j])
+                    closed_loop_rhs(kind, t + c3 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k3, aux, s)
                     for j in range(n):
-                        yt[j] = y[j] + h * (_A41 * k1[j] + _A42 * k2[j] + _A43 * k3[j])
-                    closed_loop_rhs(kind, t + 0.8 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k4, aux, s)
+                        yt[j] = y[j] + h * (a41 * k1[j] + a42 * k2[j] + a43 * k3[j])
+                    closed_loop_rhs(kind, t + c4 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k4, aux, s)
                     for j in range(n):
-                        yt[j] = y[j] + h * (_A51 * k1[j] + _A52 * k2[j] + _A53 * k3[j] + _A54 * k4[j])
-                    closed_loop_rhs(kind, t + 8.0 / 9.0 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k5, aux, s)
+                        yt[j] = y[j] + h * (a51 * k1[j] + a52 * k2[j] + a53 * k3[j] + a54 * k4[j])
+                    closed_loop_rhs(kind, t + c5 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k5, aux, s)
                     for j in range(n):
-                        yt[j] = y[j] + h * (_A61 * k1[j] + _A62 * k2[j] + _A63 * k3[j] + _A64 * k4[j]
-                                            + _A65 * k5[j])
+                        yt[j] = y[j] + h * (a61 * k1[j] + a62 * k2[j] + a63 * k3[j] + a64 * k4[j] + a65 * k5[j])
                     closed_loop_rhs(kind, t + h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k6, aux, s)
                     for j in range(n):
-                        yn[j] = y[j] + h * (_B1 * k1[j] + _B3 * k3[j] + _B4 * k4[j] + _B5 * k5[j]
-                                            + _B6 * k6[j])
+                        yn[j] = y[j] + h * (b1 * k1[j] + b2 * k2[j] + b3 * k3[j] + b4 * k4[j] + b5 * k5[j]
+                                            + b6 * k6[j])
                     closed_loop_rhs(kind, t + h, yn, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k7, aux, s)
                     nfev += 6
-                    err = _error_norm(h, y, yn, k1, k3, k4, k5, k6, k7, rtol, atol)
+                    err = _error_norm(h, y, yn, k1, k2, k3, k4, k5, k6, k7, err_w, rtol, atol)
                     if not math.isfinite(err):
                         err = 1e10
                     if err <= 1.0:
@@ -424,7 +475,7 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
         if not fresh:
             closed_loop_rhs(kind, t_target, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, s)
             nfev += 1
-            fresh = integrator == INTEGRATOR_DOPRI5
+            fresh = integrator != INTEGRATOR_RK4
         _record(out[:, rows], t_target, y, aux, c, p)
         rows += 1
         k += 1

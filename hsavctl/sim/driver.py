@@ -21,7 +21,7 @@ from hsavctl.vehicle.trim import Trim, trim
 KINDS = {"open-loop": L.KIND_OPEN_LOOP, "dsc-nn": L.KIND_DSC_NN, "dsc-nominal": L.KIND_DSC_NOMINAL,
          "linear": L.KIND_LINEAR, "backstepping": L.KIND_BACKSTEPPING}
 
-INTEGRATORS = {"rk4": core.INTEGRATOR_RK4, "dopri5": core.INTEGRATOR_DOPRI5}
+INTEGRATORS = {"rk4": core.INTEGRATOR_RK4, "dopri5": core.INTEGRATOR_DOPRI5, "tsit5": core.INTEGRATOR_TSIT5}
 
 
 def typical_sizes(n: int) -> np.ndarray:
