@@ -27,7 +27,7 @@ def test_vectorisable_exp_is_accurate_to_a_few_ulp():
     x = -np.concatenate([np.linspace(0.0, 1.0, 100001), np.linspace(1.0, 700.0, 100001)])
     got = np.empty_like(x)
     _exp_many(x, got)
-    np.testing.assert_allclose(got, np.exp(x), rtol=5e-16, atol=0)
+    np.testing.assert_allclose(got, np.exp(x), rtol=4e-16, atol=0)
 
 
 def test_rbf_eval_update_matches_the_gaussian_definition_and_the_update_law():

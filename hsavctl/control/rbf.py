@@ -36,24 +36,23 @@ def _bits_as_float64(typingctx, x):
 def exp_nonpositive(x: float) -> float:
     """exp(x) for x <= 0, branch-free so that LLVM vectorises loops over it (libm's exp does not
     vectorise without SVML). Range reduction x = k ln2 + r, |r| <= ln2/2, and the degree-12
-    Taylor polynomial of exp(r); relative error below 4e-16 (tests/test_rbf.py). Values below
-    exp(-700) are returned as exp(-700)."""
+    Taylor polynomial of exp(r) evaluated by Estrin's scheme: a tree of depth 5 instead of
+    Horner's chain of 12, because the small networks (5 to 41 nodes: one to six vectors) are
+    bound by the chain's latency, not by throughput. The 1 is added last. Relative error below
+    4e-16 (tests/test_controller.py). Values below exp(-700) are returned as exp(-700)."""
     x = max(x, -700.0)
     kf = math.floor(x * LOG2E + 0.5)
     r = (x - kf * LN2_HI) - kf * LN2_LO
-    p = 1.0 / 479001600.0
-    p = p * r + 1.0 / 39916800.0
-    p = p * r + 1.0 / 3628800.0
-    p = p * r + 1.0 / 362880.0
-    p = p * r + 1.0 / 40320.0
-    p = p * r + 1.0 / 5040.0
-    p = p * r + 1.0 / 720.0
-    p = p * r + 1.0 / 120.0
-    p = p * r + 1.0 / 24.0
-    p = p * r + 1.0 / 6.0
-    p = p * r + 0.5
-    p = p * r + 1.0
-    p = p * r + 1.0
+    r2 = r * r
+    r4 = r2 * r2
+    p23 = 1.0 / 2.0 + r * (1.0 / 6.0)
+    p45 = 1.0 / 24.0 + r * (1.0 / 120.0)
+    p67 = 1.0 / 720.0 + r * (1.0 / 5040.0)
+    p89 = 1.0 / 40320.0 + r * (1.0 / 362880.0)
+    p1011 = 1.0 / 3628800.0 + r * (1.0 / 39916800.0)
+    q47 = p45 + r2 * p67
+    q811 = p89 + r2 * p1011
+    p = 1.0 + (r + (r2 * p23 + r4 * (q47 + r4 * (q811 + r4 * (1.0 / 479001600.0)))))
     return p * _bits_as_float64((np.int64(kf) + 1023) << 52)
 
 
