@@ -18,9 +18,10 @@ Measured on the development machine (numbers in the asserts' messages when they 
   h^6 lambda terms), until a round-off floor (~3e-12 rad/s in q) below h = 0.5 ms.
 - tsit5 (the default) error against a 1e-13 run vs tolerance 1e-6 ... 1e-10, over 5 s: slope 1.05
   (pitch rate), 1.09 (elevator) per decade, i.e. global error ~ tolerance^1.05.
-- (b) default (tsit5, tolerance 1e-9, step_s 10 ms) vs quarter step: altitude 6.7e-10 ft.
-- (c) default vs half step: largest relative change 1.9e-7 of range (elevator); pitch rate 2.9e-9;
-  everything else <= 2e-10. (dopri5 at the same settings: 2.8e-7, with 15 % more steps.)
+- (b) default (tsit5 with dense output, tolerance 1e-9, step_s 10 ms) vs quarter step: altitude
+  1.0e-9 ft.
+- (c) default vs half step: largest relative change 2.1e-7 of range (elevator); pitch rate 3.3e-9;
+  everything else <= 2e-10. (Without dense output: 1.9e-7; dopri5: 2.8e-7.)
 """
 
 from __future__ import annotations
@@ -83,8 +84,9 @@ def test_embedded_pairs_at_fixed_step_observe_order_five(integrator):
     # estimate a little above 5 at these steps (tsit5 5.67, dopri5 5.29); an order-4 or order-6
     # method would be outside the bounds. Below h = 0.5 ms the differences reach round-off.
     steps = [4e-3, 2e-3, 1e-3, 5e-4]
+    # Every output row a step end (no dense output): the method's own values, not its interpolant.
     traces = [_run("simulation.duration_s=1", f"simulation.integrator={integrator}", "simulation.tolerance=1e-2",
-                   f"simulation.step_s={h}") for h in steps]
+                   "simulation.dense_output=false", f"simulation.step_s={h}") for h in steps]
     assert all(t["_stats"][5] == 0 for t in traces), "a step was rejected: not fixed-step-like"
     d = [float(np.max(np.abs(a["pitch_rate_rad_s"] - b["pitch_rate_rad_s"]))) for a, b in zip(traces, traces[1:])]
     slope = np.polyfit(np.log2(steps[:-1]), np.log2(d), 1)[0]
@@ -101,8 +103,9 @@ def test_default_integrator_error_scales_like_the_tolerance():
         assert 0.85 <= slope <= 1.25, f"{key}: error ~ tolerance^{slope:.2f} (errors {err})"
 
 
-def _order_conditions(a: np.ndarray, b: np.ndarray, c: np.ndarray, order: int) -> list[float]:
-    """Residuals of the Runge-Kutta order conditions (the rooted trees) up to ``order`` (<= 5)."""
+def _order_conditions(a: np.ndarray, b: np.ndarray, c: np.ndarray, order: int, theta: float = 1.0) -> list[float]:
+    """Residuals of the Runge-Kutta order conditions (the rooted trees) up to ``order`` (<= 5):
+    sum_i b_i Phi_i(tree) = theta^p / gamma(tree); theta < 1 for a continuous extension's b(theta)."""
     ac = a @ c
     trees = [(1, b.sum(), 1.0), (2, b @ c, 1 / 2),
              (3, b @ c**2, 1 / 3), (3, b @ ac, 1 / 6),
@@ -110,7 +113,7 @@ def _order_conditions(a: np.ndarray, b: np.ndarray, c: np.ndarray, order: int) -
              (5, b @ c**4, 1 / 5), (5, (b * c**2) @ ac, 1 / 10), (5, (b * c) @ a @ c**2, 1 / 15),
              (5, (b * c) @ a @ ac, 1 / 30), (5, b @ ac**2, 1 / 20), (5, b @ a @ c**3, 1 / 20),
              (5, b @ a @ (c * ac), 1 / 40), (5, b @ a @ a @ c**2, 1 / 60), (5, b @ a @ a @ ac, 1 / 120)]
-    return [got - want for p, got, want in trees if p <= order]
+    return [got - theta**p * want for p, got, want in trees if p <= order]
 
 
 @pytest.mark.parametrize("name", ["_TSIT5", "_DOPRI5"])
@@ -131,6 +134,32 @@ def test_embedded_pair_coefficients_satisfy_the_order_conditions(name):
     assert max(abs(r) for r in _order_conditions(a, b_hat, c, 5)) > 1e-4  # and not order 5
 
 
+def test_tsit5_continuous_extension_is_order_four_and_ends_on_the_step():
+    from hsavctl.sim import core
+
+    tab = core._TSIT5
+    a, c = tab[:7], tab[8]
+    r = core._TSIT5_DENSE
+    for theta in (0.1, 0.37, 0.5, 0.81, 1.0):
+        b_theta = r @ theta ** np.arange(1, 5)
+        res = _order_conditions(a, b_theta, c, 4, theta)  # a continuous extension of order 4
+        assert max(abs(x) for x in res) < 1e-13, (theta, res)
+    np.testing.assert_allclose(r.sum(axis=1), a[6], atol=5e-15)  # b_i(1) = b_i: continuous at step ends
+
+
+def test_dense_output_rows_agree_with_rows_at_step_ends():
+    # The same run with every output time a step end: the rows differ by the interpolant's error
+    # and by the different step sequence (each run is ~2e-7 of the elevator's range from a run at
+    # 1e-12). Measured: elevator 3.7e-7 of its range, altitude 5.1e-10 ft; 11,570 steps with
+    # dense output and 14,326 without.
+    dense, grid = _default(), _run("simulation.dense_output=false")
+    worst = max(float(np.max(np.abs(dense[col] - grid[col]))) / max(float(np.ptp(grid[col])), 1e-300)
+                for col in MAIN_OUTPUTS if col != "velocity_ref_ft_s")
+    assert worst <= 1e-6, f"dense output rows differ by {worst:.3g} of range"
+    assert float(np.max(np.abs(dense["altitude_ft"] - grid["altitude_ft"]))) <= 1e-8
+    assert dense["_stats"][2] < 0.9 * grid["_stats"][2], "dense output should save steps at 100 Hz"
+
+
 def _default():
     return _run()
 
@@ -141,9 +170,9 @@ def test_default_altitude_within_a_hundredth_of_a_foot_of_a_quarter_step_run():
     fine = _run(f"simulation.step_s={DEFAULT_STEP_S / 4}", f"simulation.tolerance={DEFAULT_TOLERANCE / 4**5}")
     diff = float(np.max(np.abs(_default()["altitude_ft"] - fine["altitude_ft"])))
     assert diff <= 0.01, f"altitude differs by {diff:.3g} ft from the quarter-step run"
-    # Measured 6.7e-10 ft: a much tighter regression bound, to catch a loss of accuracy in the
+    # Measured 1.0e-9 ft: a much tighter regression bound, to catch a loss of accuracy in the
     # core's step control long before it reaches the requirement above.
-    assert diff <= 1e-8, f"altitude differs by {diff:.3g} ft from the quarter-step run (was 6.7e-10)"
+    assert diff <= 1e-8, f"altitude differs by {diff:.3g} ft from the quarter-step run (was 1.0e-9)"
 
 
 MAIN_OUTPUTS = ("altitude_ft", "velocity_ft_s", "flight_path_angle_rad", "angle_of_attack_rad",

@@ -340,6 +340,11 @@ class Simulation(Strict):
                     "rk4: classical RK4, fixed step")
     step_s: float = Field(default=0.01, gt=0, le=0.1,
                           description="rk4: the step; tsit5, dopri5: the largest step [s]")
+    dense_output: bool = Field(
+        default=True,
+        description="tsit5: steps cross output times and those rows come from the pair's continuous extension "
+                    "(fewer steps, most at high output rates); false ends a step at every output time, as dopri5 "
+                    "and rk4 always do")
     tolerance: float = Field(default=1e-9, gt=0, le=1e-2,
                              description="tsit5, dopri5: relative local error tolerance (absolute = tolerance x a typical size per state) [-]")
     output_rate_hz: float = Field(default=100.0, gt=0, le=100_000, description="Rows per second in the time series [Hz]")

@@ -260,6 +260,18 @@ def _tsit5() -> np.ndarray:
 
 
 _TSIT5 = _tsit5()
+
+# Tsitouras' continuous extension (same paper): y(t + theta h) = y + h sum_i b_i(theta) k_i with
+# b_i(theta) = r_i1 theta + r_i2 theta^2 + r_i3 theta^3 + r_i4 theta^4, of order 4, using the seven
+# stages the step has computed anyway; b_i(1) = b_i. Row i holds r_i1..r_i4.
+_TSIT5_DENSE = np.array([
+    [1.0, -2.763706197274826, 2.9132554618219126, -1.0530884977290216],
+    [0.0, 0.13169999999999998, -0.2234, 0.1017],
+    [0.0, 3.9302962368947516, -5.941033872131505, 2.490627285651253],
+    [0.0, -12.411077166933676, 30.33818863028232, -16.548102889244902],
+    [0.0, 37.50931341651104, -88.1789048947664, 47.37952196281928],
+    [0.0, -27.896526289197286, 65.09189467479366, -34.87065786149661],
+    [0.0, 1.5, -4.0, 2.5]])
 # Indexed by integrator - 1 in the core.
 _RK54_TABLEAUX = np.stack([_DOPRI5, _TSIT5])
 
@@ -292,8 +304,18 @@ def _set_inputs(u: np.ndarray, c: np.ndarray, t: float, h_evt_t, h_evt_v, v_evt_
         u[U_NOISE_IDX] = min(n - 1, int(math.floor(t * c[L.NOISE_RATE] + 1e-9)))
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step_s: float,
+@njit(cache=True, fastmath={"contract"}, error_model="numpy")
+def _combine7(out: np.ndarray, y: np.ndarray, h: float, w: np.ndarray, k1: np.ndarray, k2: np.ndarray,
+              k3: np.ndarray, k4: np.ndarray, k5: np.ndarray, k6: np.ndarray, k7: np.ndarray) -> None:
+    """out = y + h sum_i w_i k_i."""
+    w1, w2, w3, w4, w5, w6, w7 = w[0], w[1], w[2], w[3], w[4], w[5], w[6]
+    for j in range(y.shape[0]):
+        out[j] = y[j] + h * (w1 * k1[j] + w2 * k2[j] + w3 * k3[j] + w4 * k4[j] + w5 * k5[j] + w6 * k6[j]
+                             + w7 * k7[j])
+
+
+@njit(cache=True, nogil=True, fastmath={"contract"}, error_model="numpy")
+def simulate(kind: int, integrator: int, dense_output: bool, y0: np.ndarray, duration_s: float, step_s: float,
              output_dt_s: float, rtol: float, atol: np.ndarray,
              p: np.ndarray, c: np.ndarray,
              c_gf1: np.ndarray, c_g1: np.ndarray, c_gf3: np.ndarray, c_g3: np.ndarray,
@@ -305,7 +327,10 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
     integrator: RK4 with steps of at most ``step_s``, or an embedded 5(4) pair (Dormand-Prince or
     Tsitouras) with steps of at most ``step_s`` chosen so that the RMS of the local error, each
     component scaled by atol_i + rtol |y_i|, stays below 1.
-    Steps never straddle an output time or an event time (``breaks``, sorted).
+    Steps never straddle an event time (``breaks``, sorted). RK4 and Dormand-Prince steps also end
+    at every output time. With ``dense_output`` (Tsitouras only), steps cross output times and
+    those rows come from the pair's continuous extension (order 4), with the algebraic signals
+    evaluated there; without it, Tsitouras steps end at output times too.
     Columns of ``out`` (N_COLS x rows, so that each signal is contiguous) receive the state every
     ``output_dt_s`` (column 0 at t = 0). Event values are
     offsets from trim (altitude [ft], velocity [ft/s], elevator [rad], throttle [-]).
@@ -339,6 +364,16 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
     c2, c3, c4, c5 = tab[8, 1], tab[8, 2], tab[8, 3], tab[8, 4]
     err_w = tab[7].copy()
 
+    # With dense output, tsit5 steps across output times and fills them from its continuous
+    # extension (plus one right-hand-side evaluation per row for the algebraic signals); otherwise
+    # every output time ends a step.
+    dense = dense_output and integrator == INTEGRATOR_TSIT5
+    bw = np.empty(7)
+    yo = np.empty(n)
+    ko = np.empty(n)
+    auxo = np.zeros(L.N_AUX)
+    t_end = (n_out - 1) * output_dt_s
+
     t = 0.0
     _set_inputs(u, c, t, h_evt_t, h_evt_v, v_evt_t, v_evt_v, el_evt_t, el_evt_v, th_evt_t, th_evt_v)
     closed_loop_rhs(kind, t, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, s)
@@ -351,134 +386,151 @@ def simulate(kind: int, integrator: int, y0: np.ndarray, duration_s: float, step
     sat_t = 0.0
     status = _check(y, env)
     bi = 0
-    k = 1
-    fresh = False  # adaptive pair: k1 and aux hold f(y) and aux(y) for the current y and inputs
+    k = 1  # the next output row
+    fresh = True  # adaptive pair: k1 and aux hold f(y) and aux(y) for the current y and inputs
     h_first = min(step_s, 1e-4)  # adaptive: small first step after t = 0 and every event
     h_next = h_first
     while status == L.OK and k < n_out:
-        t_target = k * output_dt_s
-        while t < t_target - 1e-12:
-            while bi < nb and breaks[bi] <= t + 1e-9:
-                bi += 1
-            seg_end = t_target
-            if bi < nb and breaks[bi] < seg_end - 1e-9:
-                seg_end = breaks[bi]
-            u0, u1, u2, u3, u4 = u[0], u[1], u[2], u[3], u[4]
-            _set_inputs(u, c, t, h_evt_t, h_evt_v, v_evt_t, v_evt_v, el_evt_t, el_evt_v, th_evt_t, th_evt_v)
-            if u[0] != u0 or u[1] != u1 or u[2] != u2 or u[3] != u3 or u[4] != u4:
-                fresh = False  # an event: k1 and aux of the last step no longer hold
-            if integrator == INTEGRATOR_RK4:
-                seg_t0 = t
-                length = seg_end - seg_t0
-                m = int(math.ceil(length / step_s - 1e-9))
-                if m < 1:
-                    m = 1
-                h = length / m
-                for i in range(m):
-                    ts = seg_t0 + i * h
-                    closed_loop_rhs(kind, ts, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, s)
-                    sat_e += h * aux[L.A_ELEV_SAT]
-                    sat_t += h * aux[L.A_THR_SAT]
-                    for j in range(n):
-                        yt[j] = y[j] + 0.5 * h * k1[j]
-                    closed_loop_rhs(kind, ts + 0.5 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k2, aux, s)
-                    for j in range(n):
-                        yt[j] = y[j] + 0.5 * h * k2[j]
-                    closed_loop_rhs(kind, ts + 0.5 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k3, aux, s)
-                    for j in range(n):
-                        yt[j] = y[j] + h * k3[j]
-                    closed_loop_rhs(kind, ts + h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k4, aux, s)
-                    for j in range(n):
-                        y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+        while bi < nb and breaks[bi] <= t + 1e-9:
+            bi += 1
+        seg_end = t_end
+        if bi < nb and breaks[bi] < seg_end - 1e-9:
+            seg_end = breaks[bi]
+        if not dense and k * output_dt_s < seg_end - 1e-9:
+            seg_end = k * output_dt_s
+        u0, u1, u2, u3, u4 = u[0], u[1], u[2], u[3], u[4]
+        _set_inputs(u, c, t, h_evt_t, h_evt_v, v_evt_t, v_evt_v, el_evt_t, el_evt_v, th_evt_t, th_evt_v)
+        if u[0] != u0 or u[1] != u1 or u[2] != u2 or u[3] != u3 or u[4] != u4:
+            fresh = False  # an event: k1 and aux of the last step no longer hold
+        if integrator == INTEGRATOR_RK4:
+            seg_t0 = t
+            length = seg_end - seg_t0
+            m = int(math.ceil(length / step_s - 1e-9))
+            if m < 1:
+                m = 1
+            h = length / m
+            for i in range(m):
+                ts = seg_t0 + i * h
+                closed_loop_rhs(kind, ts, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, s)
+                sat_e += h * aux[L.A_ELEV_SAT]
+                sat_t += h * aux[L.A_THR_SAT]
+                for j in range(n):
+                    yt[j] = y[j] + 0.5 * h * k1[j]
+                closed_loop_rhs(kind, ts + 0.5 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k2, aux, s)
+                for j in range(n):
+                    yt[j] = y[j] + 0.5 * h * k2[j]
+                closed_loop_rhs(kind, ts + 0.5 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k3, aux, s)
+                for j in range(n):
+                    yt[j] = y[j] + h * k3[j]
+                closed_loop_rhs(kind, ts + h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k4, aux, s)
+                for j in range(n):
+                    y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+                steps += 1
+                nfev += 4
+                t = seg_t0 + (i + 1) * h
+                status = _check(y, env)
+                if status != L.OK:
+                    break
+            fresh = False  # aux is from the last stage, not from f(y)
+        else:
+            # The 5(4) pair, first same as last: k1 = f(y) is the last stage of the previous
+            # accepted step unless an event changed the inputs.
+            if not fresh:
+                closed_loop_rhs(kind, t, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, s)
+                nfev += 1
+            sat_flag_e = aux[L.A_ELEV_SAT]
+            sat_flag_t = aux[L.A_THR_SAT]
+            while t < seg_end - 1e-12:
+                h = min(h_next, step_s)
+                last = False
+                if t + h >= seg_end - 1e-12:
+                    h = seg_end - t
+                    last = True
+                for j in range(n):
+                    yt[j] = y[j] + h * a21 * k1[j]
+                closed_loop_rhs(kind, t + c2 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k2, aux, s)
+                for j in range(n):
+                    yt[j] = y[j] + h * (a31 * k1[j] + a32 * k2[j])
+                closed_loop_rhs(kind, t + c3 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k3, aux, s)
+                for j in range(n):
+                    yt[j] = y[j] + h * (a41 * k1[j] + a42 * k2[j] + a43 * k3[j])
+                closed_loop_rhs(kind, t + c4 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k4, aux, s)
+                for j in range(n):
+                    yt[j] = y[j] + h * (a51 * k1[j] + a52 * k2[j] + a53 * k3[j] + a54 * k4[j])
+                closed_loop_rhs(kind, t + c5 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k5, aux, s)
+                for j in range(n):
+                    yt[j] = y[j] + h * (a61 * k1[j] + a62 * k2[j] + a63 * k3[j] + a64 * k4[j] + a65 * k5[j])
+                closed_loop_rhs(kind, t + h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k6, aux, s)
+                for j in range(n):
+                    yn[j] = y[j] + h * (b1 * k1[j] + b2 * k2[j] + b3 * k3[j] + b4 * k4[j] + b5 * k5[j]
+                                        + b6 * k6[j])
+                closed_loop_rhs(kind, t + h, yn, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k7, aux, s)
+                nfev += 6
+                err = _error_norm(h, y, yn, k1, k2, k3, k4, k5, k6, k7, err_w, rtol, atol)
+                if not math.isfinite(err):
+                    err = 1e10
+                if err <= 1.0:
+                    t_new = seg_end if last else t + h
+                    sat_e += h * sat_flag_e
+                    sat_t += h * sat_flag_t
                     steps += 1
-                    nfev += 4
-                    t = seg_t0 + (i + 1) * h
-                    status = _check(y, env)
+                    status = _check(yn, env)
+                    if status == L.OK and dense:
+                        # Rows inside (t, t_new) from the continuous extension; a row at t_new
+                        # is the step's end state with its last stage's signals.
+                        while k < n_out and k * output_dt_s <= t_new + 1e-12:
+                            t_k = k * output_dt_s
+                            if t_k >= t_new - 1e-12:
+                                _record(out[:, rows], t_k, yn, aux, c, p)
+                            else:
+                                th = (t_k - t) / h
+                                for i in range(7):
+                                    bw[i] = th * (_TSIT5_DENSE[i, 0] + th * (_TSIT5_DENSE[i, 1] + th * (
+                                        _TSIT5_DENSE[i, 2] + th * _TSIT5_DENSE[i, 3])))
+                                _combine7(yo, y, h, bw, k1, k2, k3, k4, k5, k6, k7)
+                                closed_loop_rhs(kind, t_k, yo, u, p, c, c_gf1, c_g1, c_gf3, c_g3, ko, auxo, s)
+                                nfev += 1
+                                _record(out[:, rows], t_k, yo, auxo, c, p)
+                            rows += 1
+                            k += 1
+                    t = t_new
+                    for j in range(n):
+                        y[j] = yn[j]
+                        k1[j] = k7[j]  # FSAL within a segment
+                    sat_flag_e = aux[L.A_ELEV_SAT]
+                    sat_flag_t = aux[L.A_THR_SAT]
+                    fresh = True  # k1 = f(y) and aux = aux(y) (the k7 stage)
+                    fac = 0.9 * err ** -0.2 if err > 1e-10 else 5.0
+                    fac = min(5.0, max(0.2, fac))
+                    if not last or h >= h_next:
+                        h_next = min(step_s, h * fac)
                     if status != L.OK:
                         break
-                if status != L.OK:
-                    break
-                t = seg_end
-            else:
-                # The 5(4) pair, first same as last: k1 = f(y) is the last stage of the
-                # previous accepted step unless an event changed the inputs.
-                if not fresh:
-                    closed_loop_rhs(kind, t, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, s)
-                    nfev += 1
-                sat_flag_e = aux[L.A_ELEV_SAT]
-                sat_flag_t = aux[L.A_THR_SAT]
-                while t < seg_end - 1e-12:
-                    h = min(h_next, step_s)
-                    last = False
-                    if t + h >= seg_end - 1e-12:
-                        h = seg_end - t
-                        last = True
-                    for j in range(n):
-                        yt[j] = y[j] + h * a21 * k1[j]
-                    closed_loop_rhs(kind, t + c2 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k2, aux, s)
-                    for j in range(n):
-                        yt[j] = y[j] + h * (a31 * k1[j] + a32 * k2[j])
-                    closed_loop_rhs(kind, t + c3 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k3, aux, s)
-                    for j in range(n):
-                        yt[j] = y[j] + h * (a41 * k1[j] + a42 * k2[j] + a43 * k3[j])
-                    closed_loop_rhs(kind, t + c4 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k4, aux, s)
-                    for j in range(n):
-                        yt[j] = y[j] + h * (a51 * k1[j] + a52 * k2[j] + a53 * k3[j] + a54 * k4[j])
-                    closed_loop_rhs(kind, t + c5 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k5, aux, s)
-                    for j in range(n):
-                        yt[j] = y[j] + h * (a61 * k1[j] + a62 * k2[j] + a63 * k3[j] + a64 * k4[j] + a65 * k5[j])
-                    closed_loop_rhs(kind, t + h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k6, aux, s)
-                    for j in range(n):
-                        yn[j] = y[j] + h * (b1 * k1[j] + b2 * k2[j] + b3 * k3[j] + b4 * k4[j] + b5 * k5[j]
-                                            + b6 * k6[j])
-                    closed_loop_rhs(kind, t + h, yn, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k7, aux, s)
-                    nfev += 6
-                    err = _error_norm(h, y, yn, k1, k2, k3, k4, k5, k6, k7, err_w, rtol, atol)
-                    if not math.isfinite(err):
-                        err = 1e10
-                    if err <= 1.0:
-                        sat_e += h * sat_flag_e
-                        sat_t += h * sat_flag_t
-                        t = seg_end if last else t + h
-                        for j in range(n):
-                            y[j] = yn[j]
-                            k1[j] = k7[j]  # FSAL within a segment
-                        sat_flag_e = aux[L.A_ELEV_SAT]
-                        sat_flag_t = aux[L.A_THR_SAT]
-                        fresh = True  # k1 = f(y) and aux = aux(y) (the k7 stage)
-                        steps += 1
-                        fac = 0.9 * err ** -0.2 if err > 1e-10 else 5.0
-                        fac = min(5.0, max(0.2, fac))
-                        if not last or h >= h_next:
-                            h_next = min(step_s, h * fac)
-                        status = _check(y, env)
-                        if status != L.OK:
-                            break
-                    else:
-                        fresh = False
-                        rejected += 1
-                        h_next = h * max(0.2, 0.9 * err ** -0.2)
-                        if h_next < 1e-12:
-                            status = L.NONFINITE
-                            break
-                if status != L.OK:
-                    break
-                t = seg_end
-                if bi < nb and abs(breaks[bi] - seg_end) <= 1e-9:
-                    h_next = h_first  # an event is next: its transient starts small
+                else:
+                    fresh = False
+                    rejected += 1
+                    h_next = h * max(0.2, 0.9 * err ** -0.2)
+                    if h_next < 1e-12:
+                        status = L.NONFINITE
+                        break
         if status != L.OK:
-            if rows < n_out:
-                closed_loop_rhs(kind, t, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, s)
-                _record(out[:, rows], t, y, aux, c, p)
-                rows += 1
             break
-        if not fresh:
-            closed_loop_rhs(kind, t_target, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, s)
-            nfev += 1
-            fresh = integrator != INTEGRATOR_RK4
-        _record(out[:, rows], t_target, y, aux, c, p)
+        t = seg_end
+        if bi < nb and abs(breaks[bi] - seg_end) <= 1e-9:
+            h_next = h_first  # an event is next: its transient starts small
+        # Rows at t that stepping has not written (rk4, dopri5: every output time ends a step).
+        while k < n_out and k * output_dt_s <= t + 1e-12:
+            if not fresh:
+                closed_loop_rhs(kind, t, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, s)
+                nfev += 1
+                fresh = integrator != INTEGRATOR_RK4
+            _record(out[:, rows], k * output_dt_s, y, aux, c, p)
+            rows += 1
+            k += 1
+    if status != L.OK and rows < n_out:
+        closed_loop_rhs(kind, t, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, s)
+        _record(out[:, rows], t, y, aux, c, p)
         rows += 1
-        k += 1
     stats[0] = rows
     stats[1] = t
     stats[2] = steps

@@ -56,6 +56,7 @@ class CoreProblem:
     envelope: np.ndarray
     duration_s: float
     integrator: int
+    dense_output: bool  # tsit5: rows from the continuous extension, steps cross output times
     step_s: float
     rtol: float
     atol: np.ndarray
@@ -285,7 +286,8 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     return CoreProblem(
         kind=KINDS[ctl.kind], y0=y0, plant=plant, nominal=nominal, ctrl=c, centres=centres,
         events=(h_t, h_v, v_t, v_v, e_t, e_v, t_t, t_v), breaks=breaks, envelope=env,
-        duration_s=sim.duration_s, integrator=INTEGRATORS[sim.integrator], step_s=sim.step_s,
+        duration_s=sim.duration_s, integrator=INTEGRATORS[sim.integrator],
+        dense_output=sim.integrator == "tsit5" and sim.dense_output, step_s=sim.step_s,
         rtol=sim.tolerance, atol=sim.tolerance * typical_sizes(y0.size), output_dt_s=out_dt, n_rows=n_rows, trim=tr,
         networks=nets)
 
@@ -295,7 +297,7 @@ def run_problem(prob: CoreProblem) -> tuple[np.ndarray, int, np.ndarray, float]:
     out = np.full((core.N_COLS, prob.n_rows), np.nan)  # signal-major: each column a contiguous row
     stats = np.zeros(7)
     t0 = time.perf_counter()
-    code = core.simulate(prob.kind, prob.integrator, prob.y0, prob.duration_s, prob.step_s,
+    code = core.simulate(prob.kind, prob.integrator, prob.dense_output, prob.y0, prob.duration_s, prob.step_s,
                          prob.output_dt_s, prob.rtol, prob.atol,
                          prob.plant, prob.ctrl, *prob.centres, *prob.events, prob.breaks,
                          prob.envelope, out, stats)
