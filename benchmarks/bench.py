@@ -147,7 +147,31 @@ def bench_peer(table: Table, reps: int) -> dict:
               f"({med / 60 * 1e3:,.1f} ms per simulated s, {int(cols['nfev'][0]):,} RHS evaluations)", n)
     table.add("5", "peer vs hsavctl default: max altitude / elevator difference",
               f"{diff_h:.2g} ft / {diff_el:.2g} rad", 1)
+    base["peer_cols"] = cols
     return base
+
+
+def bench_equal_footing(table: Table, reps: int, base: dict) -> None:
+    """(5) Accuracy of each against a reference run (hsavctl at tolerance 1e-12), and hsavctl at
+    the peer's own tolerance, so that the speed-up can be read at equal accuracy settings too."""
+    from hsavctl.sim.columns import name_columns
+
+    ref = name_columns(sim_only("simulation.tolerance=1e-12", "simulation.step_s=0.0025", reps=1)["rows"])
+    span = float(np.ptp(ref["elevator_rad"]))
+
+    def err(cols) -> str:
+        e = float(np.max(np.abs(cols["elevator_rad"] - ref["elevator_rad"])))
+        h = float(np.max(np.abs(cols["altitude_ft"] - ref["altitude_ft"])))
+        return f"elevator {e / span:.1e} of its range, altitude {h:.1e} ft"
+
+    table.add("5", "error against a reference run (tolerance 1e-12): the peer at rtol 1e-6", err(base["peer_cols"]), 1)
+    table.add("5", "error against the reference: hsavctl default (tsit5, tolerance 1e-9)",
+              err(name_columns(base["rows"])), 1)
+    for label, ov in (("hsavctl at the peer's tolerance (tsit5, 1e-6)", ("simulation.tolerance=1e-6",)),
+                      ("hsavctl with dopri5, the peer's method, at 1e-9", ("simulation.integrator=dopri5",))):
+        r = sim_only(*ov, reps=reps)
+        table.add("5", f"{label}: Fig. 1, 60 s", f"{ms(r['time_s'])} ({r['steps']:,} steps; "
+                  f"{err(name_columns(r['rows']))})", r["runs"], r["time_s"])
 
 
 def bench_core(table: Table, reps: int, quick: bool) -> dict:
@@ -440,6 +464,7 @@ def main(argv: list[str] | None = None) -> int:
     t_all = time.perf_counter()
     base = bench_peer(table, reps=1 if args.quick else 3)
     core = bench_core(table, reps, args.quick)
+    bench_equal_footing(table, reps, base)
     bench_process(table, reps=2 if args.quick else 5)
     bench_monte_carlo(table, 10 if args.quick else 100)
     bench_scaling(table, max(1, reps // 2), args.quick, core)

@@ -55,38 +55,45 @@ COLUMNS: dict[str, tuple[str, str]] = {
     "g3_weight_norm": ("1", "Euclidean norm of the W_g3 weights"),
 }
 
-_S = core.COL_STATE
 _A = core.COL_AUX
+
+
+def _s(state: int) -> int:
+    """The output row of a recorded state."""
+    return core.COL_STATE + core.OUT_STATE.index(state)
+
+
+
 _SOURCE = {
     "time_s": core.COL_TIME,
-    "altitude_ft": _S + P.H,
-    "velocity_ft_s": _S + P.V,
-    "flight_path_angle_rad": _S + P.GAMMA,
-    "angle_of_attack_rad": _S + P.ALPHA,
-    "pitch_rate_rad_s": _S + P.Q,
-    "throttle": _S + P.BETA,
-    "throttle_rate_1_s": _S + P.BETA_DOT,
+    "altitude_ft": _s(P.H),
+    "velocity_ft_s": _s(P.V),
+    "flight_path_angle_rad": _s(P.GAMMA),
+    "angle_of_attack_rad": _s(P.ALPHA),
+    "pitch_rate_rad_s": _s(P.Q),
+    "throttle": _s(P.BETA),
+    "throttle_rate_1_s": _s(P.BETA_DOT),
     "elevator_rad": _A + L.A_ELEV,
     "elevator_cmd_rad": _A + L.A_ELEV_CMD,
     "throttle_cmd": _A + L.A_THR_CMD,
     "throttle_cmd_raw": _A + L.A_THR_CMD_RAW,
     "altitude_cmd_ft": _A + L.A_H_CMD,
     "velocity_cmd_ft_s": _A + L.A_V_CMD,
-    "altitude_ref_ft": _S + L.H_REF,
-    "altitude_ref_rate_ft_s": _S + L.H_REF_D1,
-    "velocity_ref_ft_s": _S + L.V_REF,
+    "altitude_ref_ft": _s(L.H_REF),
+    "altitude_ref_rate_ft_s": _s(L.H_REF_D1),
+    "velocity_ref_ft_s": _s(L.V_REF),
     "flight_path_angle_ref_rad": _A + L.A_GAMMA_D,
     "flight_path_angle_ref_rate_rad_s": _A + L.A_GAMMA_D_DOT,
     "velocity_error_ft_s": _A + L.A_V_ERR,
     "s1_rad": _A + L.A_S1,
     "s2_rad": _A + L.A_S2,
     "s3_rad_s": _A + L.A_S3,
-    "z2_rad": _S + L.Z2,
-    "z3_rad_s": _S + L.Z3,
+    "z2_rad": _s(L.Z2),
+    "z3_rad_s": _s(L.Z3),
     "virtual_pitch_angle_rad": _A + L.A_X2BAR,
     "virtual_pitch_rate_rad_s": _A + L.A_X3BAR,
-    "velocity_error_integral_s": _S + L.V_INT,
-    "altitude_error_integral_ft_s": _S + L.H_INT,
+    "velocity_error_integral_s": _s(L.V_INT),
+    "altitude_error_integral_ft_s": _s(L.H_INT),
     "elevator_saturated": _A + L.A_ELEV_SAT,
     "throttle_saturated": _A + L.A_THR_SAT,
     "velocity_measured_ft_s": _A + L.A_MEAS0 + 0,

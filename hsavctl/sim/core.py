@@ -16,7 +16,7 @@ from numba import njit
 
 from hsavctl.control import layout as L
 from hsavctl.control.dsc_nn import backstepping_elevator, dsc_elevator, linear_controls, pi_throttle, saturate
-from hsavctl.vehicle.layout import ALPHA, GAMMA, H, Q, V
+from hsavctl.vehicle.layout import ALPHA, BETA, BETA_DOT, GAMMA, H, Q, V
 from hsavctl.vehicle.model import plant_derivatives, speed_of_sound
 
 # Input vector u: the piecewise-constant commands of the current step.
@@ -37,10 +37,13 @@ E_V_MIN = 3
 E_V_MAX = 4
 N_ENVELOPE = 5
 
-# Output row: time, the fixed part of the state, the auxiliary signals, four weight norms.
+# Output row: time, the recorded part of the state, the auxiliary signals, four weight norms,
+# Mach. The command filters' higher derivatives and the delay and actuator states are not
+# recorded (at 600 s and 1 kHz each row costs 4.8 MB).
+OUT_STATE = (V, GAMMA, H, ALPHA, Q, BETA, BETA_DOT, L.H_REF, L.H_REF_D1, L.V_REF, L.Z2, L.Z3, L.V_INT, L.H_INT)
 COL_TIME = 0
-COL_STATE = 1
-COL_AUX = COL_STATE + L.N_FIXED
+COL_STATE = 1  # row COL_STATE + r holds state OUT_STATE[r]
+COL_AUX = COL_STATE + len(OUT_STATE)
 COL_WNORM = COL_AUX + L.N_AUX
 COL_MACH = COL_WNORM + 4
 N_COLS = COL_MACH + 1
@@ -170,8 +173,8 @@ def closed_loop_rhs(kind: int, t: float, y: np.ndarray, u: np.ndarray, p: np.nda
 @njit(cache=True, error_model="numpy")
 def _record(row: np.ndarray, t: float, y: np.ndarray, aux: np.ndarray, c: np.ndarray, p: np.ndarray) -> None:
     row[COL_TIME] = t
-    for i in range(L.N_FIXED):
-        row[COL_STATE + i] = y[i]
+    for r in range(len(OUT_STATE)):
+        row[COL_STATE + r] = y[OUT_STATE[r]]
     for i in range(L.N_AUX):
         row[COL_AUX + i] = aux[i]
     o = L.N_FIXED
