@@ -350,7 +350,8 @@ def simulate(kind: int, integrator: int, dense_output: bool, y0: np.ndarray, dur
     k6 = np.empty(n)
     k7 = np.empty(n)
     yt = np.empty(n)
-    yn = np.empty(n)
+    yn = yt  # the new solution overwrites the last stage's input, already consumed: one array
+    # less keeps the step's working set (stages, state, tolerances, centres) inside a 32 KB L1.
     aux = np.zeros(L.N_AUX)
     s = np.zeros(16)
     u = np.zeros(N_INPUT)
