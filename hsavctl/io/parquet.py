@@ -1,4 +1,4 @@
-"""Self-describing Parquet time series: row groups of 16,384 rows, zstd without dictionaries, a
+"""Self-describing Parquet time series: row groups of 16,384 rows, byte-stream-split zstd, a
 unit and description on every field, and the run's provenance (version, scenario, hash,
 status...) in the schema metadata."""
 
@@ -15,8 +15,9 @@ from hsavctl.io.atomic import atomic_path
 COMPRESSION = "zstd"
 COMPRESSION_LEVEL = 3  # zstd's default: level 9 wrote the Fig. 1 table 3x slower for ~10 % smaller files
 # Bounded row groups keep the writer's buffers small (one row group of a 600 s, 1 kHz run held
-# ~50 MB more at the peak); dictionaries do not pay on float signals: without them the Fig. 1
-# file is 1.51 MB instead of 1.85 MB.
+# ~50 MB more at the peak). Dictionaries do not pay on float signals and byte-stream splitting
+# does (the bytes of each float grouped by significance before zstd): the Fig. 1 file is 1.21 MB
+# instead of 1.85 MB with dictionaries, written in the same ~5 ms.
 ROW_GROUP_ROWS = 16384
 
 FIELD_UNIT = b"unit"
@@ -68,7 +69,8 @@ def write_timeseries(path: Path, columns: dict[str, np.ndarray], *, units: dict[
     table = build_table(columns, units=units, descriptions=descriptions, metadata=metadata)
     with atomic_path(Path(path)) as tmp:
         pq.write_table(table, tmp, compression=COMPRESSION, compression_level=COMPRESSION_LEVEL,
-                       row_group_size=ROW_GROUP_ROWS, use_dictionary=False, store_schema=True)
+                       row_group_size=ROW_GROUP_ROWS, use_dictionary=False,
+                       use_byte_stream_split=True, store_schema=True)
 
 
 def read_timeseries(path: Path) -> tuple[dict[str, np.ndarray], dict[str, str], dict[str, dict[str, str]]]:
