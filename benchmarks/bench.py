@@ -376,33 +376,6 @@ def profile(prob, reps: int = 5) -> list[tuple[str, float]]:
             acc += dsc_nn.dsc_elevator(True, y, c, a, b, cc, d, dy, aux, s)
         return acc
 
-    @njit(error_model="numpy")  # as the core is compiled: no Python zero-division checks
-    def loop_stages(n, y, k1, k2, k3, k4, k5, k6, yt, h):
-        # the dopri5 stage combinations of one step (6 of them + the error norm), no RHS
-        m = y.shape[0]
-        acc = 0.0
-        for i in range(n):
-            for j in range(m):
-                yt[j] = y[j] + h * 0.2 * k1[j]
-            for j in range(m):
-                yt[j] = y[j] + h * (0.075 * k1[j] + 0.225 * k2[j])
-            for j in range(m):
-                yt[j] = y[j] + h * (0.97 * k1[j] - 3.73 * k2[j] + 3.55 * k3[j])
-            for j in range(m):
-                yt[j] = y[j] + h * (2.95 * k1[j] - 11.59 * k2[j] + 9.82 * k3[j] - 0.29 * k4[j])
-            for j in range(m):
-                yt[j] = y[j] + h * (2.84 * k1[j] - 10.75 * k2[j] + 8.9 * k3[j] + 0.27 * k4[j] - 0.27 * k5[j])
-            for j in range(m):
-                yt[j] = y[j] + h * (0.09 * k1[j] + 0.44 * k3[j] + 0.65 * k4[j] - 0.32 * k5[j] + 0.13 * k6[j])
-            err = 0.0
-            for j in range(m):
-                e = h * (0.001 * k1[j] - 0.004 * k3[j] + 0.037 * k4[j] - 0.05 * k5[j] + 0.04 * k6[j] - 0.025 * k2[j])
-                r = e / (1e-9 + 1e-9 * max(abs(y[j]), abs(yt[j])))
-                err += r * r
-            acc += err + yt[0]
-            y[0] += 1e-12
-        return acc
-
     n = y.size
     dy, aux = np.zeros(n), np.zeros(L.N_AUX)
     c = prob.ctrl
@@ -424,8 +397,9 @@ def profile(prob, reps: int = 5) -> list[tuple[str, float]]:
             best = min(best, (time.perf_counter() - t0) / n_calls)
         return best
 
+    rhs_alone = per_call(loop_rhs, *args)
     out = [("whole core, per RHS evaluation (simulate time / nfev)", total_s / nfev),
-           ("closed_loop_rhs alone", per_call(loop_rhs, *args)),
+           ("closed_loop_rhs alone", rhs_alone),
            ("  DSC elevator (guidance + 4 networks + update laws)",
             per_call(loop_dsc, y.copy(), c, *prob.centres, dy, aux, s)),
            ("  plant_derivatives", per_call(loop_plant, y.copy(), prob.plant, dy))]
@@ -434,10 +408,11 @@ def profile(prob, reps: int = 5) -> list[tuple[str, float]]:
         nodes = cen.shape[1]
         out.append((f"    rbf_eval_update {name} ({nodes} nodes, {cen.shape[0]} inputs: basis, W^T xi, update law)",
                     per_call(loop_network, np.ones(nodes), cen, inv, s.copy(), np.zeros(nodes))))
-    ks = [np.random.default_rng(i).standard_normal(n) for i in range(7)]
-    stage = per_call(loop_stages, y.copy(), *ks[:6], np.zeros(n), 1e-3, n_calls=20_000)
-    out.append(("dopri5 stage combinations + error norm, per step (no RHS)", stage))
-    out.append(("  the same per RHS evaluation (1/6 of a step)", stage / 6))
+    # The integrator's own work (stage sums, error norm, copies, dense output, rows): the core's
+    # time minus its evaluations at the cost of one evaluation alone.
+    own = max(total_s - nfev * rhs_alone, 0.0)
+    out.append(("integrator's own work per step (simulate time - evaluations x closed_loop_rhs alone)", own / steps))
+    out.append(("  the same per RHS evaluation", own / nfev))
     out.append(("steps, RHS evaluations, simulate time", (steps, nfev, total_s)))
     return out
 

@@ -14,7 +14,7 @@ from hsavctl.control.backstepping_generated import backstepping_law
 from hsavctl.control.rbf import rbf_eval_update
 from hsavctl.vehicle import layout as P
 from hsavctl.vehicle.layout import ALPHA, BETA, BETA_DOT, GAMMA, H, N_PARAMS, N_PLANT, Q, V
-from hsavctl.vehicle.model import strict_feedback_terms
+from hsavctl.vehicle.model import strict_feedback_terms, thrust_segment
 
 
 @njit(cache=True, error_model="numpy")
@@ -55,6 +55,16 @@ def pi_throttle(y: np.ndarray, c: np.ndarray, dy: np.ndarray, aux: np.ndarray) -
     dy[L.V_INT] = e
     aux[L.A_V_ERR] = err_ft_s
     return c[L.THROTTLE_FF] + c[L.KP] * e + c[L.KI] * y[L.V_INT]
+
+
+@njit(cache=True, error_model="numpy")
+def report_surfaces(aux: np.ndarray, s1: float, s2: float, s3: float, x2_bar: float, x3_bar: float) -> None:
+    """The surfaces S1..S3 and virtual controls of the three design steps, as signals."""
+    aux[L.A_S1] = s1
+    aux[L.A_S2] = s2
+    aux[L.A_S3] = s3
+    aux[L.A_X2BAR] = x2_bar
+    aux[L.A_X3BAR] = x3_bar
 
 
 @njit(cache=True, error_model="numpy")
@@ -117,11 +127,7 @@ def dsc_elevator(networks: bool, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray
 
     dy[L.Z2] = z2_dot
     dy[L.Z3] = z3_dot
-    aux[L.A_S1] = s1
-    aux[L.A_S2] = s2
-    aux[L.A_S3] = s3
-    aux[L.A_X2BAR] = x2_bar
-    aux[L.A_X3BAR] = x3_bar
+    report_surfaces(aux, s1, s2, s3, x2_bar, x3_bar)
     return elevator
 
 
@@ -157,10 +163,7 @@ def backstepping_elevator(y: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: flo
     """The backstepping baseline (tools/generate_backstepping.py): the nominal model's exact
     derivatives of the virtual controls in place of the DSC filters."""
     n = L.C_NOMINAL
-    if y[BETA] < 1.0:
-        ct0, ct1 = c[n + P.CT_LO0], c[n + P.CT_LO1]
-    else:
-        ct0, ct1 = c[n + P.CT_HI0], c[n + P.CT_HI1]
+    ct0, ct1 = thrust_segment(y[BETA], c[n:n + N_PARAMS])
     de, s1, s2, s3, a1, a2, yr = backstepping_law(
         y[V], y[GAMMA], y[H], y[ALPHA], y[Q], y[BETA], y[BETA_DOT], y[L.H_REF], y[L.H_REF_D1], y[L.H_REF_D2],
         y[L.V_REF], y[L.V_REF_D1], y[L.V_REF_D2], y[L.V_INT],
@@ -170,11 +173,7 @@ def backstepping_elevator(y: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: flo
         c[n + P.CMQ2], c[n + P.CE], c[n + P.ENGINE_ZETA], c[n + P.ENGINE_WN],
         c[L.K1], c[L.K2], c[L.K3], c[L.K_H], c[L.FILTER_WN], c[L.FILTER_ZETA], h_cmd, v_cmd,
         c[L.KP], c[L.KI], c[L.V_ERR_SCALE], c[L.THROTTLE_FF])
-    aux[L.A_S1] = s1
-    aux[L.A_S2] = s2
-    aux[L.A_S3] = s3
-    aux[L.A_X2BAR] = a1
-    aux[L.A_X3BAR] = a2
+    report_surfaces(aux, s1, s2, s3, a1, a2)
     aux[L.A_GAMMA_D] = yr
     aux[L.A_GAMMA_D_DOT] = math.nan
     return de

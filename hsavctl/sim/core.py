@@ -366,7 +366,7 @@ def simulate(kind: int, integrator: int, dense_output: bool, y0: np.ndarray, dur
     a61, a62, a63, a64, a65 = tab[5, 0], tab[5, 1], tab[5, 2], tab[5, 3], tab[5, 4]
     b1, b2, b3, b4, b5, b6 = tab[6, 0], tab[6, 1], tab[6, 2], tab[6, 3], tab[6, 4], tab[6, 5]
     c2, c3, c4, c5 = tab[8, 1], tab[8, 2], tab[8, 3], tab[8, 4]
-    err_w = tab[7].copy()
+    err_w = tab[7]
 
     # With dense output, tsit5 steps across output times and fills them from its continuous
     # extension (plus one right-hand-side evaluation per row for the algebraic signals); otherwise

@@ -56,7 +56,7 @@ class CoreProblem:
     envelope: np.ndarray
     duration_s: float
     integrator: int
-    dense_output: bool  # tsit5: rows from the continuous extension, steps cross output times
+    dense_output: bool  # the scenario's request; the core applies it to tsit5 only
     step_s: float
     rtol: float
     atol: np.ndarray
@@ -287,7 +287,7 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
         kind=KINDS[ctl.kind], y0=y0, plant=plant, nominal=nominal, ctrl=c, centres=centres,
         events=(h_t, h_v, v_t, v_v, e_t, e_v, t_t, t_v), breaks=breaks, envelope=env,
         duration_s=sim.duration_s, integrator=INTEGRATORS[sim.integrator],
-        dense_output=sim.integrator == "tsit5" and sim.dense_output, step_s=sim.step_s,
+        dense_output=sim.dense_output, step_s=sim.step_s,
         rtol=sim.tolerance, atol=sim.tolerance * typical_sizes(y0.size), output_dt_s=out_dt, n_rows=n_rows, trim=tr,
         networks=nets)
 

@@ -67,11 +67,19 @@ def speed_of_sound(h_ft: float, p: np.ndarray) -> float:
 
 
 @njit(cache=_CACHE, error_model="numpy")
-def thrust_coefficient(beta: float, p: np.ndarray) -> float:
-    """C_T(beta): linear below beta = 1, a flatter line above (spec section 1)."""
+def thrust_segment(beta: float, p: np.ndarray) -> tuple[float, float]:
+    """(intercept, slope) of the C_T(beta) line that holds at ``beta``: one line below beta = 1, a
+    flatter one above (spec section 1)."""
     if beta < 1.0:
-        return p[CT_LO0] + p[CT_LO1] * beta
-    return p[CT_HI0] + p[CT_HI1] * beta
+        return p[CT_LO0], p[CT_LO1]
+    return p[CT_HI0], p[CT_HI1]
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def thrust_coefficient(beta: float, p: np.ndarray) -> float:
+    """C_T(beta), piecewise linear (:func:`thrust_segment`)."""
+    ct0, ct1 = thrust_segment(beta, p)
+    return ct0 + ct1 * beta
 
 
 @njit(cache=_CACHE, error_model="numpy")
