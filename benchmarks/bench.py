@@ -360,7 +360,9 @@ def profile(prob, reps: int = 5) -> list[tuple[str, float]]:
             acc += dy[0]
         return acc
 
-    @njit
+    # rbf_eval_update is inlined into its caller and compiled with the caller's flags: the same
+    # ones as dsc_elevator's, so that its loop vectorises here as it does there.
+    @njit(fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
     def loop_network(n, w, centres, inv, s, dw):
         acc = 0.0
         for i in range(n):

@@ -17,7 +17,7 @@ from hsavctl.vehicle.layout import ALPHA, BETA, BETA_DOT, GAMMA, H, N_PARAMS, N_
 from hsavctl.vehicle.model import strict_feedback_terms, thrust_segment
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def saturate(u: float, lo: float, hi: float) -> float:
     if u < lo:
         return lo
@@ -26,7 +26,7 @@ def saturate(u: float, lo: float, hi: float) -> float:
     return u
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def guidance(y: np.ndarray, c: np.ndarray, aux: np.ndarray) -> tuple[float, float]:
     """gamma_d = arcsin(k_h (h_d - h) / V) (paper eq. 7, with the sign that converges) and its
     derivative from hdot = V sin(gamma) and the filtered h_d' (V' neglected, spec section 8)."""
@@ -47,7 +47,7 @@ def guidance(y: np.ndarray, c: np.ndarray, aux: np.ndarray) -> tuple[float, floa
     return gamma_d, gamma_d_dot
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def pi_throttle(y: np.ndarray, c: np.ndarray, dy: np.ndarray, aux: np.ndarray) -> float:
     """beta_c = beta_ff + k_p e + k_i int(e), e = (V_d - V) / scale (spec section 6)."""
     err_ft_s = y[L.V_REF] - y[V]
@@ -57,7 +57,7 @@ def pi_throttle(y: np.ndarray, c: np.ndarray, dy: np.ndarray, aux: np.ndarray) -
     return c[L.THROTTLE_FF] + c[L.KP] * e + c[L.KI] * y[L.V_INT]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def report_surfaces(aux: np.ndarray, s1: float, s2: float, s3: float, x2_bar: float, x3_bar: float) -> None:
     """The surfaces S1..S3 and virtual controls of the three design steps, as signals."""
     aux[L.A_S1] = s1
@@ -67,7 +67,7 @@ def report_surfaces(aux: np.ndarray, s1: float, s2: float, s3: float, x2_bar: fl
     aux[L.A_X3BAR] = x3_bar
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
 def dsc_elevator(networks: bool, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray, c_g1: np.ndarray,
                  c_gf3: np.ndarray, c_g3: np.ndarray, dy: np.ndarray, aux: np.ndarray,
                  s: np.ndarray) -> float:

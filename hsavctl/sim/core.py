@@ -49,7 +49,7 @@ COL_MACH = COL_WNORM + 4
 N_COLS = COL_MACH + 1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def command_filter(y: np.ndarray, i0: int, u: float, wn: float, zeta: float, dy: np.ndarray) -> None:
     """Third-order filter wn^3 / ((s + wn)(s^2 + 2 zeta wn s + wn^2)) on states y[i0:i0+3]."""
     a = (1.0 + 2.0 * zeta) * wn
@@ -58,7 +58,7 @@ def command_filter(y: np.ndarray, i0: int, u: float, wn: float, zeta: float, dy:
     dy[i0 + 2] = wn * wn * wn * (u - y[i0]) - a * wn * y[i0 + 1] - a * y[i0 + 2]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def profile_value(c: np.ndarray, o: int, t: float) -> float:
     """The command profile block at c[o:] at time t: a piecewise-linear table (0 before its first
     point, held after its last) plus sinusoids amplitude sin(omega (t - t_start) + phase) on
@@ -450,24 +450,31 @@ def simulate(kind: int, integrator: int, dense_output: bool, y0: np.ndarray, dur
                 if t + h >= seg_end - 1e-12:
                     h = seg_end - t
                     last = True
+                # The stage weights times h, once per step rather than once per component.
+                ha21 = h * a21
+                ha31, ha32 = h * a31, h * a32
+                ha41, ha42, ha43 = h * a41, h * a42, h * a43
+                ha51, ha52, ha53, ha54 = h * a51, h * a52, h * a53, h * a54
+                ha61, ha62, ha63, ha64, ha65 = h * a61, h * a62, h * a63, h * a64, h * a65
+                hb1, hb2, hb3, hb4, hb5, hb6 = h * b1, h * b2, h * b3, h * b4, h * b5, h * b6
                 for j in range(n):
-                    yt[j] = y[j] + h * a21 * k1[j]
+                    yt[j] = y[j] + ha21 * k1[j]
                 closed_loop_rhs(kind, t + c2 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k2, aux, s)
                 for j in range(n):
-                    yt[j] = y[j] + h * (a31 * k1[j] + a32 * k2[j])
+                    yt[j] = y[j] + (ha31 * k1[j] + ha32 * k2[j])
                 closed_loop_rhs(kind, t + c3 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k3, aux, s)
                 for j in range(n):
-                    yt[j] = y[j] + h * (a41 * k1[j] + a42 * k2[j] + a43 * k3[j])
+                    yt[j] = y[j] + (ha41 * k1[j] + ha42 * k2[j] + ha43 * k3[j])
                 closed_loop_rhs(kind, t + c4 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k4, aux, s)
                 for j in range(n):
-                    yt[j] = y[j] + h * (a51 * k1[j] + a52 * k2[j] + a53 * k3[j] + a54 * k4[j])
+                    yt[j] = y[j] + (ha51 * k1[j] + ha52 * k2[j] + ha53 * k3[j] + ha54 * k4[j])
                 closed_loop_rhs(kind, t + c5 * h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k5, aux, s)
                 for j in range(n):
-                    yt[j] = y[j] + h * (a61 * k1[j] + a62 * k2[j] + a63 * k3[j] + a64 * k4[j] + a65 * k5[j])
+                    yt[j] = y[j] + (ha61 * k1[j] + ha62 * k2[j] + ha63 * k3[j] + ha64 * k4[j] + ha65 * k5[j])
                 closed_loop_rhs(kind, t + h, yt, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k6, aux, s)
                 for j in range(n):
-                    yn[j] = y[j] + h * (b1 * k1[j] + b2 * k2[j] + b3 * k3[j] + b4 * k4[j] + b5 * k5[j]
-                                        + b6 * k6[j])
+                    yn[j] = y[j] + (hb1 * k1[j] + hb2 * k2[j] + hb3 * k3[j] + hb4 * k4[j] + hb5 * k5[j]
+                                   + hb6 * k6[j])
                 closed_loop_rhs(kind, t + h, yn, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k7, aux, s)
                 nfev += 6
                 err = _error_norm(h, y, yn, k1, k2, k3, k4, k5, k6, k7, err_w, rtol, atol)

@@ -54,19 +54,19 @@ from hsavctl.vehicle.layout import (
 _CACHE = True
 
 
-@njit(cache=_CACHE, error_model="numpy")
+@njit(cache=_CACHE, inline="always", error_model="numpy")
 def density(h_ft: float, p: np.ndarray) -> float:
     """Exponential atmosphere rho(h) [slug/ft^3]."""
     return p[RHO0] * math.exp(-h_ft / p[SCALE_HEIGHT])
 
 
-@njit(cache=_CACHE, error_model="numpy")
+@njit(cache=_CACHE, inline="always", error_model="numpy")
 def speed_of_sound(h_ft: float, p: np.ndarray) -> float:
     """Speed of sound a(h) [ft/s] (Wang & Stengel's quadratic fit)."""
     return p[SOS0] + h_ft * (p[SOS1] + h_ft * p[SOS2])
 
 
-@njit(cache=_CACHE, error_model="numpy")
+@njit(cache=_CACHE, inline="always", error_model="numpy")
 def thrust_segment(beta: float, p: np.ndarray) -> tuple[float, float]:
     """(intercept, slope) of the C_T(beta) line that holds at ``beta``: one line below beta = 1, a
     flatter one above (spec section 1)."""
@@ -75,14 +75,14 @@ def thrust_segment(beta: float, p: np.ndarray) -> tuple[float, float]:
     return p[CT_HI0], p[CT_HI1]
 
 
-@njit(cache=_CACHE, error_model="numpy")
+@njit(cache=_CACHE, inline="always", error_model="numpy")
 def thrust_coefficient(beta: float, p: np.ndarray) -> float:
     """C_T(beta), piecewise linear (:func:`thrust_segment`)."""
     ct0, ct1 = thrust_segment(beta, p)
     return ct0 + ct1 * beta
 
 
-@njit(cache=_CACHE, error_model="numpy")
+@njit(cache=_CACHE, inline="always", error_model="numpy")
 def plant_derivatives(x: np.ndarray, elevator_rad: float, throttle_cmd: float, p: np.ndarray,
                       dx: np.ndarray) -> None:
     """Write the plant state derivative into ``dx`` (spec section 1, all seven states).
