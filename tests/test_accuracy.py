@@ -34,7 +34,7 @@ import numpy as np
 import pytest
 
 from hsavctl.config.loader import load_scenario_and_vehicle
-from hsavctl.sim import driver
+from hsavctl.sim import core, driver
 from hsavctl.sim.columns import name_columns
 
 REPO = Path(__file__).resolve().parent.parent
@@ -158,6 +158,19 @@ def test_dense_output_rows_agree_with_rows_at_step_ends():
     assert worst <= 1e-6, f"dense output rows differ by {worst:.3g} of range"
     assert float(np.max(np.abs(dense["altitude_ft"] - grid["altitude_ft"]))) <= 1e-8
     assert dense["_stats"][2] < 0.9 * grid["_stats"][2], "dense output should save steps at 100 Hz"
+
+
+@pytest.mark.parametrize("rows", [core.ROW_BLOCK, core.ROW_BLOCK + 1, 2 * core.ROW_BLOCK - 1, 2 * core.ROW_BLOCK])
+def test_every_output_row_lands_in_its_place_across_row_blocks(rows):
+    # The core gathers rows in blocks of ROW_BLOCK before they go to the column-major output.
+    # Without dense output every output time ends a step, so a shorter run takes the same steps
+    # as a longer one: its rows, ending inside, at and after a block's end, are the longer run's.
+    longer = _run("simulation.duration_s=1", "simulation.dense_output=false")
+    shorter = _run(f"simulation.duration_s={(rows - 1) / 100}", "simulation.dense_output=false")
+    assert len(shorter["time_s"]) == rows
+    for name, col in shorter.items():
+        if not name.startswith("_"):
+            assert np.array_equal(col, longer[name][:rows]), name
 
 
 def _default():

@@ -169,3 +169,6 @@ def test_divergence_stops_the_run_with_its_reason_and_keeps_the_data(winged_cone
     assert 0 < r.stop_time_s < 30.0
     assert r.columns["time_s"][-1] == pytest.approx(r.stop_time_s)
     assert abs(np.degrees(r.columns["angle_of_attack_rad"][-1])) > 5.0
+    # Every row up to the stop was written (the core's output starts as NaN; rows go out in blocks).
+    assert all(np.isfinite(col).all() for col in r.columns.values())
+    assert np.allclose(r.columns["time_s"][:-1], np.arange(len(r.columns["time_s"]) - 1) / 100.0, rtol=0, atol=1e-12)

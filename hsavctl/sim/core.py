@@ -170,13 +170,23 @@ def closed_loop_rhs(kind: int, t: float, y: np.ndarray, u: np.ndarray, p: np.nda
     plant_derivatives(y, elev, thr, p, dy)
 
 
-@njit(cache=True, error_model="numpy")
-def _record(row: np.ndarray, t: float, y: np.ndarray, aux: np.ndarray, c: np.ndarray, p: np.ndarray) -> None:
+ROW_BLOCK = 32  # rows gathered row by row before they go to the column-major output together
+
+
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
+def _record(blk: np.ndarray, out: np.ndarray, i: int, t: float, y: np.ndarray, aux: np.ndarray, c: np.ndarray,
+            p: np.ndarray) -> None:
+    """Output row ``i``, written into the row-major block ``blk`` (ROW_BLOCK x N_COLS), which is
+    copied into ``out`` (N_COLS x rows) when full: writing each row straight into 41 columns
+    touches 41 memory streams per row, more than the prefetchers follow once ``out`` outgrows
+    the cache (0.8 us a row at 600 s, 100 Hz). Reassociation lets the weight norms' sums
+    vectorise (a sequential sum of 288 squares is bound by the adder's latency: 0.4 us a row)."""
+    row = blk[i % ROW_BLOCK]
     row[COL_TIME] = t
     for r in range(len(OUT_STATE)):
         row[COL_STATE + r] = y[OUT_STATE[r]]
-    for i in range(L.N_AUX):
-        row[COL_AUX + i] = aux[i]
+    for j in range(L.N_AUX):
+        row[COL_AUX + j] = aux[j]
     o = L.N_FIXED
     for k in range(4):
         nk = int(c[L.N_GF1 + k])
@@ -186,6 +196,22 @@ def _record(row: np.ndarray, t: float, y: np.ndarray, aux: np.ndarray, c: np.nda
         row[COL_WNORM + k] = math.sqrt(acc)
         o += nk
     row[COL_MACH] = y[V] / speed_of_sound(y[H], p)
+    if i % ROW_BLOCK == ROW_BLOCK - 1:
+        _flush(blk, out, i + 1)
+
+
+@njit(cache=True, error_model="numpy")
+def _flush(blk: np.ndarray, out: np.ndarray, rows: int) -> None:
+    """Copy the block's rows into ``out``: the last ``rows % ROW_BLOCK`` rows before ``rows``, or
+    a whole block when ``rows`` is a multiple of it (call it at the end only if that is not so)."""
+    m = rows % ROW_BLOCK
+    if m == 0:
+        m = ROW_BLOCK
+    first = rows - m
+    for col in range(N_COLS):
+        dst = out[col]
+        for r in range(m):
+            dst[first + r] = blk[r, col]
 
 
 @njit(cache=True, error_model="numpy")
@@ -381,7 +407,8 @@ def simulate(kind: int, integrator: int, dense_output: bool, y0: np.ndarray, dur
     t = 0.0
     _set_inputs(u, c, t, h_evt_t, h_evt_v, v_evt_t, v_evt_v, el_evt_t, el_evt_v, th_evt_t, th_evt_v)
     closed_loop_rhs(kind, t, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, s)
-    _record(out[:, 0], t, y, aux, c, p)
+    blk = np.empty((ROW_BLOCK, N_COLS))
+    _record(blk, out, 0, t, y, aux, c, p)
     rows = 1
     steps = 0
     rejected = 0
@@ -492,7 +519,7 @@ def simulate(kind: int, integrator: int, dense_output: bool, y0: np.ndarray, dur
                         while k < n_out and k * output_dt_s <= t_new + 1e-12:
                             t_k = k * output_dt_s
                             if t_k >= t_new - 1e-12:
-                                _record(out[:, rows], t_k, yn, aux, c, p)
+                                _record(blk, out, rows, t_k, yn, aux, c, p)
                             else:
                                 th = (t_k - t) / h
                                 for i in range(7):
@@ -501,7 +528,7 @@ def simulate(kind: int, integrator: int, dense_output: bool, y0: np.ndarray, dur
                                 _combine7(yo, y, h, bw, k1, k2, k3, k4, k5, k6, k7)
                                 closed_loop_rhs(kind, t_k, yo, u, p, c, c_gf1, c_g1, c_gf3, c_g3, ko, auxo, s)
                                 nfev += 1
-                                _record(out[:, rows], t_k, yo, auxo, c, p)
+                                _record(blk, out, rows, t_k, yo, auxo, c, p)
                             rows += 1
                             k += 1
                     t = t_new
@@ -535,13 +562,15 @@ def simulate(kind: int, integrator: int, dense_output: bool, y0: np.ndarray, dur
                 closed_loop_rhs(kind, t, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, s)
                 nfev += 1
                 fresh = integrator != INTEGRATOR_RK4
-            _record(out[:, rows], k * output_dt_s, y, aux, c, p)
+            _record(blk, out, rows, k * output_dt_s, y, aux, c, p)
             rows += 1
             k += 1
     if status != L.OK and rows < n_out:
         closed_loop_rhs(kind, t, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, s)
-        _record(out[:, rows], t, y, aux, c, p)
+        _record(blk, out, rows, t, y, aux, c, p)
         rows += 1
+    if rows % ROW_BLOCK != 0:
+        _flush(blk, out, rows)
     stats[0] = rows
     stats[1] = t
     stats[2] = steps
