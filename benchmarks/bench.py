@@ -184,11 +184,26 @@ def bench_core(table: Table, reps: int, quick: bool) -> dict:
     table.add("1", "  per RHS evaluation (whole core time / evaluations)",
               f"{r60['time_s'] / r60['nfev'] * 1e6:.2f} us", r60["runs"])
     r600 = sim_only("simulation.duration_s=600", reps=max(1, reps // 2))
-    table.add("3", "cost per simulated second, 60 s run", ms(r60["time_s"] / 60), r60["runs"], r60["time_s"])
-    table.add("3", "cost per simulated second, 600 s run",
-              f"{ms(r600['time_s'] / 600)} (total {r600['time_s']:.2f} s, {r600['steps']:,} steps)", r600["runs"],
-              r600["time_s"] / 10)
-    return {"r60": r60, "r600": r600}
+    r10 = sim_only("simulation.duration_s=10", reps=reps)
+    runs = {10: r10, 60: r60, 600: r600}
+    # Fig. 1 at its defaults: the adaptive step follows the dynamics (small through the ~30 s
+    # transient, large in the cruise after it), so the work per simulated second falls with the
+    # duration. The core's cost per unit of work (a step, an RHS evaluation) is the flat figure.
+    for dur, r in runs.items():
+        table.add("3", f"Fig. 1 default, {dur} s run: cost per simulated second",
+                  f"{ms(r['time_s'] / dur)} (total {ms(r['time_s'])}; {r['steps'] / dur:,.0f} steps and "
+                  f"{(r['nfev']) / dur:,.0f} RHS evaluations per simulated s)", r["runs"],
+                  r["time_s"] * 60 / dur if dur != 60 else r["time_s"])
+    table.add("3", "  the same per RHS evaluation, 10 s / 60 s / 600 s",
+              " / ".join(f"{r['time_s'] / r['nfev'] * 1e9:,.0f} ns" for r in runs.values()), "")
+    # Fixed work per simulated second (rk4, 10 ms steps, one row per step): what is left of
+    # start-up and of any cost that grows with the run shows here.
+    fixed = {dur: sim_only(f"simulation.duration_s={dur}", "simulation.integrator=rk4",
+                           reps=reps if dur < 600 else max(1, reps // 2)) for dur in (10, 60, 600)}
+    table.add("3", "rk4 at 10 ms (the same work every simulated second): cost per simulated second, "
+              "10 s / 60 s / 600 s",
+              " / ".join(ms(r["time_s"] / dur) for dur, r in fixed.items()), fixed[60]["runs"])
+    return {"r10": r10, "r60": r60, "r600": r600}
 
 
 def bench_process(table: Table, reps: int) -> None:
@@ -243,7 +258,7 @@ def bench_scaling(table: Table, reps: int, quick: bool, core: dict) -> None:
                   f"{ms(r['time_s'])}; {r['time_s'] / r['nfev'] * 1e6:.2f} us/RHS; {r['steps']:,} steps, "
                   f"{r['rejected']:,} rejected{stat}", r["runs"], r["time_s"] if k == 1 else None)
     for dur in (10, 60, 600):
-        r = {60: core["r60"], 600: core["r600"]}.get(dur) or sim_only(f"simulation.duration_s={dur}", reps=reps)
+        r = core[f"r{dur}"]
         table.add("6", f"duration {dur} s", f"{ms(r['time_s'])} ({ms(r['time_s'] / dur)} per simulated s)",
                   r["runs"])
     for hz in (10, 100, 1000):
