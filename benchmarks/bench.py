@@ -136,15 +136,30 @@ def bench_peer(table: Table, reps: int) -> dict:
     """(5) The peer on Fig. 1, 60 s; and its agreement with hsavctl's default run."""
     from benchmarks.peers.scipy_peer import run_peer
     from hsavctl.sim.columns import name_columns
+    from hsavctl.sim import driver
     base = sim_only(reps=1)
-    med, n, cols = timed(lambda: run_peer(base["scenario"], base["vehicle"], rtol=1e-6, prob=base["prob"]),
-                         reps, budget_s=30)
+    # Paired: each peer run is followed at once by hsavctl runs, so that both see the same minute
+    # of this machine's drifting speed; the ratio of each pair is reported beside the medians.
+    peer_times, ratios, cols = [], [], None
+    start = time.perf_counter()
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        cols = run_peer(base["scenario"], base["vehicle"], rtol=1e-6, prob=base["prob"])
+        peer_times.append(time.perf_counter() - t0)
+        ours = statistics.median(driver.run_problem(base["prob"])[3] for _ in range(9))
+        ratios.append(peer_times[-1] / ours)
+        if time.perf_counter() - start > 30:
+            break
+    med, n = statistics.median(peer_times), len(peer_times)
     table.peer_s = med
     h = name_columns(base["rows"])
     diff_h = float(np.max(np.abs(h["altitude_ft"] - cols["altitude_ft"])))
     diff_el = float(np.max(np.abs(h["elevator_rad"] - cols["elevator_rad"])))
     table.add("5", "peer (numpy + solve_ivp RK45, rtol 1e-6): Fig. 1, 60 s", f"{med:,.2f} s "
               f"({med / 60 * 1e3:,.1f} ms per simulated s, {int(cols['nfev'][0]):,} RHS evaluations)", n)
+    table.add("5", "speed-up, paired: each peer run / the median of 9 hsavctl runs (Fig. 1 default, simulation "
+              "only) right after it", f"{statistics.median(ratios):,.0f}x (pairs: "
+              f"{', '.join(f'{r:,.0f}x' for r in ratios)})", n)
     table.add("5", "peer vs hsavctl default: max altitude / elevator difference",
               f"{diff_h:.2g} ft / {diff_el:.2g} rad", 1)
     base["peer_cols"] = cols
