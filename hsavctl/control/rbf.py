@@ -19,7 +19,6 @@ from numba.extending import intrinsic
 LOG2E = 1.4426950408889634
 LN2_HI = 6.93147180369123816490e-01  # ln 2 split in two for an exact range reduction (fdlibm)
 LN2_LO = 1.90821492927058770002e-10
-ROUND_SHIFTER = 6755399441055744.0  # 1.5 * 2^52: an integer k plus this holds k in its low bits
 
 
 @intrinsic
@@ -33,17 +32,6 @@ def _bits_as_float64(typingctx, x):
     return sig, codegen
 
 
-@intrinsic
-def _float64_bits(typingctx, x):
-    """Reinterpret a float64's bits as an int64 (LLVM bitcast), for reading k off the shifter."""
-    sig = types.int64(types.float64)
-
-    def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], ir.IntType(64))
-
-    return sig, codegen
-
-
 @njit(inline="always", error_model="numpy")
 def exp_nonpositive(x: float) -> float:
     """exp(x) for x <= 0, branch-free so that LLVM vectorises loops over it (libm's exp does not
@@ -53,7 +41,7 @@ def exp_nonpositive(x: float) -> float:
     bound by the chain's latency, not by throughput. The 1 is added last. Relative error below
     4e-16 (tests/test_controller.py). Values below exp(-700) are returned as exp(-700)."""
     x = max(x, -700.0)
-    kf = np.rint(x * LOG2E)
+    kf = math.floor(x * LOG2E + 0.5)
     r = (x - kf * LN2_HI) - kf * LN2_LO
     r2 = r * r
     r4 = r2 * r2
@@ -65,12 +53,7 @@ def exp_nonpositive(x: float) -> float:
     q47 = p45 + r2 * p67
     q811 = p89 + r2 * p1011
     p = 1.0 + (r + (r2 * p23 + r4 * (q47 + r4 * (q811 + r4 * (1.0 / 479001600.0)))))
-    # 2^k from the bits of kf + 1.5 * 2^52, whose low 12 bits are k's: integer vector operations,
-    # where int(kf) is converted one lane at a time (AVX2 has no packed float64 -> int64). The
-    # sum is exact, and no reassociation can take it apart. (Shifting x itself, t = x / ln 2 +
-    # 1.5 * 2^52 and kf = t - 1.5 * 2^52, saves the rounding, but reassociation folds kf back
-    # to x / ln 2: the test of rbf_eval_update, which is compiled with it, caught that.)
-    return p * _bits_as_float64((_float64_bits(kf + ROUND_SHIFTER) + 1023) << 52)
+    return p * _bits_as_float64((np.int64(kf) + 1023) << 52)
 
 
 @njit(inline="always", fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")

@@ -180,7 +180,7 @@ def _record(blk: np.ndarray, out: np.ndarray, i: int, t: float, y: np.ndarray, a
     copied into ``out`` (N_COLS x rows) when full: writing each row straight into 41 columns
     touches 41 memory streams per row, more than the prefetchers follow once ``out`` outgrows
     the cache (0.8 us a row at 600 s, 100 Hz). Reassociation lets the weight norms' sums
-    vectorise (a sequential sum of 288 squares is bound by the adder's latency: 0.4 us a row)."""
+    vectorise (a sequential sum of 288 squares is bound by the adder's latency: 0.2 us a row)."""
     row = blk[i % ROW_BLOCK]
     row[COL_TIME] = t
     for r in range(len(OUT_STATE)):
