@@ -146,6 +146,8 @@ def bench_peer(table: Table, reps: int) -> dict:
         t0 = time.perf_counter()
         cols = run_peer(base["scenario"], base["vehicle"], rtol=1e-6, prob=base["prob"])
         peer_times.append(time.perf_counter() - t0)
+        for _ in range(2):  # untimed: caches and branch predictors back from the peer's numpy work
+            driver.run_problem(base["prob"])
         ours = statistics.median(driver.run_problem(base["prob"])[3] for _ in range(9))
         ratios.append(peer_times[-1] / ours)
         if time.perf_counter() - start > 30:
