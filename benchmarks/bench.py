@@ -307,7 +307,9 @@ prob = driver.build_problem(scen, veh)
 before = int(open("/proc/self/statm").read().split()[1]) * resource.getpagesize() // 1024
 rows, code, stats, wall = driver.run_problem(prob)
 cols = name_columns(rows)
-after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+# VmHWM, not ru_maxrss: Linux carries a process's ru_maxrss across fork and exec, so a child
+# started by a large parent (this script, after its other sections) would report the parent's.
+after = int([l.split()[1] for l in open("/proc/self/status") if l.startswith("VmHWM:")][0])
 print(json.dumps({{"rss_before_kib": before, "after_kib": after, "rows": rows.shape[1], "code": code, "wall": wall}}))
 """
 
@@ -332,10 +334,10 @@ def bench_compile_and_memory(table: Table, quick: bool) -> None:
               f"{warm['import']:.2f} s / {warm['build']:.2f} s / {warm['first']:.2f} s", 1)
     if quick:
         return
-    # ru_maxrss is a high-water mark and compiling takes more memory than the run: the cache is
-    # warm here (just above), so the mark is the run's. VmRSS before the run is printed beside it.
+    # VmHWM is a high-water mark and compiling takes more memory than the run: the cache is warm
+    # here (just above), so the mark is the run's. VmRSS before the run is printed beside it.
     mem = py(_MEMORY_CODE.format(fig1=str(FIG1)))
-    table.add("7", f"peak memory (ru_maxrss), 600 s at 1 kHz output ({mem['rows']:,} rows), simulate + columns",
+    table.add("7", f"peak memory (VmHWM), 600 s at 1 kHz output ({mem['rows']:,} rows), simulate + columns",
               f"{mem['after_kib'] / 1024:,.0f} MiB (RSS {mem['rss_before_kib'] / 1024:,.0f} MiB before the run; "
               f"simulate {mem['wall']:.1f} s)", 1)
     with tempfile.TemporaryDirectory() as tmp:
