@@ -67,7 +67,7 @@ def report_surfaces(aux: np.ndarray, s1: float, s2: float, s3: float, x2_bar: fl
     aux[L.A_X3BAR] = x3_bar
 
 
-@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
+@njit(cache=True, inline="always", fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
 def dsc_elevator(networks: bool, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray, c_g1: np.ndarray,
                  c_gf3: np.ndarray, c_g3: np.ndarray, dy: np.ndarray, aux: np.ndarray,
                  s: np.ndarray) -> float:

@@ -92,11 +92,15 @@ def profile_value(c: np.ndarray, o: int, t: float) -> float:
     return v
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
 def closed_loop_rhs(kind: int, t: float, y: np.ndarray, u: np.ndarray, p: np.ndarray, c: np.ndarray,
                     c_gf1: np.ndarray, c_g1: np.ndarray, c_gf3: np.ndarray, c_g3: np.ndarray,
                     dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> None:
-    """dy = f(t, y) for the whole closed loop; the algebraic signals go to ``aux``."""
+    """dy = f(t, y) for the whole closed loop; the algebraic signals go to ``aux``.
+
+    Compiled with reassociation so that the DSC (networks included) is inlined here with its
+    loops still vectorised (3-4 % of the core's time, in interleaved runs); the plant is a call
+    of its own and keeps strict IEEE arithmetic, the same as trim's."""
     dy[L.Z2] = 0.0
     dy[L.Z3] = 0.0
     dy[L.V_INT] = 0.0

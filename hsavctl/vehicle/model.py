@@ -82,7 +82,7 @@ def thrust_coefficient(beta: float, p: np.ndarray) -> float:
     return ct0 + ct1 * beta
 
 
-@njit(cache=_CACHE, inline="always", error_model="numpy")
+@njit(cache=_CACHE, error_model="numpy")
 def plant_derivatives(x: np.ndarray, elevator_rad: float, throttle_cmd: float, p: np.ndarray,
                       dx: np.ndarray) -> None:
     """Write the plant state derivative into ``dx`` (spec section 1, all seven states).
