@@ -394,8 +394,8 @@ def profile(prob, reps: int = 5) -> list[tuple[str, float]]:
             acc += dy[0]
         return acc
 
-    # rbf_eval_update is inlined into its caller and compiled with the caller's flags: the same
-    # ones as dsc_elevator's, so that its loop vectorises here as it does there.
+    # rbf_eval_update (and dsc_elevator) are inlined into their callers and compiled with the
+    # callers' flags: the same ones here as in the core, so that the loops vectorise as there.
     @njit(fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
     def loop_network(n, w, centres, inv, s, dw):
         acc = 0.0
@@ -404,7 +404,7 @@ def profile(prob, reps: int = 5) -> list[tuple[str, float]]:
             acc += rbf_eval_update(w, centres, inv, s, 1.0, 0.05, 1e-3, dw)
         return acc
 
-    @njit
+    @njit(fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")  # closed_loop_rhs's flags
     def loop_dsc(n, y, c, a, b, cc, d, dy, aux, s):
         acc = 0.0
         for i in range(n):
