@@ -23,9 +23,6 @@ ROW_GROUP_ROWS = 16384
 FIELD_UNIT = b"unit"
 FIELD_DESCRIPTION = b"description"
 
-# The schema-metadata keys the run writer passes (all stored as given, utf-8 bytes).
-METADATA_KEYS = ("hsavctl_version", "scenario_yaml", "scenario_hash", "status", "created_utc", "reason")
-
 
 def build_table(columns: dict[str, np.ndarray], *, units: dict[str, str], descriptions: dict[str, str],
                 metadata: dict[str, str]) -> pa.Table:

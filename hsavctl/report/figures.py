@@ -312,7 +312,6 @@ _OVERLAY_STYLE = {  # colour per run; the role shows in the line style
     "reference": dict(linestyle="--", linewidth=1.1, alpha=0.9, zorder=4),
     "command": dict(linestyle=":", linewidth=1.0, alpha=0.8, zorder=1),
 }
-ROLE_NAMES = {"actual": "actual", "reference": "reference / desired / command", "command": "step command"}
 
 
 def _same_curve(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray]) -> bool:

@@ -201,17 +201,12 @@ def _record(blk: np.ndarray, out: np.ndarray, i: int, t: float, y: np.ndarray, a
         o += nk
     row[COL_MACH] = y[V] / speed_of_sound(y[H], p)
     if i % ROW_BLOCK == ROW_BLOCK - 1:
-        _flush(blk, out, i + 1)
+        _flush(blk, out, i + 1 - ROW_BLOCK, ROW_BLOCK)
 
 
 @njit(cache=True, error_model="numpy")
-def _flush(blk: np.ndarray, out: np.ndarray, rows: int) -> None:
-    """Copy the block's rows into ``out``: the last ``rows % ROW_BLOCK`` rows before ``rows``, or
-    a whole block when ``rows`` is a multiple of it (call it at the end only if that is not so)."""
-    m = rows % ROW_BLOCK
-    if m == 0:
-        m = ROW_BLOCK
-    first = rows - m
+def _flush(blk: np.ndarray, out: np.ndarray, first: int, m: int) -> None:
+    """Copy the block's first ``m`` rows into ``out`` as rows ``first`` ... ``first + m - 1``."""
     for col in range(N_COLS):
         dst = out[col]
         for r in range(m):
@@ -573,8 +568,7 @@ def simulate(kind: int, integrator: int, dense_output: bool, y0: np.ndarray, dur
         closed_loop_rhs(kind, t, y, u, p, c, c_gf1, c_g1, c_gf3, c_g3, k1, aux, s)
         _record(blk, out, rows, t, y, aux, c, p)
         rows += 1
-    if rows % ROW_BLOCK != 0:
-        _flush(blk, out, rows)
+    _flush(blk, out, rows - rows % ROW_BLOCK, rows % ROW_BLOCK)  # the last, partial block
     stats[0] = rows
     stats[1] = t
     stats[2] = steps
