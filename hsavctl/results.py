@@ -87,7 +87,11 @@ class Run:
         if self.trim:
             out["trim"] = self.trim
         if self.metrics:
+            from hsavctl.sim.metrics import metric_units
+
             out["metrics"] = dict(self.metrics)
+            units = metric_units()
+            out["metric_units"] = {k: units.get(k) for k in self.metrics}  # null: not in the registry
         return out
 
     def to_arrow(self) -> pyarrow.Table:

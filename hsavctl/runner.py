@@ -146,7 +146,8 @@ def saved_scenario(scenario: Scenario) -> Scenario:
 
 
 _SUMMARY_ORDER = ("scenario_name", "run_id", "status", "reason", "hsavctl_version", "scenario_hash", "created_utc",
-                  "stop_time_s", "trim", "integrator", "network_fit_relative_rms", "metrics")
+                  "stop_time_s", "trim", "integrator", "network_fit_relative_rms", "metrics",
+                  "metric_units")
 
 
 def _recording(run: Run, work: Path, rid: str, scen_yaml: str, have_ts: bool, writer) -> None:

@@ -24,7 +24,7 @@ def test_compute_metrics_returns_the_registry_in_order():
 
 def test_every_metric_has_a_unit_matching_its_name_and_a_description():
     suffix = {"ft": "_ft", "ft/s": "_ft_s", "s": "_s", "deg": "_deg", "deg/s": "_deg_s", "%": "_pct"}
-    for name, (unit, text) in METRICS.items():
+    for name, (unit, text, _) in METRICS.items():
         assert text
         if unit in suffix:
             assert name.endswith(suffix[unit]), name

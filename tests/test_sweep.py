@@ -164,7 +164,8 @@ BAD = [
     ("unknown-section", dict(parameters="  controler.altitude.k1: {uniform: [1, 2]}"),
      "sweep.yaml:8: controler: unknown key; did you mean 'controller'?"),
     ("unknown-criterion-metric", dict(extra="criteria:\n  altitude_settle_time_s: {max: 40}\n"),
-     "sweep.yaml:11: criteria.altitude_settle_time_s: unknown metric; did you mean 'altitude_settling_time_s'?"),
+     "sweep.yaml:11: criteria.altitude_settle_time_s: unknown metric; did you mean 'altitude_settling_time_s'? "
+     "the metrics are " + ", ".join(metric_names())),
     ("samples-missing", dict(method="sobol", samples=None),
      "sweep.yaml:3: method: sobol draws samples; add 'samples: N' (the number of draws)"),
     ("invalid-value", dict(method="grid", samples=None, parameters="  uncertainty.mass: {values: [0, -1.5]}"),

@@ -230,6 +230,7 @@ def summarize(
     with handle_errors():
         from rich.table import Table
 
+        from hsavctl.sim.metrics import unit_text
         from hsavctl.sweep.summary import load_report
 
         report = load_report(sweep_dir, worst=worst)
@@ -249,10 +250,11 @@ def summarize(
         rob.add_row(label, str(g.n), _prob(g.passed), _prob(g.diverged), *(_prob(g.criteria[c]) for c in crit))
     console.print(rob)
     table = Table(title="metrics", title_justify="left", box=None, pad_edge=False)
-    for col in ("metric", "n", "null", "min", "p5", "median", "p95", "max"):
-        table.add_column(col, justify="left" if col == "metric" else "right")
-    for m in report.metrics:
-        table.add_row(m.name, str(m.count), str(m.missing), *(_num(v) for v in (m.min, m.p5, m.median, m.p95, m.max)))
+    for col in ("metric", "unit", "n", "null", "min", "p5", "median", "p95", "max"):
+        table.add_column(col, justify="left" if col in ("metric", "unit") else "right")
+    for m in report.metrics:  # the unit from summary.parquet's field metadata (the metric registry)
+        table.add_row(m.name, unit_text(m.unit), str(m.count), str(m.missing),
+                      *(_num(v) for v in (m.min, m.p5, m.median, m.p95, m.max)))
     console.print(table)
     if report.worst:
         wt = Table(title=f"worst {len(report.worst)} runs", title_justify="left", box=None, pad_edge=False)

@@ -11,7 +11,7 @@ from pathlib import Path
 from hsavctl.errors import InputError
 from hsavctl.io.atomic import write_text_atomic
 from hsavctl.report import figures as F
-from hsavctl.report.sweep_report import fmt, markdown_table
+from hsavctl.report.sweep_data import fmt, markdown_table
 
 __all__ = ["MetricsTable", "default_labels", "parse_labels", "metrics_table", "resolve_out", "compare_runs",
            "DEFAULT_OUT"]

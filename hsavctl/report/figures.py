@@ -10,180 +10,33 @@ The stepped output is altitude for an altitude step (paper Fig. 1) and velocity 
 step (paper Fig. 2); changes are relative to the first sample. ``figure-internals.png`` shows the
 DSC surfaces S1-S3, the velocity error and the norms of the four RBF networks' weights.
 
-matplotlib is imported inside :func:`matplotlib_api`, and figures are drawn on ``Figure`` objects
-with the Agg canvas (no pyplot, no global backend switch).
+Reading a run is :mod:`hsavctl.report.run_data`, the matplotlib canvas and style
+:mod:`hsavctl.report.canvas`; their names are importable from here too.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from hsavctl.errors import InputError
-from hsavctl.io import run_folder as RF
-from hsavctl.io.atomic import atomic_path
+from hsavctl.report.canvas import (INSTALL_HINT, MAX_POINTS, PAPER_RC, decimate, matplotlib_api, new_figure,
+                                   paper_style, save_figure)
+from hsavctl.report.run_data import REQUIRED_COLUMNS, RunData, is_run_dir, load_run
 
 __all__ = ["RunData", "load_run", "is_run_dir", "matplotlib_api", "paper_style", "response_figure",
-           "internals_figure", "save_figure", "write_run_figures", "RESPONSE_PNG", "INTERNALS_PNG"]
+           "internals_figure", "save_figure", "write_run_figures", "RESPONSE_PNG", "INTERNALS_PNG",
+           # re-exported from run_data and canvas
+           "REQUIRED_COLUMNS", "INSTALL_HINT", "MAX_POINTS", "PAPER_RC", "decimate", "new_figure"]
 
 RESPONSE_PNG = "figure-response.png"
 INTERNALS_PNG = "figure-internals.png"
-INSTALL_HINT = "install the report extra: pip install -e '.[report]'"
-
-MAX_POINTS = 20000  # samples drawn per line; longer series are decimated by a stride
-REQUIRED_COLUMNS = ("time_s", "altitude_ft", "velocity_ft_s")
-
-# Readable at print size: a paper figure, not a screen dashboard.
-PAPER_RC: dict[str, Any] = {
-    "font.size": 10,
-    "axes.titlesize": 10.5,
-    "axes.labelsize": 10,
-    "xtick.labelsize": 9,
-    "ytick.labelsize": 9,
-    "legend.fontsize": 8.5,
-    "legend.framealpha": 0.85,
-    "figure.titlesize": 13,
-    "axes.grid": True,
-    "grid.alpha": 0.4,
-    "grid.linestyle": ":",
-    "lines.linewidth": 1.5,
-    "axes.formatter.useoffset": False,  # 110000 ft, not "1e5 + ..."
-    "axes.formatter.limits": (-4, 6),
-    "mathtext.fontset": "dejavusans",
-    "savefig.dpi": 150,
-}
 
 ACTUAL_COLOUR, REFERENCE_COLOUR, COMMAND_COLOUR = "C0", "C3", "0.45"
-
-
-# ---------------------------------------------------------------- reading a run
-
-
-@dataclass(frozen=True)
-class RunData:
-    """One run directory's time series and summary."""
-
-    path: Path
-    columns: dict[str, np.ndarray]
-    """Column name (with unit) -> samples, as in timeseries.parquet."""
-    summary: dict = field(default_factory=dict)
-    """summary.json ({} when absent or unreadable)."""
-    scenario: dict = field(default_factory=dict)
-    """scenario.yaml ({} when absent or unreadable)."""
-
-    @property
-    def scenario_name(self) -> str:
-        return str(self.summary.get("scenario_name") or self.path.name)
-
-    @property
-    def description(self) -> str:
-        return str(self.scenario.get("description") or "")
-
-    @property
-    def status(self) -> str:
-        return str(self.summary.get("status") or "unknown")
-
-    @property
-    def reason(self) -> str:
-        return str(self.summary.get("reason") or "")
-
-    @property
-    def metrics(self) -> dict[str, Any]:
-        m = self.summary.get("metrics")
-        return m if isinstance(m, dict) else {}
-
-    def has(self, *names: str) -> bool:
-        return all(n in self.columns for n in names)
-
-
-def is_run_dir(path: Path) -> bool:
-    """Whether ``path`` is a run directory with a time series to draw."""
-    return (Path(path) / RF.TIMESERIES).is_file()
-
-
-def load_run(run_dir: Path, *, columns: Sequence[str] | None = None) -> RunData:
-    """Read ``run_dir``'s time series (all columns, or only ``columns`` when given), summary and
-    scenario through :mod:`hsavctl.io.run_folder`.
-
-    Raises:
-        RunFolderError: the folder does not exist, is not a run directory, or its time series cannot be read.
-    """
-    import yaml
-
-    run_dir = Path(run_dir)
-    if (run_dir / RF.SUMMARY).is_file():  # a damaged output is named before it is read
-        RF.check_intact(run_dir, RF.read_summary(run_dir))
-    table, _, _ = RF.read_columns(run_dir, columns)
-    summary = RF.read_summary(run_dir)  # a folder without summary.json is not a finished run
-    from hsavctl.io.parquet import column_to_numpy
-
-    cols = {name: np.asarray(column_to_numpy(table.column(name)), dtype=float) for name in table.column_names}
-    missing = [c for c in REQUIRED_COLUMNS if c not in cols]
-    if missing:
-        raise InputError(f"{run_dir / RF.TIMESERIES}: no column(s) {missing}; is it a time series written by "
-                         "`hsavctl run`?")
-    try:
-        scenario = yaml.safe_load(RF.read_text(run_dir, RF.SCENARIO) or "")
-    except yaml.YAMLError:  # a missing or damaged scenario.yaml loses only the subtitle
-        scenario = {}
-    return RunData(path=run_dir, columns=cols, summary=summary,
-                   scenario=scenario if isinstance(scenario, dict) else {})
-
-
-# ---------------------------------------------------------------- matplotlib
-
-
-def matplotlib_api():
-    """``(Figure, FigureCanvasAgg, Line2D, rc_context)`` from matplotlib.
-
-    Raises:
-        InputError: matplotlib is not installed (the ``report`` extra).
-    """
-    try:
-        from matplotlib import rc_context
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-        from matplotlib.lines import Line2D
-    except ImportError:
-        raise InputError(INSTALL_HINT) from None
-    return Figure, FigureCanvasAgg, Line2D, rc_context
-
-
-def paper_style():
-    """A context manager applying :data:`PAPER_RC` (figures must be created inside it)."""
-    return matplotlib_api()[3](PAPER_RC)
-
-
-def new_figure(nrows: int, ncols: int, *, width_in: float, height_in: float):
-    """A constrained-layout Figure on an Agg canvas and its axes array (``nrows x ncols``)."""
-    Figure, FigureCanvasAgg, _, _ = matplotlib_api()
-    fig = Figure(figsize=(width_in, height_in), layout="constrained")
-    FigureCanvasAgg(fig)
-    axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False)
-    return fig, axes
-
-
-def save_figure(fig, path: Path) -> Path:
-    """Write ``fig`` to ``path`` as PNG, atomically; return ``path``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png")
-    return path
-
-
-def decimate(*arrays: np.ndarray, max_points: int = MAX_POINTS) -> list[np.ndarray]:
-    """The arrays subsampled by a common stride to at most ``max_points`` samples (the last kept)."""
-    n = len(arrays[0])
-    if n <= max_points:
-        return list(arrays)
-    idx = np.unique(np.append(np.arange(0, n, math.ceil(n / max_points)), n - 1))
-    return [a[idx] for a in arrays]
 
 
 # ---------------------------------------------------------------- the response panels

@@ -2,33 +2,49 @@
 
 from __future__ import annotations
 
+import difflib
 import math
+from typing import NamedTuple
 
 import numpy as np
 
 # The registry: every metric a run's summary.json has, in its order, with its unit and meaning.
-# compute_metrics returns exactly these keys (tests/test_metrics_registry.py); sweeps, criteria
-# and reports read the names from here.
+# compute_metrics returns exactly these keys (tests/test_metrics_registry.py); summary.json's
+# metric_units, the sweep summary's columns, criteria and objectives, `hsavctl summarize` and the
+# reports read names, units and descriptions from here.
+
+
+class Metric(NamedTuple):
+    """A metric's unit (``"1"`` for a plain number) and one-line meaning; ``headline``: drawn in a
+    sweep report's histograms besides the criteria's metrics."""
+
+    unit: str
+    description: str
+    headline: bool = False
+
+
 _STEP = (("final_error_{u}", "{u}", "|response - command| at the end of the run"),
          ("rise_time_s", "s", "10 % to 90 % of the last command step"),
          ("settling_time_s", "s", "from the last command step to the last exit from +-2 % of it"),
          ("overshoot_pct", "%", "largest excursion past the last command step, in % of the step"))
-METRICS: dict[str, tuple[str, str]] = {
-    **{f"{axis}_{name.format(u=u)}": (unit.format(u=u).replace("ft_s", "ft/s"), f"{axis}: {text}")
+_HEADLINE_STEP = {"altitude_settling_time_s", "altitude_overshoot_pct", "altitude_final_error_ft"}
+METRICS: dict[str, Metric] = {
+    **{(key := f"{axis}_{name.format(u=u)}"): Metric(unit.format(u=u).replace("ft_s", "ft/s"), f"{axis}: {text}",
+                                                    key in _HEADLINE_STEP)
        for axis, u in (("altitude", "ft"), ("velocity", "ft_s")) for name, unit, text in _STEP},
-    "elevator_max_abs_deg": ("deg", "largest |elevator deflection|"),
-    "elevator_max_abs_after_1s_deg": ("deg", "largest |elevator deflection| after t = 1 s"),
-    "throttle_max": ("1", "largest throttle setting"),
-    "throttle_min": ("1", "smallest throttle setting"),
-    "flight_path_angle_max_abs_deg": ("deg", "largest |flight-path angle|"),
-    "altitude_max_abs_error_ft": ("ft", "largest |altitude - altitude command|"),
-    "velocity_max_abs_error_ft_s": ("ft/s", "largest |velocity - velocity command|"),
-    "altitude_tracking_rms_ft": ("ft", "RMS of altitude - filtered altitude reference"),
-    "velocity_tracking_rms_ft_s": ("ft/s", "RMS of velocity - filtered velocity reference"),
-    "elevator_rate_rms_deg_s": ("deg/s", "RMS of the elevator deflection's rate of change"),
-    "elevator_saturated_s": ("s", "time the elevator command spent beyond its limits"),
-    "throttle_saturated_s": ("s", "time the throttle command spent beyond its limits"),
-    "wall_time_s": ("s", "wall time of the compiled simulation"),
+    "elevator_max_abs_deg": Metric("deg", "largest |elevator deflection|"),
+    "elevator_max_abs_after_1s_deg": Metric("deg", "largest |elevator deflection| after t = 1 s", True),
+    "throttle_max": Metric("1", "largest throttle setting", True),
+    "throttle_min": Metric("1", "smallest throttle setting"),
+    "flight_path_angle_max_abs_deg": Metric("deg", "largest |flight-path angle|"),
+    "altitude_max_abs_error_ft": Metric("ft", "largest |altitude - altitude command|"),
+    "velocity_max_abs_error_ft_s": Metric("ft/s", "largest |velocity - velocity command|", True),
+    "altitude_tracking_rms_ft": Metric("ft", "RMS of altitude - filtered altitude reference"),
+    "velocity_tracking_rms_ft_s": Metric("ft/s", "RMS of velocity - filtered velocity reference"),
+    "elevator_rate_rms_deg_s": Metric("deg/s", "RMS of the elevator deflection's rate of change"),
+    "elevator_saturated_s": Metric("s", "time the elevator command spent beyond its limits"),
+    "throttle_saturated_s": Metric("s", "time the throttle command spent beyond its limits"),
+    "wall_time_s": Metric("s", "wall time of the compiled simulation"),
 }
 
 
@@ -39,7 +55,52 @@ def metric_names() -> list[str]:
 
 def metric_units() -> dict[str, str]:
     """Metric name -> unit."""
-    return {name: unit for name, (unit, _) in METRICS.items()}
+    return {name: m.unit for name, m in METRICS.items()}
+
+
+def headline_metrics() -> list[str]:
+    """The metrics a sweep report draws besides the criteria's, in registry order."""
+    return [name for name, m in METRICS.items() if m.headline]
+
+
+def metric_unit(name: str) -> str | None:
+    """The unit of metric ``name`` (None when the registry does not know it)."""
+    m = METRICS.get(name)
+    return m.unit if m is not None else None
+
+
+def unit_text(unit: str | None) -> str:
+    """A unit as tables and axis labels print it: ``-`` for a plain number or an unknown unit."""
+    return "-" if unit in (None, "", "1") else unit
+
+
+def unit_suffix(unit: str | None) -> str:
+    """``" [s]"`` for a table header or an axis label (``" [-]"``: see :func:`unit_text`)."""
+    return f" [{unit_text(unit)}]"
+
+
+def metric_label(name: str, unit: str | None = None) -> str:
+    """``altitude_settling_time_s`` -> ``altitude_settling_time_s [s]``: the name (as a criterion or
+    summary.json spells it) and the unit (``unit``, else the registry's)."""
+    return name + unit_suffix(unit if unit is not None else metric_unit(name))
+
+
+def unknown_metric(name: str) -> str | None:
+    """None when ``name`` is a metric of the registry, else the one-line reason: the closest name
+    and every known one."""
+    if name in METRICS:
+        return None
+    names = metric_names()
+    close = difflib.get_close_matches(name, names, n=1, cutoff=0.6)
+    hint = f"did you mean '{close[0]}'? " if close else ""
+    return f"unknown metric; {hint}the metrics are {', '.join(names)}"
+
+
+def field_metadata(name: str) -> dict[bytes, bytes]:
+    """A metric's unit and description as Arrow field metadata (``b"unit"``, ``b"description"``, as
+    timeseries.parquet's columns carry theirs); {} for a name the registry does not know."""
+    m = METRICS.get(name)
+    return {b"unit": m.unit.encode(), b"description": m.description.encode()} if m is not None else {}
 
 
 SETTLING_BAND = 0.02  # settling time: last exit from +-2 % of the step around the final command

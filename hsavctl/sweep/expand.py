@@ -22,7 +22,6 @@ and every grid point sees the same draws (common random numbers, so that the axe
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import itertools
 import json
 import math
@@ -252,12 +251,11 @@ def _check_overlaps(sweep: Sweep, display: str, lines: LineMap) -> None:
 
 
 def _check_criteria(sweep: Sweep, display: str, lines: LineMap) -> None:
-    names = metric_names()
+    from hsavctl.sim.metrics import unknown_metric
+
     for metric in sweep.criteria:
-        if metric not in names:
-            close = difflib.get_close_matches(metric, names, n=1, cutoff=0.6)
-            hint = f"did you mean '{close[0]}'?" if close else "metrics are " + ", ".join(names)
-            _fail(display, lines, f"criteria.{metric}", f"unknown metric; {hint}")
+        if (reason := unknown_metric(metric)) is not None:
+            _fail(display, lines, f"criteria.{metric}", reason)
 
 
 def load_base(path: Path, base: str, overrides: Sequence[str], *, display: str,

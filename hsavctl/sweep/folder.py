@@ -150,13 +150,19 @@ def _column(name: str, values: list, metrics: set[str]):
 
 def write_summary_table(path: Path, columns: Sequence[str], rows: Sequence[dict], *,
                         metric_names: Sequence[str], metadata: Mapping[str, str]) -> None:
-    """Write summary.parquet atomically (a reader sees the old file, none, or the whole new one)."""
+    """Write summary.parquet atomically (a reader sees the old file, none, or the whole new one).
+    Each metric column's field metadata holds its ``unit`` and ``description`` from the registry
+    (:data:`hsavctl.sim.metrics.METRICS`)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
+    from hsavctl.sim.metrics import field_metadata
+
     metric_set = set(metric_names)
     arrays = [_column(c, [r.get(c) for r in rows], metric_set) for c in columns]
-    table = pa.Table.from_arrays(arrays, names=list(columns))
+    fields = [pa.field(c, a.type, metadata=field_metadata(c) if c in metric_set else None)
+              for c, a in zip(columns, arrays)]  # a metric's unit and description, from the registry
+    table = pa.Table.from_arrays(arrays, schema=pa.schema(fields))
     table = table.replace_schema_metadata({k.encode(): str(v).encode() for k, v in metadata.items()})
     with atomic_path(path) as tmp:
         pq.write_table(table, tmp, compression="zstd")

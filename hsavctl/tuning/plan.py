@@ -12,7 +12,6 @@ Normalised coordinates (what CMA-ES searches): a parameter with ``low``, ``high`
 
 from __future__ import annotations
 
-import difflib
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -21,7 +20,8 @@ from typing import Any
 
 from hsavctl.config.loader import LineMap, apply_overrides, load_yaml_mapping, validate_model
 from hsavctl.config.schema import Scenario
-from hsavctl.sweep.expand import _fail, _setting, load_base, metric_names, probe_values
+from hsavctl.sim.metrics import unknown_metric
+from hsavctl.sweep.expand import _fail, _setting, load_base, probe_values
 from hsavctl.sweep.schema import Sweep
 from hsavctl.tuning.schema import Tune
 
@@ -99,15 +99,12 @@ def _value_at(data: Any, dotted: str) -> Any:
 
 
 def _check_metrics(tune: Tune, display: str, lines: LineMap) -> None:
-    names = metric_names()
     keys = [f"objective.metrics.{m}" for m in tune.objective.metrics]
     keys += [f"objective.criteria.{m}" for m in tune.objective.criteria]
     for key in keys:
         metric = key.split(".", 2)[2]
-        if metric not in names:
-            close = difflib.get_close_matches(metric, names, n=1, cutoff=0.6)
-            hint = f"did you mean '{close[0]}'?" if close else "metrics are " + ", ".join(names)
-            _fail(display, lines, key, f"unknown metric; {hint}")
+        if (reason := unknown_metric(metric)) is not None:
+            _fail(display, lines, key, reason)
     if not tune.objective.metrics and not tune.objective.criteria:
         _fail(display, lines, "objective", "give 'metrics' to weigh, 'criteria' to pass, or both")
 

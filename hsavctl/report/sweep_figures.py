@@ -1,0 +1,191 @@
+"""A sweep's figures: envelope.png (every run's altitude and velocity change with the min / max
+envelope and the median) and histograms.png (one histogram per metric, pass / fail stacked, the
+criteria's bounds as vertical lines)."""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from hsavctl.errors import InputError
+from hsavctl.report import figures as F
+from hsavctl.report.sweep_data import SweepData, _number, fmt, metric_label, metric_values
+
+__all__ = ["envelope_figure", "histogram_metrics", "histograms_figure", "MAX_RUNS_DRAWN", "MAX_RUNS_READ",
+           "ENVELOPE_POINTS"]
+
+MAX_RUNS_DRAWN = 500  # thin lines drawn in envelope.png (failing runs first); the envelope uses all read
+MAX_RUNS_READ = 5000  # time series read for the envelope
+ENVELOPE_POINTS = 1200  # samples of the common time grid the runs are interpolated onto
+# Histogrammed besides the criteria's metrics (when the sweep has them).
+STANDARD_METRICS = ("altitude_settling_time_s", "altitude_overshoot_pct", "altitude_final_error_ft",
+                    "velocity_max_abs_error_ft_s", "elevator_max_abs_after_1s_deg", "throttle_max")
+_ENVELOPE_COLUMNS = ("time_s", "altitude_ft", "velocity_ft_s", "altitude_ref_ft", "velocity_ref_ft_s")
+
+
+@dataclass(frozen=True)
+class _Traces:
+    t_s: np.ndarray  # common grid
+    dh_ft: np.ndarray  # runs x grid, NaN after a run's end
+    dv_ft_s: np.ndarray
+    passed: np.ndarray  # bool per run
+    ref_t_s: np.ndarray | None
+    ref_dh_ft: np.ndarray | None
+    ref_dv_ft_s: np.ndarray | None
+    unreadable: int
+
+
+def _read_traces(sweep: SweepData) -> _Traces:
+    runs, passed, unreadable = [], [], 0
+    for row in sweep.rows[:MAX_RUNS_READ]:
+        try:
+            run = F.load_run(sweep.run_dir(row), columns=_ENVELOPE_COLUMNS)
+        except InputError:
+            unreadable += 1
+            continue
+        if run.columns["time_s"].size:
+            runs.append(run)
+            passed.append(sweep.passed(row))
+    if not runs:
+        empty = np.zeros((0, 2))
+        return _Traces(np.array([0.0, 1.0]), empty, empty, np.zeros(0, bool), None, None, None, unreadable)
+    t_end = max(float(r.columns["time_s"][-1]) for r in runs)
+    t_start = min(float(r.columns["time_s"][0]) for r in runs)
+    grid = np.linspace(t_start, t_end if t_end > t_start else t_start + 1.0, ENVELOPE_POINTS)
+
+    def on_grid(run, y):
+        t = run.columns["time_s"]
+        out = np.interp(grid, t, y)
+        out[(grid > t[-1]) | (grid < t[0])] = np.nan  # a diverged run stops early
+        return out
+
+    dh = np.array([on_grid(r, r.columns["altitude_ft"] - r.columns["altitude_ft"][0]) for r in runs])
+    dv = np.array([on_grid(r, r.columns["velocity_ft_s"] - r.columns["velocity_ft_s"][0]) for r in runs])
+    longest = max(runs, key=lambda r: r.columns["time_s"][-1])
+    c = longest.columns
+    ref_dh = c["altitude_ref_ft"] - c["altitude_ft"][0] if "altitude_ref_ft" in c else None
+    ref_dv = c["velocity_ref_ft_s"] - c["velocity_ft_s"][0] if "velocity_ref_ft_s" in c else None
+    return _Traces(grid, dh, dv, np.array(passed, bool), c["time_s"], ref_dh, ref_dv, unreadable)
+
+
+def _drawn_indices(passed: np.ndarray) -> np.ndarray:
+    """At most MAX_RUNS_DRAWN runs: every failing one first (up to the cap), then evenly spaced passing ones."""
+    fail, ok = np.flatnonzero(~passed), np.flatnonzero(passed)
+    fail = fail[:MAX_RUNS_DRAWN]
+    room = MAX_RUNS_DRAWN - fail.size
+    if ok.size > room:
+        ok = ok[np.unique(np.linspace(0, ok.size - 1, room).round().astype(int))] if room > 0 else ok[:0]
+    return np.concatenate([ok, fail])  # failing runs drawn last, on top
+
+
+def envelope_figure(sweep: SweepData, traces: _Traces | None = None):
+    """All runs' altitude and velocity change vs time (thin lines) with the min/max envelope and median."""
+    traces = traces or _read_traces(sweep)
+    fig, axes = F.new_figure(2, 1, width_in=10.0, height_in=7.6)
+    n_read = traces.dh_ft.shape[0]
+    drawn = _drawn_indices(traces.passed)
+    alpha = float(np.clip(6.0 / max(len(drawn), 1), 0.04, 0.5))
+    panels = ((axes[0][0], traces.dh_ft, traces.ref_dh_ft, "Altitude change", r"$h - h_0$ [ft]"),
+              (axes[1][0], traces.dv_ft_s, traces.ref_dv_ft_s, "Velocity change", r"$V - V_0$ [ft/s]"))
+    _, _, Line2D, _ = F.matplotlib_api()
+    from matplotlib.patches import Patch
+
+    for ax, data, ref, title, ylabel in panels:
+        t = traces.t_s
+        for i in drawn:  # failing runs above the envelope's edges: they are what the reader looks for
+            ok = bool(traces.passed[i])
+            ax.plot(t, data[i], color="C0" if ok else "C3", linewidth=0.6 if ok else 0.9,
+                    alpha=alpha if ok else max(alpha, 0.6), zorder=2 if ok else 7)
+            last = np.flatnonzero(np.isfinite(data[i]))
+            if last.size and last[-1] < t.size - 1:  # stopped early (diverged or failed): mark where
+                ax.plot(t[last[-1]], data[i][last[-1]], marker="x", color="C3", markersize=7,
+                        linestyle="none", zorder=8)
+        if n_read:
+            with warnings.catch_warnings():  # all-NaN columns once every run has stopped
+                warnings.simplefilter("ignore", RuntimeWarning)
+                lo, hi, med = np.nanmin(data, 0), np.nanmax(data, 0), np.nanmedian(data, 0)
+            ax.fill_between(t, lo, hi, color="C0", alpha=0.12, linewidth=0, zorder=1)
+            ax.plot(t, lo, color="C0", linewidth=1.0, zorder=4)
+            ax.plot(t, hi, color="C0", linewidth=1.0, zorder=4)
+            ax.plot(t, med, color="black", linewidth=1.4, zorder=5)
+        if ref is not None and traces.ref_t_s is not None:
+            rt, rr = F.decimate(traces.ref_t_s, ref)
+            ax.plot(rt, rr, color="0.2", linestyle="--", linewidth=1.2, zorder=6)
+        ax.set_title(title)
+        ax.set_ylabel(ylabel)
+        ax.set_xlabel("time [s]")
+        ax.tick_params(labelbottom=True)
+        ax.set_xlim(t[0], t[-1])
+    handles = [Line2D([], [], color="C0", linewidth=1.0, label="passing run"),
+               Line2D([], [], color="C3", linewidth=1.0, label="failing run"),
+               Patch(color="C0", alpha=0.25, label="min / max envelope"),
+               Line2D([], [], color="black", linewidth=1.4, label="median"),
+               Line2D([], [], color="0.2", linestyle="--", label="reference"),
+               Line2D([], [], color="C3", marker="x", linestyle="none", label="run stopped early")]
+    axes[0][0].legend(handles=handles, loc="best")
+    note = f"{len(drawn)} of {sweep.runs} runs drawn, envelope of {n_read}"
+    if traces.unreadable:
+        note += f"; {traces.unreadable} without a readable time series"
+    fig.suptitle(f"{sweep.name}: response envelope\n{note}", fontweight="bold")
+    return fig
+
+
+def histogram_metrics(sweep: SweepData) -> list[str]:
+    """The criteria's metrics, then the standard ones the sweep has (those with at least one value)."""
+    present = set(sweep.metrics) | (set(sweep.rows[0]) if sweep.rows else set())
+    names = [c for c in sweep.criteria if c in present]
+    names += [m for m in STANDARD_METRICS if m in sweep.metrics and m not in names
+              and metric_values(sweep, m).size]
+    return names
+
+
+def histograms_figure(sweep: SweepData):
+    """One histogram per metric (pass/fail stacked), criteria bounds as vertical lines."""
+    names = histogram_metrics(sweep) or sweep.metrics[:6]
+    ncols = 3 if len(names) > 4 else max(1, min(2, len(names)))
+    nrows = max(1, math.ceil(len(names) / ncols))
+    Figure, FigureCanvasAgg, _, _ = F.matplotlib_api()
+    fig = Figure(figsize=(4.0 * ncols, 3.1 * nrows + 0.8), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(nrows, ncols, squeeze=False)
+    for k, ax in enumerate(axes.flat):
+        if k >= len(names):
+            ax.set_visible(False)
+            continue
+        name = names[k]
+        ok_vals = np.array([v for r in sweep.rows if sweep.passed(r)
+                            and (v := _number(r.get(name))) is not None], dtype=float)
+        bad_vals = np.array([v for r in sweep.rows if not sweep.passed(r)
+                             and (v := _number(r.get(name))) is not None], dtype=float)
+        null = sweep.runs - ok_vals.size - bad_vals.size
+        bounds = sweep.criteria.get(name, {})
+        both = np.concatenate([ok_vals, bad_vals])
+        if both.size:
+            # bins over everything shown (data and bounds), so that a tight cluster far from its
+            # bound is still a visible bar
+            shown = np.concatenate([both, [b for b in bounds.values() if b is not None]])
+            lo, hi = float(shown.min()), float(shown.max())
+            if hi <= lo:  # every run has the same value
+                half = abs(lo) * 0.05 if lo else 0.5
+                lo, hi = lo - half, hi + half
+            edges = np.linspace(lo, hi, int(np.clip(np.sqrt(both.size) * 2, 10, 50)) + 1)
+            groups = [(v, c, lab) for v, c, lab in ((ok_vals, "C0", "pass"), (bad_vals, "C3", "fail")) if v.size]
+            ax.hist([g[0] for g in groups], bins=edges, stacked=True, color=[g[1] for g in groups],
+                    label=[g[2] for g in groups], edgecolor="white", linewidth=0.5)
+        else:
+            ax.text(0.5, 0.5, "no run has a value", ha="center", va="center", transform=ax.transAxes)
+        for key in ("min", "max"):
+            if bounds.get(key) is not None:
+                ax.axvline(bounds[key], color="black", linestyle="--", linewidth=1.6, zorder=5,
+                           label=f"criterion {key} {fmt(bounds[key])}")
+        title = name + (f"  ({null} null)" if null else "")
+        ax.set_title(title, fontsize=9.5)
+        ax.set_xlabel(metric_label(name))
+        ax.set_ylabel("runs")
+        if k == 0 or bounds:
+            ax.legend(loc="best", fontsize=8)
+    fig.suptitle(f"{sweep.name}: metric distributions over {sweep.runs} runs", fontweight="bold")
+    return fig
