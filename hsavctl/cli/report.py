@@ -68,11 +68,11 @@ def compare(
         from rich.console import Console
         from rich.table import Table
 
-        t = Table("metric", *table.labels, title="Metrics")
-        for col in t.columns[1:]:
+        t = Table(*table.header, title="Metrics")
+        for col in t.columns[2:]:
             col.justify = "right"
-        for name, cells in table.rows:
-            t.add_row(name, *cells)
+        for row in table.cells():
+            t.add_row(*row)
         Console().print(t)
     else:
         typer.echo(table.as_text())

@@ -5,13 +5,14 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from hsavctl.errors import InputError
 from hsavctl.io.atomic import write_text_atomic
 from hsavctl.report import figures as F
 from hsavctl.report.sweep_data import fmt, markdown_table
+from hsavctl.sim.metrics import unit_text
 
 __all__ = ["MetricsTable", "default_labels", "parse_labels", "metrics_table", "resolve_out", "compare_runs",
            "DEFAULT_OUT"]
@@ -27,19 +28,30 @@ class MetricsTable:
     labels: list[str]
     rows: list[tuple[str, list[str]]]
     """(row name, one formatted cell per run)."""
+    units: dict[str, str] = field(default_factory=dict)
+    """row name -> its unit as printed (the metric registry's; ``-`` for a plain number; none for
+    status and reason)."""
+
+    @property
+    def header(self) -> list[str]:
+        return ["metric", "unit", *self.labels]
+
+    def cells(self) -> list[list[str]]:
+        """One list per row: name, unit, one cell per run."""
+        return [[name, self.units.get(name, ""), *cells] for name, cells in self.rows]
 
     def as_text(self) -> str:
         """A plain aligned text table."""
-        header = ["metric", *self.labels]
-        body = [[name, *[c if len(c) <= TEXT_CELL else c[: TEXT_CELL - 3] + "..." for c in cells]]
-                for name, cells in self.rows]  # long reasons: in full in the Markdown
+        header = self.header
+        body = [[*row[:2], *[c if len(c) <= TEXT_CELL else c[: TEXT_CELL - 3] + "..." for c in row[2:]]]
+                for row in self.cells()]  # long reasons: in full in the Markdown
         widths = [max(len(r[i]) for r in [header, *body]) for i in range(len(header))]
-        line = lambda r: "  ".join(c.ljust(w) if i == 0 else c.rjust(w)  # noqa: E731
+        line = lambda r: "  ".join(c.ljust(w) if i < 2 else c.rjust(w)  # noqa: E731
                                    for i, (c, w) in enumerate(zip(r, widths))).rstrip()
         return "\n".join([line(header), "  ".join("-" * w for w in widths), *map(line, body)])
 
     def as_markdown(self) -> str:
-        return markdown_table(["metric", *self.labels], [[name, *cells] for name, cells in self.rows])
+        return markdown_table(self.header, self.cells(), ["l", "l"] + ["r"] * len(self.labels))
 
 
 def default_labels(run_dirs: Sequence[Path]) -> list[str]:
@@ -80,7 +92,8 @@ def metrics_table(runs: Sequence[F.RunData], labels: Sequence[str]) -> MetricsTa
     if any(r.reason for r in runs):
         rows.append(("reason", [r.reason or "-" for r in runs]))
     rows += [(m, [fmt(r.metrics.get(m)) for r in runs]) for m in names]
-    return MetricsTable(labels=list(labels), rows=rows)
+    units = {m: unit_text(next((u for r in runs if (u := r.metric_unit(m)) is not None), None)) for m in names}
+    return MetricsTable(labels=list(labels), rows=rows, units=units)
 
 
 def resolve_out(out: Path | None) -> Path:

@@ -51,6 +51,15 @@ class RunData:
         m = self.summary.get("metrics")
         return m if isinstance(m, dict) else {}
 
+    def metric_unit(self, name: str) -> str | None:
+        """A metric's unit: summary.json's ``metric_units`` (the registry's when the run was written),
+        else the registry's; None when neither knows it."""
+        from hsavctl.sim.metrics import metric_unit
+
+        units = self.summary.get("metric_units")
+        unit = units.get(name) if isinstance(units, dict) else None
+        return unit if isinstance(unit, str) else metric_unit(name)
+
     def has(self, *names: str) -> bool:
         return all(n in self.columns for n in names)
 

@@ -6,18 +6,20 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+import textwrap
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from hsavctl.sim.metrics import Metric, unit_suffix, unit_text
 from hsavctl.sweep import folder as SF  # the same files, pass rule and numbers as `hsavctl summarize`
-from hsavctl.sweep.summary import SPREAD_PERCENTILES, spread
+from hsavctl.sweep.summary import SPREAD_PERCENTILES, metric_of, spread
 from hsavctl.sweep.summary import worst_runs as summary_worst_runs
 
 __all__ = ["SweepData", "load_sweep", "pass_rate_interval", "status_counts", "metric_values", "metric_spreads",
-           "worst_runs", "metric_label", "fmt", "criterion_text", "markdown_table", "WORST_RUNS", "PERCENTILES"]
+           "worst_runs", "metric_header", "axis_label", "fmt", "criterion_text", "markdown_table", "WORST_RUNS", "PERCENTILES"]
 
 WORST_RUNS = 5
 PERCENTILES = SPREAD_PERCENTILES[1:-1]  # p5, median, p95 (min and max are their own columns)
@@ -41,6 +43,13 @@ class SweepData:
     """metric -> {"min": bound or None, "max": bound or None}."""
     manifest: dict
     require_pass_rate: float | None
+    described: dict[str, Metric] = field(default_factory=dict)
+    """metric -> its unit and description, from summary.parquet's field metadata (the metric
+    registry's when it was written), else from the registry; absent when neither knows it."""
+
+    def unit(self, name: str) -> str | None:
+        m = self.described.get(name)
+        return m.unit if m is not None else None
 
     @property
     def runs(self) -> int:
@@ -89,8 +98,10 @@ def load_sweep(sweep_dir: Path) -> SweepData:
                    and c not in pass_cols and c not in parameters]
     name = str(manifest.get("name") or (table.schema.metadata or {}).get(b"hsavctl_sweep", b"").decode()
                or sweep_dir.name)
+    described = {m: d for m in [*metrics, *criteria] if (d := metric_of(table, m)) is not None}
     return SweepData(path=sweep_dir, name=name, rows=rows, parameters=parameters, metrics=metrics,
-                     criteria=criteria, manifest=manifest, require_pass_rate=_number(manifest.get("require_pass_rate")))
+                     criteria=criteria, manifest=manifest, require_pass_rate=_number(manifest.get("require_pass_rate")),
+                     described=described)
 
 
 # ---------------------------------------------------------------- numbers
@@ -121,7 +132,7 @@ def metric_spreads(sweep: SweepData) -> list[dict[str, Any]]:
     out = []
     for name in sweep.metrics:
         count, q = spread([_number(r.get(name)) for r in sweep.rows])
-        out.append({"metric": name, "count": count, "null": sweep.runs - count,
+        out.append({"metric": name, "unit": unit_text(sweep.unit(name)), "count": count, "null": sweep.runs - count,
                     **dict(zip(["min", *[f"p{p}" for p in PERCENTILES], "max"], q))})
     return out
 
@@ -136,15 +147,20 @@ def worst_runs(sweep: SweepData, count: int = WORST_RUNS) -> list[dict]:
 # ---------------------------------------------------------------- labels
 
 
-_UNITS = (("_ft_s", "ft/s"), ("_pct", "%"), ("_deg", "deg"), ("_ft", "ft"), ("_s", "s"))
+AXIS_LABEL_WIDTH = 44  # characters per line of a histogram's axis label
 
 
-def metric_label(name: str) -> str:
-    """``altitude_settling_time_s`` -> ``altitude settling time [s]`` (the unit from the name's suffix)."""
-    for suffix, unit in _UNITS:
-        if name.endswith(suffix):
-            return f"{name[: -len(suffix)].replace('_', ' ')} [{unit}]"
-    return f"{name.replace('_', ' ')} [-]"
+def metric_header(sweep: SweepData, name: str) -> str:
+    """A table header: ``altitude_settling_time_s [s]`` (the name as criteria spell it, the unit of
+    :attr:`SweepData.described`)."""
+    return name + unit_suffix(sweep.unit(name))
+
+
+def axis_label(sweep: SweepData, name: str) -> str:
+    """An axis label: the metric's description (its name when none is known, see
+    :attr:`SweepData.described`) and its unit, wrapped to :data:`AXIS_LABEL_WIDTH` characters."""
+    m = sweep.described.get(name)
+    return textwrap.fill(((m.description if m else "") or name) + unit_suffix(sweep.unit(name)), AXIS_LABEL_WIDTH)
 
 
 def fmt(value: Any) -> str:

@@ -12,7 +12,8 @@ import numpy as np
 
 from hsavctl.errors import InputError
 from hsavctl.report import figures as F
-from hsavctl.report.sweep_data import SweepData, _number, fmt, metric_label, metric_values
+from hsavctl.report.sweep_data import SweepData, _number, axis_label, fmt, metric_values
+from hsavctl.sim.metrics import headline_metrics
 
 __all__ = ["envelope_figure", "histogram_metrics", "histograms_figure", "MAX_RUNS_DRAWN", "MAX_RUNS_READ",
            "ENVELOPE_POINTS"]
@@ -20,9 +21,6 @@ __all__ = ["envelope_figure", "histogram_metrics", "histograms_figure", "MAX_RUN
 MAX_RUNS_DRAWN = 500  # thin lines drawn in envelope.png (failing runs first); the envelope uses all read
 MAX_RUNS_READ = 5000  # time series read for the envelope
 ENVELOPE_POINTS = 1200  # samples of the common time grid the runs are interpolated onto
-# Histogrammed besides the criteria's metrics (when the sweep has them).
-STANDARD_METRICS = ("altitude_settling_time_s", "altitude_overshoot_pct", "altitude_final_error_ft",
-                    "velocity_max_abs_error_ft_s", "elevator_max_abs_after_1s_deg", "throttle_max")
 _ENVELOPE_COLUMNS = ("time_s", "altitude_ft", "velocity_ft_s", "altitude_ref_ft", "velocity_ref_ft_s")
 
 
@@ -134,10 +132,11 @@ def envelope_figure(sweep: SweepData, traces: _Traces | None = None):
 
 
 def histogram_metrics(sweep: SweepData) -> list[str]:
-    """The criteria's metrics, then the standard ones the sweep has (those with at least one value)."""
+    """The criteria's metrics, then the registry's headline metrics the sweep has (those with at least
+    one value)."""
     present = set(sweep.metrics) | (set(sweep.rows[0]) if sweep.rows else set())
     names = [c for c in sweep.criteria if c in present]
-    names += [m for m in STANDARD_METRICS if m in sweep.metrics and m not in names
+    names += [m for m in headline_metrics() if m in sweep.metrics and m not in names
               and metric_values(sweep, m).size]
     return names
 
@@ -183,7 +182,7 @@ def histograms_figure(sweep: SweepData):
                            label=f"criterion {key} {fmt(bounds[key])}")
         title = name + (f"  ({null} null)" if null else "")
         ax.set_title(title, fontsize=9.5)
-        ax.set_xlabel(metric_label(name))
+        ax.set_xlabel(axis_label(sweep, name), fontsize=8.5)
         ax.set_ylabel("runs")
         if k == 0 or bounds:
             ax.legend(loc="best", fontsize=8)

@@ -16,7 +16,8 @@ from pathlib import Path
 from hsavctl.io.atomic import write_text_atomic
 from hsavctl.report import figures as F
 from hsavctl.report.sweep_data import (PERCENTILES, SweepData, criterion_text, fmt, load_sweep, markdown_table,
-                                       metric_spreads, pass_rate_interval, status_counts, worst_runs)
+                                       metric_header, metric_spreads, pass_rate_interval, status_counts,
+                                       worst_runs)
 from hsavctl.report.sweep_figures import envelope_figure, histograms_figure
 from hsavctl.sweep.folder import MANIFEST, SUMMARY_TABLE, is_sweep_dir
 
@@ -80,15 +81,16 @@ def report_markdown(sweep: SweepData, *, out_dir: Path, images: Sequence[str] = 
         lines += [f"![{alt}]({img})", ""]
     lines += ["## Metric percentiles", ""]
     pcols = [f"p{p}" for p in PERCENTILES]
-    spread_rows = [[s["metric"], str(s["count"]), str(s["null"]), fmt(s["min"]), *[fmt(s[c]) for c in pcols],
+    spread_rows = [[s["metric"], s["unit"], str(s["count"]), str(s["null"]), fmt(s["min"]), *[fmt(s[c]) for c in pcols],
                     fmt(s["max"])] for s in metric_spreads(sweep)]
-    lines += [markdown_table(["metric", "runs", "null", "min", *pcols, "max"], spread_rows), ""]
+    lines += [markdown_table(["metric", "unit", "runs", "null", "min", *pcols, "max"], spread_rows,
+                             ["l", "l"] + ["r"] * (len(pcols) + 4)), ""]
     worst = worst_runs(sweep)
     if worst:
         lines += ["## Worst runs", "",
                   "Failed, diverged and failing runs first, then those closest to a criterion bound.", ""]
         crit = list(sweep.criteria)
-        header = ["run", "status", "pass", *sweep.parameters, *crit, "reason"]
+        header = ["run", "status", "pass", *sweep.parameters, *(metric_header(sweep, c) for c in crit), "reason"]
         rows = []
         for r in worst:
             rel = os.path.relpath(sweep.run_dir(r).resolve(), Path(out_dir).resolve())

@@ -79,12 +79,6 @@ def unit_suffix(unit: str | None) -> str:
     return f" [{unit_text(unit)}]"
 
 
-def metric_label(name: str, unit: str | None = None) -> str:
-    """``altitude_settling_time_s`` -> ``altitude_settling_time_s [s]``: the name (as a criterion or
-    summary.json spells it) and the unit (``unit``, else the registry's)."""
-    return name + unit_suffix(unit if unit is not None else metric_unit(name))
-
-
 def unknown_metric(name: str) -> str | None:
     """None when ``name`` is a metric of the registry, else the one-line reason: the closest name
     and every known one."""

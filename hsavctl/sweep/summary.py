@@ -13,7 +13,7 @@ from hsavctl.sweep import folder as SF
 from hsavctl.sweep.stats import Proportion
 
 __all__ = ["MetricSpread", "Probability", "GroupRobustness", "SweepReport", "spread", "grid_axes",
-           "robustness_by_group", "criterion_excess", "worst_runs", "load_report", "metric_unit_of"]
+           "robustness_by_group", "criterion_excess", "worst_runs", "load_report", "metric_of"]
 
 
 # ---------------------------------------------------------------- hsavctl summarize
@@ -35,13 +35,18 @@ class MetricSpread:
     registry; None when neither knows the metric."""
 
 
-def metric_unit_of(table, name: str) -> str | None:
-    """The unit of metric column ``name`` of summary.parquet: its field metadata, else the registry's."""
-    from hsavctl.sim.metrics import metric_unit
+def metric_of(table, name: str):
+    """The :class:`~hsavctl.sim.metrics.Metric` (unit, description) of column ``name`` of
+    summary.parquet: its field metadata (the registry's when the sweep was written), else the
+    registry's entry; None when neither knows the metric."""
+    from hsavctl.io.parquet import FIELD_DESCRIPTION, FIELD_UNIT
+    from hsavctl.sim.metrics import METRICS, Metric
 
     field = table.schema.field(name) if name in table.column_names else None
-    unit = (field.metadata or {}).get(b"unit") if field is not None else None
-    return unit.decode() if unit is not None else metric_unit(name)
+    meta = (field.metadata or {}) if field is not None else {}
+    if FIELD_UNIT in meta:
+        return Metric(meta[FIELD_UNIT].decode(), meta.get(FIELD_DESCRIPTION, b"").decode())
+    return METRICS.get(name)
 
 
 Probability = Proportion
@@ -176,7 +181,7 @@ def load_report(sweep_dir: Path, *, worst: int = 5) -> SweepReport:
     spreads = []
     for name in metrics:
         count, q = spread([r.get(name) for r in rows])
-        spreads.append(MetricSpread(name, count, n - count, *q, unit=metric_unit_of(table, name)))
+        spreads.append(MetricSpread(name, count, n - count, *q, unit=getattr(metric_of(table, name), "unit", None)))
     bad = worst_runs(rows, criteria, worst, passed=lambda r: SF.row_passes(r, criteria))
     return SweepReport(name=manifest.get("name", sweep_dir.name), runs=n, by_status=by_status,
                        passed=rate.passed, pass_rate=rate.rate, interval_95=rate.interval_95,
