@@ -205,7 +205,8 @@ def open_run(run_dir: Path | str) -> Run:
 
         table, units, descriptions = RF.read_columns(run_dir)
         columns = {name: column_to_numpy(table.column(name)) for name in table.column_names}
-    details = {k: v for k, v in summary.items() if k not in ("status", "reason", "metrics", "metric_units", "trim", "files")}
+    details = {k: v for k, v in summary.items()
+               if k not in ("status", "reason", "metrics", "metric_units", "trim", "files")}
     log = (RF.read_text(run_dir, RF.LOG) or "").splitlines()
     return Run(scenario=scenario, vehicle=vehicle, status=status, reason=str(summary.get("reason") or ""),
                metrics=metrics_from_json(summary.get("metrics")), trim=summary.get("trim") or {},

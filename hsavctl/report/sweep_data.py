@@ -19,7 +19,8 @@ from hsavctl.sweep.summary import SPREAD_PERCENTILES, metric_of, spread
 from hsavctl.sweep.summary import worst_runs as summary_worst_runs
 
 __all__ = ["SweepData", "load_sweep", "pass_rate_interval", "status_counts", "metric_values", "metric_spreads",
-           "worst_runs", "metric_header", "axis_label", "fmt", "criterion_text", "markdown_table", "WORST_RUNS", "PERCENTILES"]
+           "worst_runs", "metric_header", "axis_label", "fmt", "criterion_text", "markdown_table", "WORST_RUNS",
+           "PERCENTILES"]
 
 WORST_RUNS = 5
 PERCENTILES = SPREAD_PERCENTILES[1:-1]  # p5, median, p95 (min and max are their own columns)

@@ -91,10 +91,12 @@ def unknown_metric(name: str) -> str | None:
 
 
 def field_metadata(name: str) -> dict[bytes, bytes]:
-    """A metric's unit and description as Arrow field metadata (``b"unit"``, ``b"description"``, as
-    timeseries.parquet's columns carry theirs); {} for a name the registry does not know."""
+    """A metric's unit and description as Arrow field metadata (the keys timeseries.parquet's
+    columns carry theirs under, see :mod:`hsavctl.io.parquet`); {} for a name the registry does not know."""
+    from hsavctl.io.parquet import FIELD_DESCRIPTION, FIELD_UNIT
+
     m = METRICS.get(name)
-    return {b"unit": m.unit.encode(), b"description": m.description.encode()} if m is not None else {}
+    return {FIELD_UNIT: m.unit.encode(), FIELD_DESCRIPTION: m.description.encode()} if m is not None else {}
 
 
 SETTLING_BAND = 0.02  # settling time: last exit from +-2 % of the step around the final command
