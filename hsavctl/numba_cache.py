@@ -1,18 +1,20 @@
 """Where numba caches hsavctl's compiled code: a folder named after a hash of every source file
-that numba compiles.
+that numba compiles, and of the modules whose constants it compiles in.
 
 numba caches each compiled function beside its own source file and invalidates it only when
 that file changes, not when a function it calls (in another module) does. The compiled core
 spans several modules, so the cache lives in a folder named after a hash of all of them: any
 change to any compiled source starts a fresh cache. The files are found, not listed: every
-module of the package that imports numba is hashed, so a new compiled module is covered
-without an edit here. Imports nothing but the standard library (it runs before numba loads).
+module of the package that imports numba is hashed, with the package's modules that those
+import at their top level (transitively: the declaration tables behind the layout constants,
+hsavctl/declarations.py), so a new compiled module is covered without an edit here. Imports nothing but the standard library (it runs before numba loads).
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import re
 from pathlib import Path
 
 PACKAGE = Path(__file__).parent
@@ -27,16 +29,41 @@ def cache_root() -> str:
 
 
 def compiled_sources() -> list[Path]:
-    """The package's modules that import numba, in a stable order."""
-    found = []
-    for path in sorted(PACKAGE.rglob("*.py")):
+    """The package's modules that import numba, and the package's modules that they import at
+    their top level, transitively (the layouts and declarations whose constants numba compiles
+    in, the tableaux, the records), in a stable order."""
+    texts = {}  # path relative to the package, as a string -> source
+    for path in PACKAGE.rglob("*.py"):
         try:
-            text = path.read_text(encoding="utf-8")
+            texts[path.relative_to(PACKAGE).as_posix()] = path.read_text(encoding="utf-8")
         except OSError:
             continue
-        if "import numba" in text or "from numba" in text:
-            found.append(path)
-    return found
+    compiled = [rel for rel, text in texts.items() if "import numba" in text or "from numba" in text]
+    found, todo = set(compiled), list(compiled)
+    while todo:
+        for dep in _imported(texts[todo.pop()], texts):
+            if dep not in found:
+                found.add(dep)
+                todo.append(dep)
+    return [PACKAGE / rel for rel in sorted(found)]
+
+
+_FROM = re.compile(r"^from hsavctl((?:\.\w+)*) import (\([^)]*\)|[^\n]*)", re.M)
+_IMPORT = re.compile(r"^import hsavctl((?:\.\w+)+)", re.M)
+
+
+def _imported(text: str, files) -> list[str]:
+    """The package's modules (of ``files``) that the source ``text`` imports at its top level."""
+    names = _IMPORT.findall(text)
+    for module, items in _FROM.findall(text):
+        names.append(module)
+        items = re.sub(r"#[^\n]*", "", items).strip("()")
+        names += [f"{module}.{item.split()[0]}" for item in items.split(",") if item.strip()]  # submodules
+    out = []
+    for name in names:
+        base = name.strip(".").replace(".", "/")
+        out += [rel for rel in (base + ".py", base + "/__init__.py") if base and rel in files]
+    return out
 
 
 def numba_cache_dir(version: str) -> str:

@@ -83,7 +83,7 @@ def _core_vector_field(scenario, vehicle, frozen_weights: bool = True):
     extra += [("elevator_actuator_rad", "actuators", 1e-3), ("throttle_actuator", "actuators", 0.01)]
     if not frozen_weights:
         for k, net in enumerate(("gf1", "g1", "gf3", "g3")):
-            extra += [(f"{net}_weight_{j}", f"network {net}", 1e-3) for j in range(int(prob.ctrl[L.N_GF1 + k]))]
+            extra += [(f"{net}_weight_{j}", f"network {net}", 1e-3) for j in range(getattr(prob.law.sizes, f"n_{net}"))]
     info = list(_PLANT) + extra
     assert len(info) == n, "the core's state layout changed: update the names above"
     return rhs, prob.y0[:n].copy(), info

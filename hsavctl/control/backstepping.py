@@ -11,6 +11,7 @@ import numpy as np
 from numba import njit
 
 from hsavctl.control import layout as L
+from hsavctl.sim.records import Sizes
 from hsavctl.control.backstepping_generated import backstepping_law
 from hsavctl.control.common import pi_throttle, report_surfaces
 from hsavctl.vehicle import layout as P
@@ -42,6 +43,7 @@ def backstepping_elevator(y: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: flo
 class BacksteppingData(NamedTuple):
     """What the law needs beyond the parameter vector c (its type selects the law in the core)."""
 
+    sizes: Sizes  # the per-run blocks' sizes and offsets (every law's record has them)
     kind: int
 
 

@@ -10,9 +10,9 @@ import numpy as np
 from numba import njit
 
 from hsavctl.control import layout as L
-from hsavctl.control.layout import N_GF1
 from hsavctl.control.common import guidance, pi_throttle, report_surfaces
 from hsavctl.control.rbf import rbf_eval_update
+from hsavctl.sim.records import Sizes
 from hsavctl.vehicle.layout import ALPHA, BETA, GAMMA, H, N_PARAMS, Q, V
 from hsavctl.vehicle.model import strict_feedback_terms
 
@@ -24,7 +24,7 @@ def dsc_elevator(networks: bool, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray
     """Elevator command of the DSC (paper eqs. 12-32); writes z2', z3' and, with ``networks``, the
     weight derivatives into ``dy``. Without ``networks`` (kind dsc-nominal), the nominal model's
     f1/g1, 1/g1, f3/g3 and 1/g3 at the measured state replace the four networks, with no
-    adaptation. s: workspace of 16.
+    adaptation. s: the scratch space (declarations.SCRATCH). The centres are (d, N): N nodes.
 
     Each network is evaluated together with its update law (eqs. 18, 19, 31, 32) in one pass over
     its nodes: the coefficient each law multiplies the basis by (S1, -S1 yr', S3, -S3 z3') is
@@ -32,25 +32,25 @@ def dsc_elevator(networks: bool, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray
     x1 = y[GAMMA]
     x2 = y[GAMMA] + y[ALPHA]  # pitch angle theta
     x3 = y[Q]
-    s[0] = (x1 - c[L.X1_CENTRE]) / c[L.X1_HALF]
-    s[1] = (x2 - c[L.X2_CENTRE]) / c[L.X2_HALF]
-    s[2] = (x3 - c[L.X3_CENTRE]) / c[L.X3_HALF]
+    s[L.S_NET_IN] = (x1 - c[L.X1_CENTRE]) / c[L.X1_HALF]
+    s[L.S_NET_IN + 1] = (x2 - c[L.X2_CENTRE]) / c[L.X2_HALF]
+    s[L.S_NET_IN + 2] = (x3 - c[L.X3_CENTRE]) / c[L.X3_HALF]
 
     yr, yr_dot = guidance(y, c, aux)
     s1 = x1 - yr
     s3 = x3 - y[L.Z3]
     # Defined on both paths: numba's inlining of this function (through control/laws.py) does not
     # take variables that only one branch defines.
-    n1 = int(c[L.N_GF1])
-    n2 = int(c[L.N_G1])
-    n3 = int(c[L.N_GF3])
-    n4 = int(c[L.N_G3])
+    n1 = c_gf1.shape[1]
+    n2 = c_g1.shape[1]
+    n3 = c_gf3.shape[1]
+    n4 = c_g3.shape[1]
     o1 = L.N_FIXED
     o2 = o1 + n1
     o3 = o2 + n2
     o4 = o3 + n3
     o5 = o4 + n4
-    out = s[4:8]
+    out = s[L.S_TERMS:L.S_TERMS + 4]
     if networks:
         gf1 = rbf_eval_update(y[o1:o2], c_gf1, c[L.INV_ETA2_GF1], s, c[L.GAMMA_GF1], c[L.SIGMA1], s1, dy[o1:o2])
         g1 = rbf_eval_update(y[o2:o3], c_g1, c[L.INV_ETA2_G1], s, c[L.GAMMA_G1], c[L.SIGMA2], -s1 * yr_dot,
@@ -87,10 +87,11 @@ class DscData(NamedTuple):
     """The DSC's record, for kinds dsc-nn and dsc-nominal (its type selects the law in the core):
     the networks' centres, each (d, N) with the coordinates contiguous ((d, 1) placeholders for
     dsc-nominal). The two kinds share one compiled law; whether the networks fly is a run-time
-    flag (node counts in c, 0 for dsc-nominal), as the core had it before each law was compiled
-    on its own: a compile-time flag would let LLVM rearrange the nominal kind's arithmetic and
-    change its results at round-off."""
+    flag (the node counts in ``sizes``, 0 for dsc-nominal), as the core had it before each law was
+    compiled on its own: a compile-time flag would let LLVM rearrange the nominal kind's arithmetic
+    and change its results at round-off."""
 
+    sizes: Sizes
     c_gf1: np.ndarray
     c_g1: np.ndarray
     c_gf3: np.ndarray
@@ -101,7 +102,7 @@ class DscData(NamedTuple):
 def controls(law: DscData, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float, dy: np.ndarray,
              aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     """(elevator, throttle) commands of kinds dsc-nn and dsc-nominal: the DSC, the PI loop."""
-    networks = c[N_GF1] > 0.0  # dsc-nn: every network has nodes; dsc-nominal: none
+    networks = law.sizes.n_gf1 > 0  # dsc-nn: every network has nodes; dsc-nominal: none
     elev_cmd = dsc_elevator(networks, y, c, law.c_gf1, law.c_g1, law.c_gf3, law.c_g3, dy, aux, s)
     thr_cmd = pi_throttle(y, c, dy, aux)
     return elev_cmd, thr_cmd

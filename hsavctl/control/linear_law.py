@@ -9,6 +9,7 @@ import numpy as np
 from numba import njit
 
 from hsavctl.control import layout as L
+from hsavctl.sim.records import Sizes
 from hsavctl.vehicle.layout import H, N_PLANT, V
 
 
@@ -42,6 +43,7 @@ def linear_controls(y: np.ndarray, c: np.ndarray, dy: np.ndarray, aux: np.ndarra
 class LinearData(NamedTuple):
     """What the law needs beyond the parameter vector c (its type selects the law in the core)."""
 
+    sizes: Sizes  # the per-run blocks' sizes and offsets (every law's record has them)
     kind: int
 
 

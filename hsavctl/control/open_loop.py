@@ -8,12 +8,14 @@ import numpy as np
 from numba import njit
 
 from hsavctl.control import layout as L
+from hsavctl.sim.records import Sizes
 from hsavctl.vehicle.layout import V
 
 
 class OpenLoopData(NamedTuple):
     """What the law needs beyond the parameter vector c (its type selects the law in the core)."""
 
+    sizes: Sizes  # the per-run blocks' sizes and offsets (every law's record has them)
     kind: int
 
 

@@ -81,6 +81,21 @@ SERIES: tuple[Series, ...] = (
     Series("/networks/g3", "g3_weight_norm", 1.0, "-", "||W_g3||", _PALETTE[3]),
 )
 
+
+
+def _declared_series() -> tuple[Series, ...]:
+    """The columns that hsavctl/declarations.py marks ``rerun`` (beyond the paper's panels above),
+    each at ``/signals/<column>`` in its own unit."""
+    from hsavctl.declarations import SIGNALS
+
+    styled = {s.column for s in SERIES}
+    return tuple(Series(f"/signals/{sg.column}", sg.column, 1.0, sg.unit or "-", sg.description, _ACTUAL)
+                 for sg in SIGNALS if sg.rerun and sg.column and sg.column not in styled)
+
+
+DECLARED_SERIES = _declared_series()
+SERIES = SERIES + DECLARED_SERIES
+
 # Every entity path a full recording holds (series first, then the scenario document).
 RECORDING_ENTITIES: tuple[str, ...] = tuple(s.entity for s in SERIES) + (SCENARIO_ENTITY,)
 
@@ -99,7 +114,8 @@ def _blueprint(present: set[str]):
     """Views laid out like the paper's figures; a view only for entities actually present.
 
     Tab 1 is Fig. 1 (flight-path angle, altitude, elevator, throttle, velocity); tab 2 the DSC
-    surfaces and RBF weight norms; tab 3 the other states. The scenario document sits alongside.
+    surfaces and RBF weight norms; tab 3 the other states; tab 4 the signals that
+    hsavctl/declarations.py adds to the recording. The scenario document sits alongside.
     """
     import rerun.blueprint as rrb
 
@@ -128,6 +144,7 @@ def _blueprint(present: set[str]):
              view("Pitch angle [deg]", "/pitch_angle"),
              view("Pitch rate [deg/s]", "/pitch_rate"),
              view("Mach [-]", "/mach")),
+        grid("Signals", *(view(s.display_name, s.entity) for s in DECLARED_SERIES)),
     ) if t is not None]
     scenario = rrb.TextDocumentView(name="Scenario", origin=SCENARIO_ENTITY)
     root = rrb.Horizontal(rrb.Tabs(*tabs, active_tab=0), scenario, column_shares=[3, 1]) if tabs else scenario

@@ -7,6 +7,7 @@ import math
 import threading
 import time
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -15,8 +16,9 @@ from hsavctl.config.schema import (BacksteppingController, DscNnController, DscN
 from hsavctl.control import layout as L
 from hsavctl.control import laws
 from hsavctl.control.weights import NetworkSet, build_networks
+from hsavctl.declarations import NETWORKS
 from hsavctl.sim import core
-from hsavctl.vehicle import layout as P
+from hsavctl.sim.records import Arrays, Events, RunStats, Settings, Sizes
 from hsavctl.vehicle.params import Vehicle, pack
 from hsavctl.vehicle.trim import Trim, trim
 
@@ -27,10 +29,12 @@ INTEGRATORS = {"rk4": core.INTEGRATOR_RK4, "dopri5": core.INTEGRATOR_DOPRI5, "ts
 
 
 def typical_sizes(n: int) -> np.ndarray:
-    """A typical size of each state, times the tolerance the absolute error allowed for it."""
-    sz = np.full(n, 1e-2)  # angles [rad], rates [rad/s], throttle, filter states, weights
-    sz[[P.V, P.H, L.H_REF, L.H_REF_D1, L.H_REF_D2, L.V_REF, L.V_REF_D1, L.V_REF_D2, L.H_INT,
-        L.DELAY0 + 0, L.DELAY0 + 2]] = 1.0  # ft, ft/s, ft s
+    """A typical size of each state, times the tolerance the absolute error allowed for it
+    (declarations.STATE ``typical``; the per-run weight blocks take their entries' value)."""
+    sz = np.full(n, L.STATE.variable[0].typical)  # the network weights
+    for e in L.STATE.fixed:
+        o = L.STATE.offset[e.name]
+        sz[o:o + e.size] = e.typical
     return sz
 
 
@@ -59,7 +63,7 @@ class CoreProblem:
     ctrl: np.ndarray
     centres: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]  # each (d, N), transposed
     law: tuple  # the law's Data record (control/laws.py): its type selects the compiled law
-    events: tuple[np.ndarray, ...]  # h_t, h_v, V_t, V_v, el_t, el_v, th_t, th_v
+    events: Events
     breaks: np.ndarray
     envelope: np.ndarray
     duration_s: float
@@ -185,88 +189,29 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     tr_nominal = trim(nominal, ini.altitude_ft, ini.velocity_ft_s, gamma0)  # the controller's design point
 
     ctl = scenario.controller
-    act = scenario.actuators
     cmd = scenario.commands
     prof_h, knots_h = _profile_block(cmd.altitude_profile)
     prof_v, knots_v = _profile_block(cmd.velocity_profile)
     noise = _noise_block(scenario)
-    c = np.zeros(L.C_PROFILES + prof_h.size + prof_v.size + noise.size)
-    c[L.C_NOMINAL:L.C_NOMINAL + P.N_PARAMS] = nominal
-    c[L.C_X_TRIM:L.C_X_TRIM + P.N_PLANT] = tr_nominal.state()
-    c[L.PROF_H] = L.C_PROFILES
-    c[L.PROF_V] = L.C_PROFILES + prof_h.size
-    c[L.C_PROFILES:L.C_PROFILES + prof_h.size] = prof_h
-    c[L.C_PROFILES + prof_h.size:L.C_PROFILES + prof_h.size + prof_v.size] = prof_v
-    sens = scenario.sensors
-    c[L.NOISE_OFF] = L.C_PROFILES + prof_h.size + prof_v.size
-    c[L.NOISE_N] = noise.size // L.N_MEAS
-    c[L.NOISE_RATE] = sens.sample_rate_hz
-    c[int(c[L.NOISE_OFF]):] = noise
-    c[L.DELAY_S] = sens.delay_s
-    act = scenario.actuators
-    c[L.ELEV_RATE_MAX] = math.radians(act.elevator_rate_max_deg_s) if act.elevator_rate_max_deg_s else 0.0
-    c[L.THR_RATE_MAX] = act.throttle_rate_max_1_s or 0.0
-    c[L.ACT_TAU] = act.rate_limit_time_constant_s
-    c[L.ELEV_MIN] = math.radians(act.elevator_min_deg)
-    c[L.ELEV_MAX] = math.radians(act.elevator_max_deg)
-    c[L.THR_MIN] = act.throttle_min
-    c[L.THR_MAX] = act.throttle_max
-    c[L.FILTER_WN] = scenario.commands.filter.natural_frequency_rad_s
-    c[L.FILTER_ZETA] = scenario.commands.filter.damping
-    c[L.ELEV_TRIM] = tr.elevator_rad
-    c[L.THR_TRIM] = tr.throttle
-    c[L.H_TRIM] = tr.altitude_ft
-    c[L.V_TRIM] = tr.velocity_ft_s
-    c[L.V_ERR_SCALE] = 1.0
-    c[L.X1_HALF] = c[L.X2_HALF] = c[L.X3_HALF] = 1.0
-    c[L.GAMMA_D_MAX] = 0.5
-
-    nets = None
-    weights0 = np.zeros(0)
-    centres = tuple(np.zeros((d, 1)) for d in (2, 2, 3, 2))
-    if isinstance(ctl, (DscNnController, DscNominalController, BacksteppingController)):
-        a, vl = ctl.altitude, ctl.velocity
-        c[L.K1], c[L.K2], c[L.K3] = a.k1, a.k2, a.k3
-        c[L.TAU2], c[L.TAU3], c[L.K_H] = a.tau2_s, a.tau3_s, a.k_h
-        c[L.GAMMA_D_MAX] = math.sin(math.radians(a.max_flight_path_angle_ref_deg))
-        c[L.KP], c[L.KI] = vl.kp, vl.ki
-        c[L.V_ERR_SCALE] = vl.error_scale_ft_s
-        c[L.THROTTLE_FF] = tr_nominal.throttle if vl.trim_feedforward else 0.0
-    if isinstance(ctl, LinearController):
+    nn = isinstance(ctl, DscNnController)
+    nets = build_networks(ctl.networks, nominal, tr_nominal) if nn else None
+    x = SimpleNamespace(  # the build context that declarations' ``fill`` functions read
+        scenario=scenario, ctl=ctl, act=scenario.actuators, sens=scenario.sensors, cmd=cmd, tr=tr,
+        trn=tr_nominal, x0=tr.state(), nominal=nominal, nets=nets, nn=nn, linear=isinstance(ctl, LinearController),
+        dsc=isinstance(ctl, (DscNnController, DscNominalController, BacksteppingController)),
+        prof_h=prof_h, prof_v=prof_v, noise=noise,
+        weights={n: nets.weights[n] if nn else np.zeros(0) for n in NETWORKS})
+    if x.linear:
         from hsavctl.control.linear import lqr_gain
 
-        c[L.V_ERR_SCALE] = ctl.velocity_error_scale_ft_s
-        c[L.ELEV_TRIM] = tr_nominal.elevator_rad  # the design point, not the (unknown) plant trim
-        c[L.THR_TRIM] = tr_nominal.throttle
-        k = lqr_gain(ctl, nominal, tr_nominal)
-        c[L.C_LQR_K:L.C_LQR_K + 2 * L.N_LQR] = k.ravel()
-    if isinstance(ctl, DscNnController):
-        nw = ctl.networks
-        for i, name in enumerate(("gf1", "g1", "gf3", "g3")):
-            net = getattr(nw, name)
-            c[L.GAMMA_GF1 + i] = net.gain
-            c[L.SIGMA1 + i] = net.sigma
-            c[L.INV_ETA2_GF1 + i] = 1.0 / (net.width * net.width)
-            c[L.N_GF1 + i] = net.nodes
-        nets = build_networks(nw, nominal, tr_nominal)
-        c[L.X1_CENTRE:L.X3_CENTRE + 1] = nets.scale_centre
-        c[L.X1_HALF:L.X3_HALF + 1] = nets.scale_half
-        centres = tuple(_transposed(nets.centres[n]) for n in ("gf1", "g1", "gf3", "g3"))
-        weights0 = np.concatenate([nets.weights[n] for n in ("gf1", "g1", "gf3", "g3")])
-
-    y0 = np.zeros(L.N_FIXED + weights0.size)
-    y0[: P.N_PLANT] = tr.state()
-    y0[L.H_REF] = tr.altitude_ft
-    y0[L.V_REF] = tr.velocity_ft_s
-    y0[L.Z2] = tr.pitch_angle_rad  # z2(0) = x2(0) (paper eq. 20)
-    y0[L.Z3] = 0.0  # z3(0) = x3(0) = q(0)
-    # V_INT starts at 0: without trim feed-forward the integrator builds the trim throttle up
-    # from zero (the paper's command filter).
-    y0[L.N_FIXED:] = weights0
-    for ch, i in enumerate(core.MEAS_STATE):
-        y0[L.DELAY0 + ch] = y0[i]  # the delay line starts in trim
-    y0[L.ELEV_ACT] = tr.elevator_rad
-    y0[L.THR_ACT] = tr.throttle
+        x.lqr_k = lqr_gain(ctl, nominal, tr_nominal).ravel()
+    c = _pack(L.CTRL, x)
+    y0 = _pack(L.STATE, x)
+    offsets = L.CTRL.variable_offsets({"PROF_H": prof_h.size, "PROF_V": prof_v.size, "NOISE": noise.size})
+    sizes = Sizes(prof_h=offsets["PROF_H"], prof_v=offsets["PROF_V"], noise_off=offsets["NOISE"],
+                  noise_n=noise.size // L.N_MEAS, **{f"n_{n}": x.weights[n].size for n in NETWORKS})
+    centres = (tuple(_transposed(nets.centres[n]) for n in NETWORKS) if nn
+               else tuple(np.zeros((d, 1)) for d in (2, 2, 3, 2)))
 
     h_t, h_v = _events(cmd.altitude, "time_s", "step_ft")
     v_t, v_v = _events(cmd.velocity, "time_s", "step_ft_s")
@@ -293,17 +238,31 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     n_rows = int(round(sim.duration_s * sim.output_rate_hz)) + 1
     kind = KINDS[ctl.kind]
     data = laws.law_module(kind).Data
-    if kind in (L.KIND_DSC_NN, L.KIND_DSC_NOMINAL):
-        law = data(*centres)
-    else:
-        law = data(kind)
+    law = data(sizes, *centres) if kind in (L.KIND_DSC_NN, L.KIND_DSC_NOMINAL) else data(sizes, kind)
     return CoreProblem(
         kind=kind, y0=y0, plant=plant, nominal=nominal, ctrl=c, centres=centres, law=law,
-        events=(h_t, h_v, v_t, v_v, e_t, e_v, t_t, t_v), breaks=breaks, envelope=env,
+        events=Events(h_t, h_v, v_t, v_v, e_t, e_v, t_t, t_v), breaks=breaks, envelope=env,
         duration_s=sim.duration_s, integrator=INTEGRATORS[sim.integrator],
         dense_output=sim.dense_output, step_s=sim.step_s,
         rtol=sim.tolerance, atol=sim.tolerance * typical_sizes(y0.size), output_dt_s=out_dt, n_rows=n_rows, trim=tr,
         networks=nets)
+
+
+def _pack(layout, x) -> np.ndarray:
+    """A vector laid out by ``layout`` (control/layout.py, from declarations), each entry's value
+    from its ``fill`` with the build context ``x``; the per-run blocks follow the fixed part."""
+    blocks = [np.zeros(0) if e.fill is None else np.asarray(e.fill(x), dtype=np.float64) for e in layout.variable]
+    v = np.zeros(layout.end + sum(b.size for b in blocks))
+    for e in layout.fixed:
+        value = None if e.fill is None else e.fill(x)
+        if value is not None:
+            o = layout.offset[e.name]
+            v[o:o + e.size] = value
+    o = layout.end
+    for b in blocks:
+        v[o:o + b.size] = b
+        o += b.size
+    return v
 
 
 def run_problem(prob: CoreProblem, *, max_steps: int = 0,
@@ -316,14 +275,15 @@ def run_problem(prob: CoreProblem, *, max_steps: int = 0,
     waits for it and lets the exception go on.
     """
     out = np.full((core.N_COLS, prob.n_rows), np.nan)  # signal-major: each column a contiguous row
-    stats = np.zeros(L.N_STATS)
-    stats[L.S_MAX_STEPS] = max_steps
-    result: list[int] = []
+    stop = np.zeros(1, dtype=np.int64)  # set by this thread to stop the core at its next step
+    settings = Settings(integrator=prob.integrator, dense_output=prob.dense_output, duration_s=prob.duration_s,
+                        step_s=prob.step_s, output_dt_s=prob.output_dt_s, rtol=prob.rtol, max_steps=int(max_steps))
+    arrays = Arrays(y0=prob.y0, atol=prob.atol, p=prob.plant, c=prob.ctrl, events=prob.events, breaks=prob.breaks,
+                    envelope=prob.envelope)
+    result: list[RunStats] = []
 
     def call() -> None:
-        result.append(core.simulate(prob.law, prob.integrator, prob.dense_output, prob.y0, prob.duration_s,
-                                    prob.step_s, prob.output_dt_s, prob.rtol, prob.atol, prob.plant, prob.ctrl,
-                                    *prob.events, prob.breaks, prob.envelope, out, stats))
+        result.append(core.simulate(prob.law, settings, arrays, out, stop))
 
     t0 = time.perf_counter()
     deadline = t0 + max_wall_time_s if max_wall_time_s is not None else math.inf
@@ -333,15 +293,16 @@ def run_problem(prob: CoreProblem, *, max_steps: int = 0,
         while worker.is_alive():
             worker.join(_POLL_S)
             if time.perf_counter() > deadline:
-                stats[L.S_STOP] = 1.0
+                stop[0] = 1
     except BaseException:
-        stats[L.S_STOP] = 1.0
+        stop[0] = 1
         worker.join()
         raise
     wall = time.perf_counter() - t0
     if not result:  # the core raised (a bug): run it here to raise the same error
         call()
-    return out[:, : int(stats[0])], int(result[0]), stats, wall
+    stats = result[0]
+    return out[:, : stats.rows], stats.status, stats, wall
 
 
 def simulate_scenario(scenario: Scenario, vehicle: Vehicle) -> SimulationResult:
@@ -356,12 +317,13 @@ def simulate_scenario(scenario: Scenario, vehicle: Vehicle) -> SimulationResult:
     status = "ok" if code == L.OK else "failed" if code in FAILED_CODES else "diverged"
     reason = STATUS_REASON[code]
     if code != L.OK:
-        reason = f"{reason} at t = {stats[1]:.3f} s"
-    info = {"rejected_steps": int(stats[5]), "rhs_evaluations": int(stats[6]),
-            "ns_per_rhs_evaluation": wall / max(stats[6], 1.0) * 1e9}
+        reason = f"{reason} at t = {stats.stop_time_s:.3f} s"
+    info = {"rejected_steps": stats.rejected_steps, "rhs_evaluations": stats.rhs_evaluations,
+            "ns_per_rhs_evaluation": wall / max(stats.rhs_evaluations, 1.0) * 1e9}
     if prob.networks is not None:
         info["network_fit_relative_rms"] = prob.networks.fit_rms
     return SimulationResult(
-        columns=name_columns(rows), status=status, reason=reason, stop_time_s=float(stats[1]),
-        steps=int(stats[2]), elevator_saturated_s=float(stats[3]), throttle_saturated_s=float(stats[4]),
+        columns=name_columns(rows), status=status, reason=reason, stop_time_s=stats.stop_time_s,
+        steps=stats.steps, elevator_saturated_s=stats.elevator_saturated_s,
+        throttle_saturated_s=stats.throttle_saturated_s,
         trim=prob.trim, sim_wall_time_s=wall, info=info)

@@ -13,6 +13,7 @@ from numba import njit
 
 from hsavctl.control import layout as L
 from hsavctl.sim.recorder import N_COLS, ROW_BLOCK, _flush, _record  # noqa: F401
+from hsavctl.sim.records import Arrays, Events, RunStats, Settings
 from hsavctl.sim.rhs import N_INPUT, U_ELEV_DELTA, U_H_CMD, U_NOISE_IDX, U_THR_DELTA, U_V_CMD, closed_loop_rhs
 from hsavctl.sim.tableaux import _RK54_TABLEAUX, _TSIT5_DENSE, INTEGRATOR_RK4, INTEGRATOR_TSIT5
 from hsavctl.vehicle.layout import ALPHA, H, V
@@ -43,11 +44,11 @@ def _check(y: np.ndarray, env: np.ndarray) -> int:
 
 
 @njit(cache=True, error_model="numpy")
-def _budget(stats: np.ndarray, steps: int) -> int:
-    """STOPPED when another thread set stats[S_STOP], STEP_BUDGET past stats[S_MAX_STEPS] steps."""
-    if stats[L.S_STOP] != 0.0:
+def _budget(stop: np.ndarray, max_steps: int, steps: int) -> int:
+    """STOPPED when another thread set the flag ``stop[0]``, STEP_BUDGET past ``max_steps`` steps."""
+    if stop[0] != 0:
         return L.STOPPED
-    if stats[L.S_MAX_STEPS] > 0.0 and steps >= stats[L.S_MAX_STEPS]:
+    if max_steps > 0 and steps >= max_steps:
         return L.STEP_BUDGET
     return L.OK
 
@@ -80,13 +81,12 @@ def _error_norm(h: float, y: np.ndarray, yn: np.ndarray, k1: np.ndarray, k2: np.
 
 
 @njit(cache=True, error_model="numpy")
-def _set_inputs(u: np.ndarray, c: np.ndarray, t: float, h_evt_t, h_evt_v, v_evt_t, v_evt_v,
-                el_evt_t, el_evt_v, th_evt_t, th_evt_v) -> None:
-    u[U_H_CMD] = c[L.H_TRIM] + _event_value(h_evt_t, h_evt_v, t, 0.0)
-    u[U_V_CMD] = c[L.V_TRIM] + _event_value(v_evt_t, v_evt_v, t, 0.0)
-    u[U_ELEV_DELTA] = _event_value(el_evt_t, el_evt_v, t, 0.0)
-    u[U_THR_DELTA] = _event_value(th_evt_t, th_evt_v, t, 0.0)
-    n = int(c[L.NOISE_N])
+def _set_inputs(u: np.ndarray, c: np.ndarray, n: int, t: float, ev: Events) -> None:
+    """The inputs at time t: trim plus the schedules' values; the noise sample of ``n``."""
+    u[U_H_CMD] = c[L.H_TRIM] + _event_value(ev.h_t, ev.h_v, t, 0.0)
+    u[U_V_CMD] = c[L.V_TRIM] + _event_value(ev.v_t, ev.v_v, t, 0.0)
+    u[U_ELEV_DELTA] = _event_value(ev.el_t, ev.el_v, t, 0.0)
+    u[U_THR_DELTA] = _event_value(ev.th_t, ev.th_v, t, 0.0)
     if n > 0:
         u[U_NOISE_IDX] = min(n - 1, int(math.floor(t * c[L.NOISE_RATE] + 1e-9)))
 
@@ -102,14 +102,10 @@ def _combine7(out: np.ndarray, y: np.ndarray, h: float, w: np.ndarray, k1: np.nd
 
 
 @njit(cache=True, nogil=True, fastmath={"contract"}, error_model="numpy")
-def simulate(law: tuple, integrator: int, dense_output: bool, y0: np.ndarray, duration_s: float, step_s: float,
-             output_dt_s: float, rtol: float, atol: np.ndarray,
-             p: np.ndarray, c: np.ndarray,
-             h_evt_t: np.ndarray, h_evt_v: np.ndarray, v_evt_t: np.ndarray, v_evt_v: np.ndarray,
-             el_evt_t: np.ndarray, el_evt_v: np.ndarray, th_evt_t: np.ndarray, th_evt_v: np.ndarray,
-             breaks: np.ndarray, env: np.ndarray, out: np.ndarray, stats: np.ndarray) -> int:
-    """Integrate the closed loop from y0 over ``duration_s``, with the controller law whose record
-    ``law`` is (control/laws.py: each law's type compiles apart).
+def simulate(law: tuple, settings: Settings, arrays: Arrays, out: np.ndarray, stop: np.ndarray) -> RunStats:
+    """Integrate the closed loop from ``arrays.y0`` over ``settings.duration_s``, with the
+    controller law whose record ``law`` is (control/laws.py: each law's type compiles apart).
+    The records are in sim/records.py.
 
     integrator: RK4 with steps of at most ``step_s``, or an embedded 5(4) pair (Dormand-Prince or
     Tsitouras) with steps of at most ``step_s`` chosen so that the RMS of the local error, each
@@ -121,11 +117,14 @@ def simulate(law: tuple, integrator: int, dense_output: bool, y0: np.ndarray, du
     Columns of ``out`` (N_COLS x rows, so that each signal is contiguous) receive the state every
     ``output_dt_s`` (column 0 at t = 0). Event values are
     offsets from trim (altitude [ft], velocity [ft/s], elevator [rad], throttle [-]).
-    ``stats`` receives [rows written, stop time [s], accepted steps, elevator saturated [s],
-    throttle saturated [s], rejected steps, right-hand-side evaluations]; it gives the core
-    stats[S_STOP] (another thread sets it nonzero to stop the run at its next step) and
-    stats[S_MAX_STEPS] (the step budget, 0: none). Returns the status code.
+    Another thread sets ``stop[0]`` nonzero to stop the run at its next step; ``settings.max_steps``
+    is the step budget (0: none). Returns the run's statistics and status (RunStats).
     """
+    integrator, dense_output, duration_s = settings.integrator, settings.dense_output, settings.duration_s
+    step_s, output_dt_s, rtol, max_steps = settings.step_s, settings.output_dt_s, settings.rtol, settings.max_steps
+    y0, atol, p, c, env, breaks = arrays.y0, arrays.atol, arrays.p, arrays.c, arrays.envelope, arrays.breaks
+    ev = arrays.events
+    sizes = law.sizes
     n = y0.shape[0]
     y = y0.copy()
     k1 = np.empty(n)
@@ -139,7 +138,7 @@ def simulate(law: tuple, integrator: int, dense_output: bool, y0: np.ndarray, du
     yn = yt  # the new solution overwrites the last stage's input, already consumed: one array
     # less keeps the step's working set (stages, state, tolerances, centres) inside a 32 KB L1.
     aux = np.zeros(L.N_AUX)
-    s = np.zeros(16)
+    s = np.zeros(L.N_SCRATCH)
     u = np.zeros(N_INPUT)
     n_out = out.shape[1]
     nb = breaks.shape[0]
@@ -165,10 +164,10 @@ def simulate(law: tuple, integrator: int, dense_output: bool, y0: np.ndarray, du
     t_end = (n_out - 1) * output_dt_s
 
     t = 0.0
-    _set_inputs(u, c, t, h_evt_t, h_evt_v, v_evt_t, v_evt_v, el_evt_t, el_evt_v, th_evt_t, th_evt_v)
+    _set_inputs(u, c, sizes.noise_n, t, ev)
     closed_loop_rhs(law, t, y, u, p, c, k1, aux, s)
     blk = np.empty((ROW_BLOCK, N_COLS))
-    _record(blk, out, 0, t, y, aux, c, p)
+    _record(blk, out, 0, t, y, aux, sizes, p)
     rows = 1
     steps = 0
     rejected = 0
@@ -190,7 +189,7 @@ def simulate(law: tuple, integrator: int, dense_output: bool, y0: np.ndarray, du
         if not dense and k * output_dt_s < seg_end - 1e-9:
             seg_end = k * output_dt_s
         u0, u1, u2, u3, u4 = u[0], u[1], u[2], u[3], u[4]
-        _set_inputs(u, c, t, h_evt_t, h_evt_v, v_evt_t, v_evt_v, el_evt_t, el_evt_v, th_evt_t, th_evt_v)
+        _set_inputs(u, c, sizes.noise_n, t, ev)
         if u[0] != u0 or u[1] != u1 or u[2] != u2 or u[3] != u3 or u[4] != u4:
             fresh = False  # an event: k1 and aux of the last step no longer hold
         if integrator == INTEGRATOR_RK4:
@@ -221,7 +220,7 @@ def simulate(law: tuple, integrator: int, dense_output: bool, y0: np.ndarray, du
                 t = seg_t0 + (i + 1) * h
                 status = _check(y, env)
                 if status == L.OK:
-                    status = _budget(stats, steps)
+                    status = _budget(stop, max_steps, steps)
                 if status != L.OK:
                     break
             fresh = False  # aux is from the last stage, not from f(y)
@@ -276,14 +275,14 @@ def simulate(law: tuple, integrator: int, dense_output: bool, y0: np.ndarray, du
                     steps += 1
                     status = _check(yn, env)
                     if status == L.OK:
-                        status = _budget(stats, steps + rejected)
+                        status = _budget(stop, max_steps, steps + rejected)
                     if status == L.OK and dense:
                         # Rows inside (t, t_new) from the continuous extension; a row at t_new
                         # is the step's end state with its last stage's signals.
                         while k < n_out and k * output_dt_s <= t_new + 1e-12:
                             t_k = k * output_dt_s
                             if t_k >= t_new - 1e-12:
-                                _record(blk, out, rows, t_k, yn, aux, c, p)
+                                _record(blk, out, rows, t_k, yn, aux, sizes, p)
                             else:
                                 th = (t_k - t) / h
                                 for i in range(7):
@@ -292,7 +291,7 @@ def simulate(law: tuple, integrator: int, dense_output: bool, y0: np.ndarray, du
                                 _combine7(yo, y, h, bw, k1, k2, k3, k4, k5, k6, k7)
                                 closed_loop_rhs(law, t_k, yo, u, p, c, ko, auxo, s)
                                 nfev += 1
-                                _record(blk, out, rows, t_k, yo, auxo, c, p)
+                                _record(blk, out, rows, t_k, yo, auxo, sizes, p)
                             rows += 1
                             k += 1
                     t = t_new
@@ -315,7 +314,7 @@ def simulate(law: tuple, integrator: int, dense_output: bool, y0: np.ndarray, du
                     if h_next < 1e-12:
                         status = L.STEP_FLOOR
                         break
-                    status = _budget(stats, steps + rejected)
+                    status = _budget(stop, max_steps, steps + rejected)
                     if status != L.OK:
                         break
         if status != L.OK:
@@ -329,19 +328,12 @@ def simulate(law: tuple, integrator: int, dense_output: bool, y0: np.ndarray, du
                 closed_loop_rhs(law, t, y, u, p, c, k1, aux, s)
                 nfev += 1
                 fresh = integrator != INTEGRATOR_RK4
-            _record(blk, out, rows, k * output_dt_s, y, aux, c, p)
+            _record(blk, out, rows, k * output_dt_s, y, aux, sizes, p)
             rows += 1
             k += 1
     if status != L.OK and rows < n_out:
         closed_loop_rhs(law, t, y, u, p, c, k1, aux, s)
-        _record(blk, out, rows, t, y, aux, c, p)
+        _record(blk, out, rows, t, y, aux, sizes, p)
         rows += 1
     _flush(blk, out, rows - rows % ROW_BLOCK, rows % ROW_BLOCK)  # the last, partial block
-    stats[0] = rows
-    stats[1] = t
-    stats[2] = steps
-    stats[3] = sat_e
-    stats[4] = sat_t
-    stats[5] = rejected
-    stats[6] = nfev
-    return status
+    return RunStats(rows, t, steps, sat_e, sat_t, rejected, nfev, status)

@@ -9,17 +9,21 @@ import numpy as np
 from numba import njit
 
 from hsavctl.control import layout as L
-from hsavctl.vehicle.layout import ALPHA, BETA, BETA_DOT, GAMMA, H, Q, V
+from hsavctl.declarations import SIGNALS
+from hsavctl.sim.records import Sizes
+from hsavctl.vehicle.layout import H, V
 from hsavctl.vehicle.model import speed_of_sound
 
-# Output row: time, the recorded part of the state, the auxiliary signals, four weight norms,
-# Mach. The command filters' higher derivatives and the delay and actuator states are not
-# recorded (at 600 s and 1 kHz each row costs 4.8 MB).
-OUT_STATE = (V, GAMMA, H, ALPHA, Q, BETA, BETA_DOT, L.H_REF, L.H_REF_D1, L.V_REF, L.Z2, L.Z3, L.V_INT, L.H_INT)
+# Output row: time, the recorded states (in the state's order), the recorded auxiliary signals
+# (in their slots' order), four weight norms, Mach: what declarations.SIGNALS records. The
+# command filters' higher derivatives and the delay and actuator states are not recorded (at
+# 600 s and 1 kHz each row costs 4.8 MB).
+OUT_STATE = L.STATE.recorded(SIGNALS)
+OUT_AUX = tuple(L.__dict__[sg.aux] for sg in SIGNALS if sg.aux is not None and sg.column is not None)
 COL_TIME = 0
 COL_STATE = 1  # row COL_STATE + r holds state OUT_STATE[r]
-COL_AUX = COL_STATE + len(OUT_STATE)
-COL_WNORM = COL_AUX + L.N_AUX
+COL_AUX = COL_STATE + len(OUT_STATE)  # row COL_AUX + r holds auxiliary signal OUT_AUX[r]
+COL_WNORM = COL_AUX + len(OUT_AUX)
 COL_MACH = COL_WNORM + 4
 N_COLS = COL_MACH + 1
 
@@ -27,7 +31,7 @@ ROW_BLOCK = 32  # rows gathered row by row before they go to the column-major ou
 
 
 @njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
-def _record(blk: np.ndarray, out: np.ndarray, i: int, t: float, y: np.ndarray, aux: np.ndarray, c: np.ndarray,
+def _record(blk: np.ndarray, out: np.ndarray, i: int, t: float, y: np.ndarray, aux: np.ndarray, sizes: Sizes,
             p: np.ndarray) -> None:
     """Output row ``i``, written into the row-major block ``blk`` (ROW_BLOCK x N_COLS), which is
     copied into ``out`` (N_COLS x rows) when full: writing each row straight into 41 columns
@@ -38,11 +42,12 @@ def _record(blk: np.ndarray, out: np.ndarray, i: int, t: float, y: np.ndarray, a
     row[COL_TIME] = t
     for r in range(len(OUT_STATE)):
         row[COL_STATE + r] = y[OUT_STATE[r]]
-    for j in range(L.N_AUX):
-        row[COL_AUX + j] = aux[j]
+    for r in range(len(OUT_AUX)):
+        row[COL_AUX + r] = aux[OUT_AUX[r]]
+    nodes = (sizes.n_gf1, sizes.n_g1, sizes.n_gf3, sizes.n_g3)
     o = L.N_FIXED
     for k in range(4):
-        nk = int(c[L.N_GF1 + k])
+        nk = nodes[k]
         acc = 0.0
         for j in range(o, o + nk):
             acc += y[j] * y[j]

@@ -16,10 +16,11 @@ from hsavctl.control import laws
 from hsavctl.control import layout as L
 from hsavctl.control.common import saturate
 from hsavctl.control.layout import N_INPUT, U_ELEV_DELTA, U_H_CMD, U_NOISE_IDX, U_THR_DELTA, U_V_CMD  # noqa: F401
-from hsavctl.vehicle.layout import ALPHA, GAMMA, H, Q, V
+from hsavctl.declarations import MEASURED
+from hsavctl.vehicle import layout as P
 from hsavctl.vehicle.model import plant_derivatives
 
-MEAS_STATE = (V, GAMMA, H, ALPHA, Q)  # plant states the controller measures
+MEAS_STATE = tuple(getattr(P, name) for name in MEASURED)  # plant states the controller measures
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -68,7 +69,8 @@ def profile_value(c: np.ndarray, o: int, t: float) -> float:
 @njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
 def closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.ndarray, c: np.ndarray,
                     dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> None:
-    """dy = f(t, y) for the whole closed loop; the algebraic signals go to ``aux``.
+    """dy = f(t, y) for the whole closed loop; the algebraic signals go to ``aux``, ``s`` is the
+    scratch space (declarations.SCRATCH); ``law.sizes`` (sim/records.py) locates the per-run blocks.
 
     Compiled with reassociation so that the DSC (networks included) is inlined here with its
     loops still vectorised (3-4 % of the core's time, in interleaved runs); the plant is a call
@@ -77,8 +79,8 @@ def closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.nd
     dy[L.Z3] = 0.0
     dy[L.V_INT] = 0.0
     dy[L.H_INT] = 0.0
-    h_cmd = u[U_H_CMD] + profile_value(c, int(c[L.PROF_H]), t)
-    v_cmd = u[U_V_CMD] + profile_value(c, int(c[L.PROF_V]), t)
+    h_cmd = u[U_H_CMD] + profile_value(c, law.sizes.prof_h, t)
+    v_cmd = u[U_V_CMD] + profile_value(c, law.sizes.prof_v, t)
     command_filter(y, L.H_REF, h_cmd, c[L.FILTER_WN], c[L.FILTER_ZETA], dy)
     command_filter(y, L.V_REF, v_cmd, c[L.FILTER_WN], c[L.FILTER_ZETA], dy)
     aux[L.A_H_CMD] = h_cmd
@@ -87,7 +89,7 @@ def closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.nd
     # Measurements: the controller sees delayed, noisy plant states. They are written over the
     # plant part of y for the controller's call and restored bit for bit afterwards.
     delay = c[L.DELAY_S]
-    n_noise = int(c[L.NOISE_N])
+    n_noise = law.sizes.noise_n
     for ch in range(L.N_MEAS):
         dy[L.DELAY0 + ch] = 0.0
     sensed = delay > 0.0 or n_noise > 0
@@ -102,8 +104,8 @@ def closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.nd
                 dy[L.DELAY0 + ch] = 2.0 / delay * (true - w)
                 m = 2.0 * w - true
             if n_noise > 0:
-                m += c[int(c[L.NOISE_OFF]) + k * L.N_MEAS + ch]
-            s[8 + ch] = true
+                m += c[law.sizes.noise_off + k * L.N_MEAS + ch]
+            s[L.S_TRUE + ch] = true
             y[i] = m
             aux[L.A_MEAS0 + ch] = m
     else:
@@ -114,7 +116,7 @@ def closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.nd
 
     if sensed:
         for ch in range(L.N_MEAS):
-            y[MEAS_STATE[ch]] = s[8 + ch]
+            y[MEAS_STATE[ch]] = s[L.S_TRUE + ch]
 
     elev = saturate(elev_cmd, c[L.ELEV_MIN], c[L.ELEV_MAX])
     thr = saturate(thr_cmd, c[L.THR_MIN], c[L.THR_MAX])

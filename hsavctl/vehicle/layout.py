@@ -1,18 +1,18 @@
 """Named indices of the plant state and of the packed parameter vector.
 
 The compiled core works on flat float64 arrays; these module-level integers are read by numba as
-compile-time constants, so the layout is named in one place instead of listed in comments.
+compile-time constants. The plant state's indices (``V, GAMMA, H, ALPHA, Q, BETA, BETA_DOT``:
+velocity [ft/s], flight-path angle [rad], altitude [ft], angle of attack [rad], pitch rate
+[rad/s], throttle setting [-], throttle rate [1/s]) come from the closed-loop state's table in
+hsavctl/declarations.py, where the plant comes first.
 """
 
-# Plant state x (the paper's vehicle model).
-V = 0  # velocity [ft/s]
-GAMMA = 1  # flight-path angle [rad]
-H = 2  # altitude [ft]
-ALPHA = 3  # angle of attack [rad]
-Q = 4  # pitch rate [rad/s]
-BETA = 5  # throttle setting [-]
-BETA_DOT = 6  # throttle rate [1/s]
-N_PLANT = 7
+from hsavctl.declarations import PLANT as _PLANT
+from hsavctl.declarations import STATE as _STATE
+from hsavctl.declare import Layout as _Layout
+
+globals().update({k: v for k, v in _Layout(_STATE).constants().items() if k in _PLANT})
+N_PLANT = len(_PLANT)
 
 # Packed vehicle parameters p.
 MASS = 0  # m [slug]

@@ -1,0 +1,219 @@
+"""Every vector of the compiled core, declared once: the closed-loop state, the controller
+parameters c, the auxiliary signals with the recorded columns, the scratch space and the inputs.
+
+From these tables come the index constants (vehicle/layout.py, control/layout.py build them at
+import), ``typical_sizes`` and the packing of the state and of c (sim/driver.py), the output
+rows (sim/recorder.py), the Parquet columns with their units (sim/columns.py) and the extra
+Rerun series (io/recording.py). Adding a recorded signal is one line in ``SIGNALS``
+(docs/architecture.md). Each ``fill`` reads the build context ``x`` of
+``hsavctl.sim.driver.build_problem`` (scenario parts, the plant's trim ``tr``, the nominal trim
+``trn``, the networks); unit strings use ``1`` for dimensionless.
+
+The state's order is part of the results: the adaptive step's error norm is an RMS over all
+states in order. The order of c, of the auxiliary slots and of the columns is free.
+"""
+
+from __future__ import annotations
+
+import math
+
+from hsavctl.declare import Entry, Signal
+
+_MEAS = ("V", "GAMMA", "H", "ALPHA", "Q")  # the measured plant states, in channel order
+_NETS = ("gf1", "g1", "gf3", "g3")
+
+
+def _pick(dsc=None, linear=None, nn=None, other=0.0):
+    """A fill: the value for the DSC-like kinds (dsc-nn, dsc-nominal, backstepping), the linear
+    kind, dsc-nn, or ``other``."""
+    def fill(x):
+        if nn is not None and x.nn:
+            return nn(x)
+        if dsc is not None and x.dsc:
+            return dsc(x)
+        if linear is not None and x.linear:
+            return linear(x)
+        return other
+    return fill
+
+
+def _net(name: str, attr: str):
+    return _pick(nn=lambda x: getattr(getattr(x.ctl.networks, name), attr))
+
+
+def _inv_eta2(name: str):
+    def inv(x):
+        w = getattr(x.ctl.networks, name).width
+        return 1.0 / (w * w)
+    return _pick(nn=inv)
+
+
+# The closed-loop state y: the plant (vehicle/model.py), the command filters, the controller's
+# states, the sensors' delay, the actuators, then the networks' weights (their sizes per run).
+STATE = (
+    Entry("V", "ft/s", "velocity", fill=lambda x: x.x0[0], typical=1.0),
+    Entry("GAMMA", "rad", "flight-path angle", fill=lambda x: x.x0[1]),
+    Entry("H", "ft", "altitude", fill=lambda x: x.x0[2], typical=1.0),
+    Entry("ALPHA", "rad", "angle of attack", fill=lambda x: x.x0[3]),
+    Entry("Q", "rad/s", "pitch rate", fill=lambda x: x.x0[4]),
+    Entry("BETA", "1", "throttle setting", fill=lambda x: x.x0[5]),
+    Entry("BETA_DOT", "1/s", "throttle rate", fill=lambda x: x.x0[6]),
+    Entry("H_REF", "ft", "filtered altitude command h_d", fill=lambda x: x.tr.altitude_ft, typical=1.0),
+    Entry("H_REF_D1", "ft/s", "h_d'", typical=1.0),
+    Entry("H_REF_D2", "ft/s^2", "h_d''", typical=1.0),
+    Entry("V_REF", "ft/s", "filtered velocity command V_d", fill=lambda x: x.tr.velocity_ft_s, typical=1.0),
+    Entry("V_REF_D1", "ft/s^2", "V_d'", typical=1.0),
+    Entry("V_REF_D2", "ft/s^3", "V_d''", typical=1.0),
+    Entry("Z2", "rad", "DSC filter state z2 (paper eq. 20), z2(0) = x2(0)", fill=lambda x: x.tr.pitch_angle_rad),
+    Entry("Z3", "rad/s", "DSC filter state z3 (paper eq. 24), z3(0) = x3(0) = q(0) = 0"),
+    Entry("V_INT", "s", "integral of the scaled velocity error (starts at 0: without trim feed-forward the "
+          "integrator builds the trim throttle up from zero)"),
+    Entry("H_INT", "ft*s", "integral of the altitude error h_d - h (linear controller)", typical=1.0),
+    # Pade states of the measurement delay, one per measured channel; the line starts in trim.
+    Entry("DELAY_V", "ft/s", "delay state of the measured velocity", fill=lambda x: x.x0[0], typical=1.0,
+          group="DELAY"),
+    Entry("DELAY_GAMMA", "rad", "delay state of the measured flight-path angle", fill=lambda x: x.x0[1],
+          group="DELAY"),
+    Entry("DELAY_H", "ft", "delay state of the measured altitude", fill=lambda x: x.x0[2], typical=1.0,
+          group="DELAY"),
+    Entry("DELAY_ALPHA", "rad", "delay state of the measured angle of attack", fill=lambda x: x.x0[3],
+          group="DELAY"),
+    Entry("DELAY_Q", "rad/s", "delay state of the measured pitch rate", fill=lambda x: x.x0[4], group="DELAY"),
+    Entry("ELEV_ACT", "rad", "rate-limited elevator actuator position", fill=lambda x: x.tr.elevator_rad),
+    Entry("THR_ACT", "1", "rate-limited throttle command", fill=lambda x: x.tr.throttle),
+    # The networks' weights (dsc-nn), W_gf1, W_g1, W_gf3, W_g3; empty for the other kinds.
+    *(Entry(f"W_{n.upper()}", "1", f"weights of the {n} network", size=None, fill=lambda x, n=n: x.weights[n])
+      for n in _NETS),
+)
+PLANT = ("V", "GAMMA", "H", "ALPHA", "Q", "BETA", "BETA_DOT")  # the vehicle's own states, first
+
+# The controller parameter vector c: scalars, then blocks of fixed size, then blocks whose size
+# is known per run (their offsets are integers in the law's record, sim/records.py Sizes).
+CTRL = (
+    Entry("K1", "1/s", "DSC gain k1", fill=_pick(dsc=lambda x: x.ctl.altitude.k1)),
+    Entry("K2", "1/s", "DSC gain k2", fill=_pick(dsc=lambda x: x.ctl.altitude.k2)),
+    Entry("K3", "1/s", "DSC gain k3", fill=_pick(dsc=lambda x: x.ctl.altitude.k3)),
+    Entry("TAU2", "s", "DSC filter time constant tau2", fill=_pick(dsc=lambda x: x.ctl.altitude.tau2_s)),
+    Entry("TAU3", "s", "DSC filter time constant tau3", fill=_pick(dsc=lambda x: x.ctl.altitude.tau3_s)),
+    Entry("K_H", "1/s", "guidance gain k_h", fill=_pick(dsc=lambda x: x.ctl.altitude.k_h)),
+    *(Entry(f"GAMMA_{n.upper()}", "1", f"adaptation gain of {n} (a multiple of identity)", fill=_net(n, "gain"))
+      for n in _NETS),
+    *(Entry(f"SIGMA{i + 1}", "1", f"sigma-modification of {n}", fill=_net(n, "sigma")) for i, n in enumerate(_NETS)),
+    Entry("KP", "1", "PI velocity loop: proportional gain", fill=_pick(dsc=lambda x: x.ctl.velocity.kp)),
+    Entry("KI", "1/s", "PI velocity loop: integral gain", fill=_pick(dsc=lambda x: x.ctl.velocity.ki)),
+    Entry("V_ERR_SCALE", "ft/s", "e = (V_d - V) / scale", fill=_pick(
+        dsc=lambda x: x.ctl.velocity.error_scale_ft_s, linear=lambda x: x.ctl.velocity_error_scale_ft_s, other=1.0)),
+    Entry("THROTTLE_FF", "1", "throttle feed-forward (nominal trim throttle or 0)", fill=_pick(
+        dsc=lambda x: x.trn.throttle if x.ctl.velocity.trim_feedforward else 0.0)),
+    Entry("ELEV_MIN", "rad", "elevator lower limit", fill=lambda x: math.radians(x.act.elevator_min_deg)),
+    Entry("ELEV_MAX", "rad", "elevator upper limit", fill=lambda x: math.radians(x.act.elevator_max_deg)),
+    Entry("THR_MIN", "1", "throttle command lower limit", fill=lambda x: x.act.throttle_min),
+    Entry("THR_MAX", "1", "throttle command upper limit", fill=lambda x: x.act.throttle_max),
+    Entry("FILTER_WN", "rad/s", "command filter natural frequency", fill=lambda x: x.cmd.filter.natural_frequency_rad_s),
+    Entry("FILTER_ZETA", "1", "command filter damping", fill=lambda x: x.cmd.filter.damping),
+    # Network input scaling s = (x - centre) / half_range.
+    *(Entry(f"X{i + 1}_CENTRE", "rad" if i < 2 else "rad/s", f"centre of network input x{i + 1}",
+            fill=_pick(nn=lambda x, i=i: x.nets.scale_centre[i])) for i in range(3)),
+    *(Entry(f"X{i + 1}_HALF", "rad" if i < 2 else "rad/s", f"half range of network input x{i + 1}",
+            fill=_pick(nn=lambda x, i=i: x.nets.scale_half[i], other=1.0)) for i in range(3)),
+    *(Entry(f"INV_ETA2_{n.upper()}", "1", f"1 / eta^2 of {n} in scaled units", fill=_inv_eta2(n)) for n in _NETS),
+    Entry("ELEV_TRIM", "rad", "trim elevator (the linear law's: its design point's)", fill=lambda x: (
+        x.trn if x.linear else x.tr).elevator_rad),
+    Entry("THR_TRIM", "1", "trim throttle (the linear law's: its design point's)", fill=lambda x: (
+        x.trn if x.linear else x.tr).throttle),
+    Entry("H_TRIM", "ft", "trim altitude", fill=lambda x: x.tr.altitude_ft),
+    Entry("V_TRIM", "ft/s", "trim velocity", fill=lambda x: x.tr.velocity_ft_s),
+    Entry("GAMMA_D_MAX", "1", "|k_h (h_d - h) / V| clamp, the sine of the largest gamma_d", fill=_pick(
+        dsc=lambda x: math.sin(math.radians(x.ctl.altitude.max_flight_path_angle_ref_deg)), other=0.5)),
+    Entry("NOISE_RATE", "Hz", "sensor sample rate", fill=lambda x: x.sens.sample_rate_hz),
+    Entry("DELAY_S", "s", "measurement delay (0: none), first-order Pade", fill=lambda x: x.sens.delay_s),
+    Entry("ELEV_RATE_MAX", "rad/s", "elevator rate limit (0: none)", fill=lambda x: (
+        math.radians(x.act.elevator_rate_max_deg_s) if x.act.elevator_rate_max_deg_s else 0.0)),
+    Entry("THR_RATE_MAX", "1/s", "throttle command rate limit (0: none)", fill=lambda x: x.act.throttle_rate_max_1_s or 0.0),
+    Entry("ACT_TAU", "s", "time constant of the rate-limited actuators", fill=lambda x: x.act.rate_limit_time_constant_s),
+    # Blocks.
+    Entry("C_NOMINAL", "", "the nominal vehicle's packed parameters (the controller's design model)", size=29,  # vehicle/layout.py N_PARAMS
+          fill=lambda x: x.nominal),
+    Entry("C_LQR_K", "", "linear controller gain K, 2 x N_LQR, row-major", size=2 * 9,
+          fill=lambda x: x.lqr_k if x.linear else None),
+    Entry("C_X_TRIM", "", "the nominal trim state (the plant's 7)", size=7, fill=lambda x: x.trn.state()),
+    # Per axis [n_table, t_1..t_n, v_1..v_n, n_sine, (t_start, t_end, amplitude, omega, phase) x n_sine].
+    Entry("PROF_H", "", "altitude command profile", size=None, fill=lambda x: x.prof_h),
+    Entry("PROF_V", "", "velocity command profile", size=None, fill=lambda x: x.prof_v),
+    Entry("NOISE", "", "sensor noise samples, N_MEAS per sample, each held 1/NOISE_RATE s", size=None,
+          fill=lambda x: x.noise),
+)
+
+# The recorded columns, in the Parquet file's order, and the auxiliary signals that the
+# right-hand side writes (a Signal with ``aux`` declares the slot; its column records it).
+SIGNALS = (
+    Signal("time_s", "s", "simulated time", computed="time"),
+    Signal("altitude_ft", "ft", "altitude h", state="H"),
+    Signal("velocity_ft_s", "ft/s", "velocity V", state="V"),
+    Signal("flight_path_angle_rad", "rad", "flight-path angle gamma", state="GAMMA"),
+    Signal("angle_of_attack_rad", "rad", "angle of attack alpha", state="ALPHA"),
+    Signal("pitch_angle_rad", "rad", "pitch angle theta = gamma + alpha",
+           computed="sum:flight_path_angle_rad,angle_of_attack_rad"),
+    Signal("pitch_rate_rad_s", "rad/s", "pitch rate q", state="Q"),
+    Signal("throttle", "1", "engine throttle setting beta", state="BETA"),
+    Signal("throttle_rate_1_s", "1/s", "engine throttle rate betadot", state="BETA_DOT"),
+    Signal("elevator_rad", "rad", "applied elevator deflection delta_e (after saturation)", aux="A_ELEV"),
+    Signal("elevator_cmd_rad", "rad", "elevator commanded by the controller (before saturation)", aux="A_ELEV_CMD"),
+    Signal("throttle_cmd", "1", "applied throttle command beta_c (after saturation)", aux="A_THR_CMD"),
+    Signal("throttle_cmd_raw", "1", "throttle command before saturation", aux="A_THR_CMD_RAW"),
+    Signal("altitude_cmd_ft", "ft", "unfiltered altitude command", aux="A_H_CMD"),
+    Signal("velocity_cmd_ft_s", "ft/s", "unfiltered velocity command", aux="A_V_CMD"),
+    Signal("altitude_ref_ft", "ft", "filtered altitude reference h_d", state="H_REF"),
+    Signal("altitude_ref_rate_ft_s", "ft/s", "derivative of the filtered altitude reference", state="H_REF_D1"),
+    Signal("velocity_ref_ft_s", "ft/s", "filtered velocity reference V_d", state="V_REF"),
+    Signal("flight_path_angle_ref_rad", "rad", "flight-path angle demand gamma_d from guidance (paper eq. 7)",
+           aux="A_GAMMA_D"),
+    Signal("flight_path_angle_ref_rate_rad_s", "rad/s", "time derivative of gamma_d", aux="A_GAMMA_D_DOT"),
+    Signal("velocity_error_ft_s", "ft/s", "velocity tracking error V_d - V", aux="A_V_ERR"),
+    Signal("s1_rad", "rad", "DSC surface error S1 = x1 - gamma_d", aux="A_S1"),
+    Signal("s2_rad", "rad", "DSC surface error S2 = x2 - z2", aux="A_S2"),
+    Signal("s3_rad_s", "rad/s", "DSC surface error S3 = x3 - z3", aux="A_S3"),
+    Signal("z2_rad", "rad", "first DSC filter state z2", state="Z2"),
+    Signal("z3_rad_s", "rad/s", "second DSC filter state z3", state="Z3"),
+    Signal("virtual_pitch_angle_rad", "rad", "virtual control x2_bar (paper eq. 17)", aux="A_X2BAR"),
+    Signal("virtual_pitch_rate_rad_s", "rad/s", "virtual control x3_bar (paper eq. 23)", aux="A_X3BAR"),
+    Signal("velocity_error_integral_s", "s", "integral of the scaled velocity error e_V", state="V_INT"),
+    Signal("altitude_error_integral_ft_s", "ft*s", "integral of the altitude error h_d - h (linear controller)",
+           state="H_INT"),
+    Signal("mach", "1", "Mach number V / a(h)", computed="mach"),
+    Signal("elevator_saturated", "1", "1 while the elevator command exceeds its limits", aux="A_ELEV_SAT"),
+    Signal("throttle_saturated", "1", "1 while the throttle command exceeds its limits", aux="A_THR_SAT"),
+    # What the controller sees (after delay and noise), one per measured channel (group A_MEAS).
+    Signal("velocity_measured_ft_s", "ft/s", "velocity the controller sees (after delay and noise)",
+           aux="A_MEAS_V", group="A_MEAS"),
+    Signal("flight_path_angle_measured_rad", "rad", "flight-path angle the controller sees", aux="A_MEAS_GAMMA",
+           group="A_MEAS"),
+    Signal("altitude_measured_ft", "ft", "altitude the controller sees", aux="A_MEAS_H", group="A_MEAS"),
+    Signal("angle_of_attack_measured_rad", "rad", "angle of attack the controller sees", aux="A_MEAS_ALPHA",
+           group="A_MEAS"),
+    Signal("pitch_rate_measured_rad_s", "rad/s", "pitch rate the controller sees", aux="A_MEAS_Q", group="A_MEAS"),
+    *(Signal(f"{n}_weight_norm", "1", f"Euclidean norm of the W_{n} weights", computed=f"weight_norm:{k}")
+      for k, n in enumerate(_NETS)),
+)
+
+# The 16-slot scratch space of one right-hand-side evaluation (no allocation in the core).
+SCRATCH = (
+    Entry("S_NET_IN", "1", "the networks' scaled inputs (x - centre) / half_range; first: "
+          "control/rbf.py's rbf_eval_update reads them from the start", size=3),
+    Entry("S_SPARE", "", "unused", size=1),
+    Entry("S_TERMS", "", "the nominal model's f1, g1, f3, g3 (dsc-nominal)", size=4),
+    Entry("S_TRUE", "", "the true measured plant states, restored after the controller's call", size=len(_MEAS)),
+    Entry("S_FREE", "", "free for a law's own use", size=3),
+)
+
+# The input vector u: the piecewise-constant commands of the current step.
+INPUT = (
+    Entry("U_H_CMD", "ft", "altitude command"),
+    Entry("U_V_CMD", "ft/s", "velocity command"),
+    Entry("U_ELEV_DELTA", "rad", "open-loop elevator change from trim"),
+    Entry("U_THR_DELTA", "1", "open-loop throttle change from trim"),
+    Entry("U_NOISE_IDX", "1", "index of the current sensor-noise sample"),
+)
+
+MEASURED = _MEAS
+NETWORKS = _NETS
