@@ -50,45 +50,72 @@ def _inv_eta2(name: str):
 
 # The closed-loop state y: the plant (vehicle/model.py), the command filters, the controller's
 # states, the sensors' delay, the actuators, then the networks' weights (their sizes per run).
+# A new state: one Entry where it belongs, before the weights (its index constant appears in
+# control/layout.py; its initial value is its fill, 0 without one). Record it with a Signal below.
 STATE = (
-    Entry("V", "ft/s", "velocity", fill=lambda x: x.x0[0], typical=1.0),
-    Entry("GAMMA", "rad", "flight-path angle", fill=lambda x: x.x0[1]),
-    Entry("H", "ft", "altitude", fill=lambda x: x.x0[2], typical=1.0),
-    Entry("ALPHA", "rad", "angle of attack", fill=lambda x: x.x0[3]),
-    Entry("Q", "rad/s", "pitch rate", fill=lambda x: x.x0[4]),
-    Entry("BETA", "1", "throttle setting", fill=lambda x: x.x0[5]),
-    Entry("BETA_DOT", "1/s", "throttle rate", fill=lambda x: x.x0[6]),
-    Entry("H_REF", "ft", "filtered altitude command h_d", fill=lambda x: x.tr.altitude_ft, typical=1.0),
-    Entry("H_REF_D1", "ft/s", "h_d'", typical=1.0),
-    Entry("H_REF_D2", "ft/s^2", "h_d''", typical=1.0),
-    Entry("V_REF", "ft/s", "filtered velocity command V_d", fill=lambda x: x.tr.velocity_ft_s, typical=1.0),
-    Entry("V_REF_D1", "ft/s^2", "V_d'", typical=1.0),
-    Entry("V_REF_D2", "ft/s^3", "V_d''", typical=1.0),
-    Entry("Z2", "rad", "DSC filter state z2 (paper eq. 20), z2(0) = x2(0)", fill=lambda x: x.tr.pitch_angle_rad),
-    Entry("Z3", "rad/s", "DSC filter state z3 (paper eq. 24), z3(0) = x3(0) = q(0) = 0"),
+    Entry("V", "ft/s", "velocity", fill=lambda x: x.x0[0], typical=1.0,
+          label="velocity_ft_s", mode="phugoid / height", scale=10.0),
+    Entry("GAMMA", "rad", "flight-path angle", fill=lambda x: x.x0[1],
+          label="flight_path_angle_rad", mode="phugoid / height", scale=0.001),
+    Entry("H", "ft", "altitude", fill=lambda x: x.x0[2], typical=1.0,
+          label="altitude_ft", mode="phugoid / height", scale=100.0),
+    Entry("ALPHA", "rad", "angle of attack", fill=lambda x: x.x0[3],
+          label="angle_of_attack_rad", mode="short period", scale=0.001),
+    Entry("Q", "rad/s", "pitch rate", fill=lambda x: x.x0[4],
+          label="pitch_rate_rad_s", mode="short period", scale=0.001),
+    Entry("BETA", "1", "throttle setting", fill=lambda x: x.x0[5],
+          label="throttle", mode="engine", scale=0.01),
+    Entry("BETA_DOT", "1/s", "throttle rate", fill=lambda x: x.x0[6],
+          label="throttle_rate_1_s", mode="engine", scale=0.01),
+    Entry("H_REF", "ft", "filtered altitude command h_d", fill=lambda x: x.tr.altitude_ft, typical=1.0,
+          label="altitude_ref_ft", mode="command filter", scale=100.0),
+    Entry("H_REF_D1", "ft/s", "h_d'", typical=1.0,
+          label="altitude_ref_d1_ft_s", mode="command filter", scale=10.0),
+    Entry("H_REF_D2", "ft/s^2", "h_d''", typical=1.0,
+          label="altitude_ref_d2_ft_s2", mode="command filter", scale=1.0),
+    Entry("V_REF", "ft/s", "filtered velocity command V_d", fill=lambda x: x.tr.velocity_ft_s, typical=1.0,
+          label="velocity_ref_ft_s", mode="command filter", scale=10.0),
+    Entry("V_REF_D1", "ft/s^2", "V_d'", typical=1.0,
+          label="velocity_ref_d1_ft_s2", mode="command filter", scale=1.0),
+    Entry("V_REF_D2", "ft/s^3", "V_d''", typical=1.0,
+          label="velocity_ref_d2_ft_s3", mode="command filter", scale=0.1),
+    Entry("Z2", "rad", "DSC filter state z2 (paper eq. 20), z2(0) = x2(0)", fill=lambda x: x.tr.pitch_angle_rad,
+          label="z2_rad", mode="DSC filters", scale=0.001),
+    Entry("Z3", "rad/s", "DSC filter state z3 (paper eq. 24), z3(0) = x3(0) = q(0) = 0",
+          label="z3_rad_s", mode="DSC filters", scale=0.001),
     Entry("V_INT", "s", "integral of the scaled velocity error (starts at 0: without trim feed-forward the "
-          "integrator builds the trim throttle up from zero)"),
-    Entry("H_INT", "ft*s", "integral of the altitude error h_d - h (linear controller)", typical=1.0),
+          "integrator builds the trim throttle up from zero)",
+          label="velocity_error_integral_s", mode="velocity integrator", scale=1.0),
+    Entry("H_INT", "ft*s", "integral of the altitude error h_d - h (linear controller)", typical=1.0,
+          label="altitude_error_integral_ft_s", mode="altitude integrator", scale=100.0),
     # Pade states of the measurement delay, one per measured channel; the line starts in trim.
     Entry("DELAY_V", "ft/s", "delay state of the measured velocity", fill=lambda x: x.x0[0], typical=1.0,
-          group="DELAY"),
+          group="DELAY",
+          label="delay_velocity_ft_s", mode="sensor delay", scale=10.0),
     Entry("DELAY_GAMMA", "rad", "delay state of the measured flight-path angle", fill=lambda x: x.x0[1],
-          group="DELAY"),
+          group="DELAY",
+          label="delay_flight_path_angle_rad", mode="sensor delay", scale=0.001),
     Entry("DELAY_H", "ft", "delay state of the measured altitude", fill=lambda x: x.x0[2], typical=1.0,
-          group="DELAY"),
+          group="DELAY",
+          label="delay_altitude_ft", mode="sensor delay", scale=100.0),
     Entry("DELAY_ALPHA", "rad", "delay state of the measured angle of attack", fill=lambda x: x.x0[3],
-          group="DELAY"),
-    Entry("DELAY_Q", "rad/s", "delay state of the measured pitch rate", fill=lambda x: x.x0[4], group="DELAY"),
-    Entry("ELEV_ACT", "rad", "rate-limited elevator actuator position", fill=lambda x: x.tr.elevator_rad),
-    Entry("THR_ACT", "1", "rate-limited throttle command", fill=lambda x: x.tr.throttle),
+          group="DELAY",
+          label="delay_angle_of_attack_rad", mode="sensor delay", scale=0.001),
+    Entry("DELAY_Q", "rad/s", "delay state of the measured pitch rate", fill=lambda x: x.x0[4], group="DELAY",
+          label="delay_pitch_rate_rad_s", mode="sensor delay", scale=0.001),
+    Entry("ELEV_ACT", "rad", "rate-limited elevator actuator position", fill=lambda x: x.tr.elevator_rad,
+          label="elevator_actuator_rad", mode="actuators", scale=0.001),
+    Entry("THR_ACT", "1", "rate-limited throttle command", fill=lambda x: x.tr.throttle,
+          label="throttle_actuator", mode="actuators", scale=0.01),
     # The networks' weights (dsc-nn), W_gf1, W_g1, W_gf3, W_g3; empty for the other kinds.
-    *(Entry(f"W_{n.upper()}", "1", f"weights of the {n} network", size=None, fill=lambda x, n=n: x.weights[n])
-      for n in _NETS),
+    *(Entry(f"W_{n.upper()}", "1", f"weights of the {n} network", size=None, fill=lambda x, n=n: x.weights[n],
+            label=f"{n}_weight", mode=f"network {n}", scale=1e-3) for n in _NETS),
 )
 PLANT = ("V", "GAMMA", "H", "ALPHA", "Q", "BETA", "BETA_DOT")  # the vehicle's own states, first
 
 # The controller parameter vector c: scalars, then blocks of fixed size, then blocks whose size
 # is known per run (their offsets are integers in the law's record, sim/records.py Sizes).
+# A new parameter: one Entry among the scalars, its fill reading the scenario; read it as c[L.NAME].
 CTRL = (
     Entry("K1", "1/s", "DSC gain k1", fill=_pick(dsc=lambda x: x.ctl.altitude.k1)),
     Entry("K2", "1/s", "DSC gain k2", fill=_pick(dsc=lambda x: x.ctl.altitude.k2)),
@@ -146,6 +173,8 @@ CTRL = (
 
 # The recorded columns, in the Parquet file's order, and the auxiliary signals that the
 # right-hand side writes (a Signal with ``aux`` declares the slot; its column records it).
+# A new recorded signal: one Signal here (aux="A_NAME", written as aux[L.A_NAME] = ...; or
+# state="NAME" for a state of STATE); rerun=True also puts it in the recording.
 SIGNALS = (
     Signal("time_s", "s", "simulated time", computed="time"),
     Signal("altitude_ft", "ft", "altitude h", state="H"),

@@ -21,7 +21,9 @@ class Entry:
     (``hsavctl.sim.driver.build_problem``): the initial value of a state, the value of a parameter;
     None leaves 0. ``typical`` is the state's typical size (times the tolerance: its absolute error
     allowed, ``typical_sizes``). ``group`` names a run of scalar entries that the compiled code
-    indexes as ``<group>0 + k``."""
+    indexes as ``<group>0 + k``. A state's ``label`` (its name with its unit), ``mode`` (the part of
+    the loop it belongs to) and ``scale`` (a typical magnitude) name it in the closed loop's
+    linearisation (analysis/closed_loop.py); a block's label gets ``_<k>`` per element."""
 
     name: str
     unit: str
@@ -30,6 +32,9 @@ class Entry:
     fill: Callable[[Any], Any] | None = None
     typical: float = 1e-2
     group: str | None = None
+    label: str | None = None
+    mode: str | None = None
+    scale: float | None = None
 
 
 @dataclass(frozen=True)

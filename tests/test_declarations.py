@@ -61,6 +61,18 @@ def test_the_state_keeps_the_order_it_had():
     assert core.MEAS_STATE == (P.V, P.GAMMA, P.H, P.ALPHA, P.Q)
 
 
+def test_the_linearisation_names_the_states_as_before():
+    old = ["velocity_ft_s", "flight_path_angle_rad", "altitude_ft", "angle_of_attack_rad", "pitch_rate_rad_s",
+           "throttle", "throttle_rate_1_s", "altitude_ref_ft", "altitude_ref_d1_ft_s", "altitude_ref_d2_ft_s2",
+           "velocity_ref_ft_s", "velocity_ref_d1_ft_s2", "velocity_ref_d2_ft_s3", "z2_rad", "z3_rad_s",
+           "velocity_error_integral_s", "altitude_error_integral_ft_s", "delay_velocity_ft_s",
+           "delay_flight_path_angle_rad", "delay_altitude_ft", "delay_angle_of_attack_rad", "delay_pitch_rate_rad_s",
+           "elevator_actuator_rad", "throttle_actuator"]
+    assert [e.label for e in L.STATE.fixed] == old
+    scale = {e.label: e.scale for e in L.STATE.fixed}
+    assert (scale["altitude_ft"], scale["delay_altitude_ft"], scale["velocity_ref_d2_ft_s3"]) == (100.0, 100.0, 0.1)
+
+
 def test_typical_sizes_are_the_ones_before():
     want = np.full(30, 1e-2)
     want[[0, 2, 7, 8, 9, 10, 11, 12, 16, 17, 19]] = 1.0  # ft, ft/s, ft s: V, h, the filters, h_int, delayed V, h

@@ -14,13 +14,6 @@ import numpy as np
 
 from hsavctl.analysis import modes as M
 
-# Closed-loop state -> (name, group, typical size); in the order of the core's state vector.
-_PLANT = (("velocity_ft_s", "phugoid / height", 10.0), ("flight_path_angle_rad", "phugoid / height", 1e-3),
-          ("altitude_ft", "phugoid / height", 100.0), ("angle_of_attack_rad", "short period", 1e-3),
-          ("pitch_rate_rad_s", "short period", 1e-3), ("throttle", "engine", 0.01),
-          ("throttle_rate_1_s", "engine", 0.01))
-
-
 @dataclass(frozen=True)
 class ClosedLoopModel:
     """x' = A x about the closed loop's state at trim (weights frozen)."""
@@ -73,19 +66,12 @@ def _core_vector_field(scenario, vehicle, frozen_weights: bool = True):
         core.closed_loop_rhs(prob.law, -1.0, y, u, prob.plant, prob.ctrl, dy, aux, work)
         return dy[:n].copy()
 
-    extra = [("altitude_ref_ft", "command filter", 100.0), ("altitude_ref_d1_ft_s", "command filter", 10.0),
-             ("altitude_ref_d2_ft_s2", "command filter", 1.0), ("velocity_ref_ft_s", "command filter", 10.0),
-             ("velocity_ref_d1_ft_s2", "command filter", 1.0), ("velocity_ref_d2_ft_s3", "command filter", 0.1),
-             ("z2_rad", "DSC filters", 1e-3), ("z3_rad_s", "DSC filters", 1e-3),
-             ("velocity_error_integral_s", "velocity integrator", 1.0),
-             ("altitude_error_integral_ft_s", "altitude integrator", 100.0)]
-    extra += [(f"delay_{s[0]}", "sensor delay", s[2]) for s in _PLANT[:L.N_MEAS]]
-    extra += [("elevator_actuator_rad", "actuators", 1e-3), ("throttle_actuator", "actuators", 0.01)]
+    info = [(e.label, e.mode, e.scale) for e in L.STATE.fixed]  # hsavctl/declarations.py STATE
     if not frozen_weights:
-        for k, net in enumerate(("gf1", "g1", "gf3", "g3")):
-            extra += [(f"{net}_weight_{j}", f"network {net}", 1e-3) for j in range(getattr(prob.law.sizes, f"n_{net}"))]
-    info = list(_PLANT) + extra
-    assert len(info) == n, "the core's state layout changed: update the names above"
+        for e in L.STATE.variable:
+            n_nodes = getattr(prob.law.sizes, "n_" + e.name[2:].lower())
+            info += [(f"{e.label}_{j}", e.mode, e.scale) for j in range(n_nodes)]
+    assert len(info) == n
     return rhs, prob.y0[:n].copy(), info
 
 
