@@ -1,5 +1,6 @@
 """Every vector of the compiled core, declared once: the closed-loop state, the controller
-parameters c, the auxiliary signals with the recorded columns, the scratch space and the inputs.
+parameters c, the auxiliary signals with the recorded columns, the scratch space, the inputs and the
+divergence envelope.
 
 From these tables come the index constants (vehicle/layout.py, control/layout.py build them at
 import), ``typical_sizes`` and the packing of the state and of c (sim/driver.py), the output
@@ -242,6 +243,20 @@ INPUT = (
     Entry("U_ELEV_DELTA", "rad", "open-loop elevator change from trim"),
     Entry("U_THR_DELTA", "1", "open-loop throttle change from trim"),
     Entry("U_NOISE_IDX", "1", "index of the current sensor-noise sample"),
+)
+
+# The divergence envelope: the run stops "diverged" outside it (sim/integrators.py _check).
+ENVELOPE = (
+    Entry("E_ALPHA_MAX", "rad", "largest |angle of attack|",
+          fill=lambda x: math.radians(x.scenario.simulation.divergence.max_abs_angle_of_attack_deg)),
+    Entry("E_H_MIN", "ft", "lowest altitude",
+          fill=lambda x: x.tr.altitude_ft - x.scenario.simulation.divergence.altitude_band_ft),
+    Entry("E_H_MAX", "ft", "highest altitude",
+          fill=lambda x: x.tr.altitude_ft + x.scenario.simulation.divergence.altitude_band_ft),
+    Entry("E_V_MIN", "ft/s", "lowest velocity",
+          fill=lambda x: x.tr.velocity_ft_s - x.scenario.simulation.divergence.velocity_band_ft_s),
+    Entry("E_V_MAX", "ft/s", "highest velocity",
+          fill=lambda x: x.tr.velocity_ft_s + x.scenario.simulation.divergence.velocity_band_ft_s),
 )
 
 MEASURED = _MEAS

@@ -133,6 +133,17 @@ def test_build_problem_packs_c_y0_and_the_integer_sizes(winged_cone):
                                                      prob.trim.elevator_rad)
 
 
+def test_the_envelope_is_packed_as_before(winged_cone):
+    from conftest import make_scenario
+
+    scen = make_scenario(simulation={"divergence": {"max_abs_angle_of_attack_deg": 8.0, "altitude_band_ft": 3000.0,
+                                                    "velocity_band_ft_s": 500.0}})
+    prob = driver.build_problem(scen, winged_cone)
+    h, v = prob.trim.altitude_ft, prob.trim.velocity_ft_s
+    assert (core.E_ALPHA_MAX, core.E_H_MIN, core.E_H_MAX, core.E_V_MIN, core.E_V_MAX, core.N_ENVELOPE) == tuple(range(6))
+    assert list(prob.envelope) == [math.radians(8.0), h - 3000.0, h + 3000.0, v - 500.0, v + 500.0]
+
+
 def test_a_bad_table_is_refused():
     with pytest.raises(ValueError, match="repeated names"):
         Layout([Entry("A", "1", "a"), Entry("A", "1", "again")])

@@ -1,6 +1,6 @@
 """Named indices of the closed-loop state beyond the plant, the controller parameter vector c, the
-auxiliary (algebraic) signals, the scratch space and the input vector, read by numba as
-constants. Every one is derived at import from its table in hsavctl/declarations.py: edit the
+auxiliary (algebraic) signals, the scratch space, the input vector and the divergence envelope,
+read by numba as constants. Every one is derived at import from its table in hsavctl/declarations.py: edit the
 table, not this module (docs/architecture.md)."""
 
 from hsavctl import declarations as _D
@@ -38,6 +38,11 @@ assert S_NET_IN == 0  # noqa: F821  (control/rbf.py reads the scaled inputs from
 # Input vector u (U_H_CMD ... U_NOISE_IDX).
 globals().update(INPUT.constants())
 N_INPUT = INPUT.end
+
+# Divergence envelope (E_ALPHA_MAX ... E_V_MAX).
+ENVELOPE = _Layout(_D.ENVELOPE)
+globals().update(ENVELOPE.constants())
+N_ENVELOPE = ENVELOPE.end
 
 # Controller kinds.
 KIND_OPEN_LOOP = 0

@@ -226,13 +226,7 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     breaks = breaks[(breaks > 0.0) & (breaks < scenario.simulation.duration_s)]
 
     sim = scenario.simulation
-    dv = sim.divergence
-    env = np.zeros(core.N_ENVELOPE)
-    env[core.E_ALPHA_MAX] = math.radians(dv.max_abs_angle_of_attack_deg)
-    env[core.E_H_MIN] = tr.altitude_ft - dv.altitude_band_ft
-    env[core.E_H_MAX] = tr.altitude_ft + dv.altitude_band_ft
-    env[core.E_V_MIN] = tr.velocity_ft_s - dv.velocity_band_ft_s
-    env[core.E_V_MAX] = tr.velocity_ft_s + dv.velocity_band_ft_s
+    env = _pack(L.ENVELOPE, x)
 
     out_dt = 1.0 / sim.output_rate_hz
     n_rows = int(round(sim.duration_s * sim.output_rate_hz)) + 1

@@ -12,19 +12,12 @@ import numpy as np
 from numba import njit
 
 from hsavctl.control import layout as L
+from hsavctl.control.layout import E_ALPHA_MAX, E_H_MAX, E_H_MIN, E_V_MAX, E_V_MIN, N_ENVELOPE  # noqa: F401
 from hsavctl.sim.recorder import N_COLS, ROW_BLOCK, _flush, _record  # noqa: F401
 from hsavctl.sim.records import Arrays, Events, RunStats, Settings
 from hsavctl.sim.rhs import N_INPUT, U_ELEV_DELTA, U_H_CMD, U_NOISE_IDX, U_THR_DELTA, U_V_CMD, closed_loop_rhs
 from hsavctl.sim.tableaux import _RK54_TABLEAUX, _TSIT5_DENSE, INTEGRATOR_RK4, INTEGRATOR_TSIT5
 from hsavctl.vehicle.layout import ALPHA, H, V
-
-# Envelope vector: divergence limits.
-E_ALPHA_MAX = 0  # |alpha| limit [rad]
-E_H_MIN = 1
-E_H_MAX = 2
-E_V_MIN = 3
-E_V_MAX = 4
-N_ENVELOPE = 5
 
 
 @njit(cache=True, error_model="numpy")
