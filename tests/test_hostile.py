@@ -220,6 +220,40 @@ def test_run_replaces_its_own_finished_and_failed_runs(tmp_path, finished_run):
     assert json.loads((tmp_path / "out" / "demo" / "summary.json").read_text())["status"] == "ok"
 
 
+ENVELOPE = """\
+name: {name}
+vehicle: winged-cone
+altitude_ft: {{values: [110000]}}
+velocity_ft_s: {{values: [15060]}}
+flight_path_angle_deg: {{values: [0]}}
+"""
+
+
+@pytest.mark.parametrize("target", ["a user's folder", "a plain file"])
+def test_envelope_refuses_to_replace_what_it_did_not_write(tmp_path, target):
+    (tmp_path / "env.yaml").write_text(ENVELOPE.format(name="precious"))
+    (tmp_path / "out").mkdir()
+    if target == "a plain file":
+        (tmp_path / "out" / "precious").write_text("not an envelope")
+    else:
+        (tmp_path / "out" / "precious").mkdir()
+        (tmp_path / "out" / "precious" / "thesis.txt").write_text("x")
+    before = snapshot(tmp_path / "out")
+    res = cli("envelope", "env.yaml", "--out", "out", cwd=tmp_path)
+    assert_input_error(res, "precious")
+    assert snapshot(tmp_path / "out") == before
+
+
+def test_envelope_replaces_its_own_folder(tmp_path):
+    (tmp_path / "env.yaml").write_text(ENVELOPE.format(name="mine"))
+    for _ in range(2):
+        res = cli("envelope", "env.yaml", "--out", "out", cwd=tmp_path)
+        assert res.returncode == 0, res.stderr
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["mine"]
+    assert sorted(p.name for p in (tmp_path / "out" / "mine").iterdir()) == \
+        ["envelope.parquet", "envelope.yaml", "vehicle.yaml"]
+
+
 @needs_root
 def test_sweep_on_a_full_disk_stops_and_can_be_resumed(tmp_path):
     write_sweep(tmp_path, "full", samples=6)

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from hsavctl.analysis.grid import COLUMNS, Envelope, analyse_points, grid
-from hsavctl.errors import InputError
+from hsavctl.errors import InputError, OutputError
 
 __all__ = ["TABLE", "RESOLVED", "EnvelopeResult", "envelope", "evaluate", "write_envelope"]
 
@@ -22,6 +22,8 @@ TABLE = "envelope.parquet"
 RESOLVED = "envelope.yaml"
 VEHICLE = "vehicle.yaml"
 EXECUTORS = ("local", "dask")
+FILES = frozenset({TABLE, RESOLVED, VEHICLE})
+"""What an envelope folder holds: the only folder :func:`write_envelope` replaces."""
 
 
 def _chunks(points: list, n: int) -> list[list]:
@@ -99,16 +101,22 @@ def _columns(rows: list[dict]) -> dict[str, np.ndarray]:
 
 
 def write_envelope(folder: Path, env: Envelope, vehicle, rows: list[dict], *, wall_s: float) -> Path:
-    """Write ``folder`` (replacing an older one only once the new one is complete)."""
+    """Write ``folder`` (replacing an older envelope folder only once the new one is complete;
+    anything else there raises :class:`~hsavctl.errors.RunFolderError` and is left untouched)."""
     import pyarrow.parquet as pq
 
     from hsavctl import __version__
     from hsavctl.config.loader import resolved_yaml
     from hsavctl.io.parquet import build_table
+    from hsavctl.io.run_folder import check_replaceable, replace_dir  # the run folder's replace-when-complete
 
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    work = folder.parent / f".{folder.name}.partial-{os.getpid()}-{uuid.uuid4().hex[:8]}"
-    work.mkdir()
+    check_replaceable(folder, FILES, "envelope")
+    try:
+        folder.parent.mkdir(parents=True, exist_ok=True)
+        work = folder.parent / f".{folder.name}.partial-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+        work.mkdir()
+    except OSError as exc:
+        raise OutputError(f"{folder.parent}: cannot write the envelope folder there: {exc.strerror or exc}") from None
     try:
         env_yaml = resolved_yaml(env)
         (work / RESOLVED).write_text(env_yaml, encoding="utf-8")
@@ -118,9 +126,7 @@ def write_envelope(folder: Path, env: Envelope, vehicle, rows: list[dict], *, wa
         table = build_table(_columns(rows), units={k: v[0] for k, v in COLUMNS.items()},
                             descriptions={k: v[1] for k, v in COLUMNS.items()}, metadata=meta)
         pq.write_table(table, work / TABLE)
-        from hsavctl.io.run_folder import replace_dir  # the run folder's replace-when-complete, reused
-
-        replace_dir(work, folder)
+        replace_dir(work, folder, files=FILES, kind="envelope")
     except BaseException:
         shutil.rmtree(work, ignore_errors=True)
         raise
@@ -164,6 +170,10 @@ def envelope(source, *, vehicle=None, workers: int = 1, executor: str = "local",
             vehicle = load_vehicle(env.vehicle, Path.cwd())
     else:
         env, vehicle = load_envelope(source)
+    if out is not None:  # before the grid is computed: what is there and not ours stays
+        from hsavctl.io.run_folder import check_replaceable
+
+        check_replaceable(Path(out) / env.name, FILES, "envelope")
     t0 = time.perf_counter()
     rows = evaluate(env, vehicle, workers=workers, executor=executor)
     wall = time.perf_counter() - t0

@@ -119,7 +119,7 @@ def write_run_folder(final: Path, *, summary: dict, scenario_yaml: str, vehicle_
         summary = {**summary, "files": names + [SUMMARY], "file_checks": {n: file_check(work / n) for n in names}}
         summary = _json_safe(summary)
         (work / SUMMARY).write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
-        replace_dir(work, final, replaceable=is_replaceable_run_dir)
+        replace_dir(work, final)
     except BaseException as exc:
         shutil.rmtree(work, ignore_errors=True)
         if isinstance(exc, OSError) and exc.errno in _WRITE_ERRNOS:
@@ -142,20 +142,21 @@ def file_check(path: Path) -> dict:
     return {"size_bytes": path.stat().st_size, "sha256": digest.hexdigest()}
 
 
-def is_replaceable_run_dir(path: Path) -> bool:
+def is_replaceable_run_dir(path: Path, files: frozenset[str] = _RUN_FILES) -> bool:
     """Whether ``path`` may be replaced by a new run: a real folder (not a link) holding only the
-    files a run folder holds (a finished, failed or damaged run; an empty folder)."""
+    files a run folder holds (a finished, failed or damaged run; an empty folder). ``files``: the
+    names another kind of output folder holds (an envelope's), for its own check."""
     path = Path(path)
     if path.is_symlink() or not path.is_dir():
         return False
     try:
-        return all(entry.name in _RUN_FILES and entry.is_file() and not entry.is_symlink() for entry in path.iterdir())
+        return all(entry.name in files and entry.is_file() and not entry.is_symlink() for entry in path.iterdir())
     except OSError:
         return False
 
 
-def check_replaceable(final: Path) -> None:
-    """Nothing at ``final``, or a run folder :func:`replace_dir` may replace.
+def check_replaceable(final: Path, files: frozenset[str] = _RUN_FILES, kind: str = "run") -> None:
+    """Nothing at ``final``, or a ``kind`` folder (holding only ``files``) :func:`replace_dir` may replace.
 
     Raises:
         RunFolderError: something else is there (a file, a sweep, any folder hsavctl did not write).
@@ -164,14 +165,14 @@ def check_replaceable(final: Path) -> None:
     if not final.parent.is_dir():
         return
     with _locked(final.parent):  # not while another writer swaps a run folder in (replace_dir)
-        _check_replaceable(final)
+        _check_replaceable(final, files, kind)
 
 
-def _check_replaceable(final: Path) -> None:
-    if (final.exists() or final.is_symlink()) and not is_replaceable_run_dir(final):
+def _check_replaceable(final: Path, files: frozenset[str] = _RUN_FILES, kind: str = "run") -> None:
+    if (final.exists() or final.is_symlink()) and not is_replaceable_run_dir(final, files):
         what = "a folder" if final.is_dir() and not final.is_symlink() else "a file"
-        raise RunFolderError(f"{final} is {what} that is not an hsavctl run folder; it is left untouched: "
-                             "move it away, rename the scenario or choose another --out")
+        raise RunFolderError(f"{final} is {what} that is not an hsavctl {kind} folder; it is left untouched: "
+                             f"move it away, rename the {'scenario' if kind == 'run' else kind} or choose another --out")
 
 
 @contextlib.contextmanager
@@ -185,18 +186,17 @@ def _locked(folder: Path):
         os.close(fd)
 
 
-def replace_dir(src: Path, dst: Path, *, replaceable: Callable[[Path], bool] | None = None) -> None:
-    """Move the finished ``src`` to ``dst``, replacing an older one there.
+def replace_dir(src: Path, dst: Path, *, files: frozenset[str] = _RUN_FILES, kind: str = "run") -> None:
+    """Move the finished ``src`` to ``dst``, replacing an older ``kind`` folder there.
 
     The check and the renames hold a lock on the parent folder, so that two processes replacing the
-    same folder at once both succeed (the later one wins, whole). ``replaceable(dst)`` False raises
-    :class:`RunFolderError` and leaves ``dst`` as it is.
+    same folder at once both succeed (the later one wins, whole). Anything at ``dst`` but a real
+    folder holding only ``files`` (:func:`is_replaceable_run_dir`) raises :class:`RunFolderError`
+    and is left as it is.
     """
     with _locked(dst.parent):
         if dst.exists() or dst.is_symlink():
-            if replaceable is not None and not replaceable(dst):
-                _check_replaceable(dst)
-                raise RunFolderError(f"{dst} is not an hsavctl run folder; it is left untouched")
+            _check_replaceable(dst, files, kind)
             trash = dst.parent / f".{dst.name}.old-{os.getpid()}-{uuid.uuid4().hex[:8]}"
             os.replace(dst, trash)
             os.replace(src, dst)
