@@ -445,6 +445,22 @@ def test_values_that_can_only_fail_are_validation_errors(tmp_path, setting, key)
 # ================================================================ hangs and memory
 
 
+def test_a_step_below_its_floor_is_its_own_reason():
+    """A tolerance no step can meet (validation refuses it from a file, so the scenario is built
+    past validation with model_copy) makes the adaptive step shrink below its 1e-12 s floor: the run
+    fails with that reason, not with the one of a non-finite state."""
+    import hsavctl
+
+    scenario = hsavctl.scenario_from_dict({"name": "floor", "initial": {"altitude_ft": 85000, "velocity_ft_s": 15060},
+                                           "simulation": {"duration_s": 0.5}, "outputs": {"recording": False}})
+    for tolerance in (1e-40, 1e-300):
+        sim = scenario.simulation.model_copy(update={"tolerance": tolerance})
+        run = hsavctl.simulate(scenario.model_copy(update={"simulation": sim}))
+        assert run.status.value == "failed", (tolerance, run.reason)
+        assert "step size fell below its floor" in run.reason and "t = " in run.reason, run.reason
+        assert "non-finite" not in run.reason
+
+
 def test_step_budget_ends_the_run_failed_with_its_reason(tmp_path):
     write_scenario(tmp_path, "demo")
     res = cli("run", "demo.yaml", "--out", "out", "--set", "simulation.max_steps=20", cwd=tmp_path)
@@ -625,6 +641,33 @@ def test_out_on_a_read_only_or_full_disk(tmp_path, command, mount):
         res = cli(command, source.name, "--out", str(disk), cwd=tmp_path)
         assert_input_error(res, str(disk))
         assert [p for p in disk.iterdir() if not p.name.startswith(".")] == [] or mount == "full"
+
+
+@contextlib.contextmanager
+def immutable(folder: Path):
+    """``folder`` with the immutable attribute (chattr +i: nothing in it can be created, renamed or
+    removed, even by root), cleared afterwards; skips where the attribute cannot be set."""
+    folder.mkdir(parents=True, exist_ok=True)
+    if shutil.which("chattr") is None:
+        pytest.skip("no chattr to set the immutable attribute")
+    res = subprocess.run(["chattr", "+i", str(folder)], capture_output=True, text=True)
+    if res.returncode != 0:
+        pytest.skip(f"chattr +i is not permitted here (needs CAP_LINUX_IMMUTABLE on ext4 or the like): "
+                    f"{res.stderr.strip()}")
+    try:
+        yield folder
+    finally:
+        subprocess.run(["chattr", "-i", str(folder)], check=True)
+
+
+@pytest.mark.parametrize("command", ["run", "sweep"])
+def test_out_that_is_immutable(tmp_path, command):
+    source = write_scenario(tmp_path, "demo") if command == "run" else write_sweep(tmp_path)
+    out = tmp_path / "frozen"
+    with immutable(out):
+        res = cli(command, source.name, "--out", str(out), cwd=tmp_path)
+        assert_input_error(res, str(out))
+        assert list(out.iterdir()) == []
 
 
 def test_compare_out_under_a_file(tmp_path, finished_run):
