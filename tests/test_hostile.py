@@ -601,6 +601,52 @@ def test_a_sweep_whose_expansion_needs_too_much_memory_is_refused(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+def _grid(axes: int, values: int) -> str:
+    keys = ["uncertainty.mass", "uncertainty.c_l", "uncertainty.c_d", "uncertainty.c_m_alpha",
+            "uncertainty.c_t", "uncertainty.density"][:axes]
+    return "".join(f"  {k}: {{values: {[round(-0.01 + 0.02 * i / values, 6) for i in range(values)]}}}\n"
+                   for k in keys)
+
+
+@pytest.mark.parametrize("command", [["sweep"], ["sweep", "--dry-run"], ["validate"]])
+def test_a_grid_whose_expansion_cannot_fit_is_refused_before_it_is_built(tmp_path, command):
+    path = tmp_path / "vast.yaml"
+    write_scenario(tmp_path, "base", file="base.yaml")
+    path.write_text(f"name: vast\nbase: base.yaml\nmethod: grid\nparameters:\n{_grid(6, 100)}")  # 1e12 runs
+    res = cli(*command, "vast.yaml", *(["--out", "out"] if command[0] == "sweep" else []), cwd=tmp_path,
+              timeout=30, memory_gib=3)
+    err = assert_input_error(res, "vast.yaml:", "parameters.uncertainty", "GiB")
+    assert "1,000,000,000,000 runs" in err, err
+    assert not (tmp_path / "out").exists()
+
+
+def test_samples_times_a_grid_that_cannot_fit_is_refused(tmp_path):
+    """samples is capped at 1,000,000, but crossed with a grid axis the runs multiply."""
+    write_sweep(tmp_path, "crossed", samples=1_000_000,
+                parameters="  uncertainty.mass: {uniform: [-0.01, 0.01]}\n" + _grid(1, 1000).replace(
+                    "uncertainty.mass", "uncertainty.c_l"))
+    res = cli("sweep", "crossed.yaml", "--out", "out", cwd=tmp_path, timeout=30, memory_gib=3)
+    err = assert_input_error(res, "crossed.yaml:4:", "samples", "parameters.uncertainty.c_l (1000 values)")
+    assert "1,000,000,000 runs" in err, err
+    assert not (tmp_path / "out").exists()
+
+
+def test_workers_whose_runs_cannot_fit_at_once_are_refused(tmp_path, monkeypatch):
+    """Each worker holds one run: the sweep refuses more workers than the memory holds runs of."""
+    import hsavctl
+    import hsavctl.sweep.memory as memory
+    from hsavctl.config.feasibility import estimate_run_bytes
+    from hsavctl.sweep.expand import load_sweep
+
+    plan = load_sweep(write_sweep(tmp_path, "pair"))
+    one = estimate_run_bytes(plan.runs[0].scenario)
+    monkeypatch.setattr(memory, "memory_budget_bytes", lambda: int(1.5 * one))  # one run fits, two do not
+    assert memory.sweep_memory_problem(plan.sweep, plan.runs[0].scenario) is None
+    with pytest.raises(hsavctl.InputError, match=r"pair\.yaml: --workers 2: 2 runs at once need"):
+        hsavctl.run_sweep(plan, tmp_path / "out", workers=2)
+    assert not (tmp_path / "out").exists()
+
+
 # ================================================================ tracebacks, and exit 1 where 2 is meant
 
 

@@ -124,10 +124,11 @@ STREAM_ABOVE = 1000  # a dry run of more runs prints each as it is validated, no
 
 
 def _dry_run(path: Path, console) -> None:
-    from hsavctl.sweep.expand import expand_points, load_sweep, stream_sweep
+    from hsavctl.sweep.expand import load_sweep, stream_sweep
+    from hsavctl.sweep.memory import expansion_size
 
-    plan, specs = stream_sweep(path)
-    requested = len(expand_points(plan.sweep))
+    plan, specs = stream_sweep(path, whole=False)  # printed as it goes: only the expansion is held
+    requested = expansion_size(plan.sweep)
     if requested <= STREAM_ABOVE:
         _print_plan(load_sweep(path), console)
         return

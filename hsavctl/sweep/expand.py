@@ -44,6 +44,7 @@ from hsavctl.config.loader import (
     validate_model,
 )
 from hsavctl.config.schema import Scenario
+from hsavctl.sweep.memory import sweep_memory_problem
 from hsavctl.sweep.schema import SAMPLED_METHODS, Sweep
 
 __all__ = ["RunSpec", "SweepPlan", "metric_names", "grid_points", "draw_samples", "expand_points",
@@ -290,15 +291,17 @@ def probe_values(base_data: dict, key: str, name: str, values: Sequence[Any], *,
         _check(trial, display=display, line_map=line_map, base_dir=base_dir)
 
 
-def stream_sweep(path: Path | str):
+def stream_sweep(path: Path | str, *, whole: bool = True):
     """Read and validate a sweep file; return ``(plan, runs)``: the plan without its runs, and a
     generator of ``(RunSpec, Vehicle)`` that validates each point of the expansion as it goes
     (duplicates included).
 
     Checks, in order: the sweep file against :class:`~hsavctl.sweep.schema.Sweep`; method and
-    samples; the base scenario (its own errors name the base file); every ``overrides`` entry and
-    every parameter path and value against the scenario schema (errors name the sweep file line of
-    that entry); the criteria against the metric names; then every run's resolved scenario.
+    samples; the base scenario (its own errors name the base file); every ``overrides`` entry
+    against the scenario schema; the memory the sweep needs (:mod:`hsavctl.sweep.memory`: the whole
+    sweep, or with ``whole`` False only its streamed expansion); every parameter path and value
+    against the scenario schema (errors name the sweep file line of that entry); the criteria
+    against the metric names; then every run's resolved scenario.
 
     Raises:
         ScenarioError: ``<sweep file>:<line>: <key>: <what is wrong>``, from the generator for a point.
@@ -310,8 +313,11 @@ def stream_sweep(path: Path | str):
     _check_method(sweep, display, lines)
     _check_overlaps(sweep, display, lines)
 
-    base_path, base_data, _, _ = load_base(path, sweep.base, sweep.overrides, display=display, lines=lines)
+    base_path, base_data, base, _ = load_base(path, sweep.base, sweep.overrides, display=display, lines=lines)
     base_dir = base_path.parent
+    problem = sweep_memory_problem(sweep, base, whole=whole)  # before the expansion is allocated
+    if problem is not None:
+        _fail(display, lines, *problem)
 
     # parameters: every grid value, both uniform bounds and the normal's mean must make a valid scenario
     for name, p in sweep.parameters.items():

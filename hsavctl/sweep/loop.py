@@ -146,6 +146,7 @@ def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: boo
     from hsavctl.sweep.expand import metric_names
 
     sweep = plan.sweep
+    _check_memory(plan, executor)
     sweep_dir = Path(out) / sweep.name
     runs_dir = sweep_dir / S.RUNS
     started_utc, t0 = _utc(), time.monotonic()
@@ -225,6 +226,22 @@ def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: boo
             raise OutputError(f"{sweep_dir}: cannot write the sweep's summary: {exc.strerror or exc}; free space and "
                               "run the same command with --resume") from None
     return outcome
+
+
+def _check_memory(plan, executor) -> None:
+    """Refuse (InputError, nothing written) a sweep whose tasks, summaries and rows (and, on Dask,
+    its task graph), or whose runs in flight on this machine's workers, cannot fit in memory."""
+    from hsavctl.sweep.memory import sweep_memory_problem, workers_memory_problem
+
+    if not plan.runs:
+        return
+    problem = sweep_memory_problem(plan.sweep, plan.runs[0].scenario, dask=executor.kind == "dask")
+    if problem is not None:
+        raise InputError(f"{plan.path}: {problem[0]}: {problem[1]}")
+    local = getattr(executor, "scheduler", None) is None  # a remote cluster's workers have their own memory
+    problem = workers_memory_problem(plan.runs, executor.workers) if local else None
+    if problem is not None:
+        raise InputError(f"{plan.path}: {problem}")
 
 
 def _manifest(plan, executor, outcome: SweepOutcome, progress: Progress, metrics, rate, stale: int,
