@@ -137,6 +137,10 @@ def tmpfs(folder: Path, size: str, *options: str):
         subprocess.run(["umount", "-l", str(folder)], check=False)
 
 
+ONE_WORKER = ("--workers", "1")
+"""For the sweeps of a few short runs: one worker process to start (each loads the compiled core)
+rather than one per core of a shared machine; how many workers run does not matter to these tests."""
+
 needs_root = pytest.mark.skipif(not IS_ROOT, reason="mounting a small tmpfs needs root")
 
 
@@ -155,7 +159,7 @@ def finished_sweep(tmp_path_factory) -> Path:
     """A finished two-run sweep folder named ci-smoke (read-only for the tests: they copy it)."""
     work = tmp_path_factory.mktemp("sweep")
     write_sweep(work, "ci-smoke")
-    res = cli("sweep", "ci-smoke.yaml", "--out", "out", cwd=work)
+    res = cli("sweep", "ci-smoke.yaml", "--out", "out", *ONE_WORKER, cwd=work)
     assert res.returncode == 0, res.stderr
     return work / "out" / "ci-smoke"
 
@@ -259,11 +263,11 @@ def test_sweep_on_a_full_disk_stops_and_can_be_resumed(tmp_path):
     write_sweep(tmp_path, "full", samples=6)
     disk = tmp_path / "disk"
     with tmpfs(disk, "160k"):
-        res = cli("sweep", "full.yaml", "--out", str(disk), cwd=tmp_path, timeout=120)
+        res = cli("sweep", "full.yaml", "--out", str(disk), *ONE_WORKER, cwd=tmp_path, timeout=120)
         assert_input_error(res, str(disk))
         assert "space" in res.stderr.lower()
         subprocess.run(["mount", "-o", "remount,size=64m", str(disk)], check=True)
-        res = cli("sweep", "full.yaml", "--out", str(disk), "--resume", cwd=tmp_path, timeout=120)
+        res = cli("sweep", "full.yaml", "--out", str(disk), "--resume", *ONE_WORKER, cwd=tmp_path, timeout=120)
         assert res.returncode == 0, res.stderr
         manifest = json.loads((disk / "full" / "manifest.json").read_text())
         assert (disk / "full" / "summary.parquet").is_file()
@@ -399,7 +403,7 @@ def test_resume_reruns_a_run_whose_parquet_body_was_overwritten(tmp_path, finish
     _damage(target, "body")
     damaged = target.read_bytes()
     write_sweep(tmp_path, "ci-smoke")
-    res = cli("sweep", "ci-smoke.yaml", "--out", "out", "--resume", cwd=tmp_path)
+    res = cli("sweep", "ci-smoke.yaml", "--out", "out", "--resume", *ONE_WORKER, cwd=tmp_path)
     assert res.returncode == 0, res.stderr
     assert target.read_bytes() != damaged
     import pyarrow.parquet as pq
@@ -500,8 +504,9 @@ def test_settings_that_cannot_finish_are_refused(tmp_path, setting, key):
 
 def test_a_steep_climb_meets_the_default_step_budget(tmp_path):
     write_scenario(tmp_path, "demo")
+    # 0.5 s of flight: the default budget (max_steps) of 150,000 steps, where the climb needs ~1,000,000
     res = cli("run", "demo.yaml", "--out", "out", "--set", "initial.flight_path_angle_deg=30",
-              "--set", "simulation.duration_s=5", cwd=tmp_path, timeout=60)
+              cwd=tmp_path, timeout=60)
     assert res.returncode in (1, 2), res.stderr
     if res.returncode == 1:
         reason = json.loads((tmp_path / "out" / "demo" / "summary.json").read_text())["reason"]
@@ -684,7 +689,7 @@ def test_out_on_a_read_only_or_full_disk(tmp_path, command, mount):
     source = write_scenario(tmp_path, "demo") if command == "run" else write_sweep(tmp_path)
     disk = tmp_path / "disk"
     with tmpfs(disk, "16k" if mount == "full" else "1m", *(["ro"] if mount == "read-only" else [])):
-        res = cli(command, source.name, "--out", str(disk), cwd=tmp_path)
+        res = cli(command, source.name, "--out", str(disk), *(ONE_WORKER if command == "sweep" else ()), cwd=tmp_path)
         assert_input_error(res, str(disk))
         assert [p for p in disk.iterdir() if not p.name.startswith(".")] == [] or mount == "full"
 
@@ -821,7 +826,7 @@ def test_a_sweep_killed_before_any_run_finished_starts_again(tmp_path):
     folder = tmp_path / "out" / "mini"
     (folder / "runs" / ".0123abcd.partial-99999-deadbeef").mkdir(parents=True)
     (folder / ".lock").write_text("")
-    res = cli("sweep", "mini.yaml", "--out", "out", cwd=tmp_path)
+    res = cli("sweep", "mini.yaml", "--out", "out", *ONE_WORKER, cwd=tmp_path)
     assert res.returncode == 0, res.stderr
     assert (folder / "manifest.json").is_file()
 

@@ -8,6 +8,7 @@ the columns) and the recording to write; the worker answers ``done`` or ``error:
 
 from __future__ import annotations
 
+import contextlib
 import json
 import subprocess
 import sys
@@ -80,14 +81,17 @@ class RecordingWriter:
                 proc.wait()
 
     def close(self) -> None:
+        """No recording is needed (an input error, ``outputs.recording: false``): the worker, which
+        writes nothing until asked, is stopped at once rather than waited for while it still imports
+        rerun (a second or more on a busy machine)."""
         proc, self._proc = self._proc, None
         if proc is not None:
-            try:
-                proc.stdin.close()
-                proc.wait(timeout=5)
-            except (OSError, subprocess.TimeoutExpired):
+            with contextlib.suppress(OSError):
                 proc.kill()
-                proc.wait()
+            proc.wait()
+            for stream in (proc.stdin, proc.stdout):
+                with contextlib.suppress(OSError):
+                    stream.close()
 
     def __enter__(self) -> RecordingWriter:
         return self
