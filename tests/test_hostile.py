@@ -249,10 +249,11 @@ def test_envelope_refuses_to_replace_what_it_did_not_write(tmp_path, target):
 
 
 def test_envelope_replaces_its_own_folder(tmp_path):
+    from hsavctl.analysis.grid_run import envelope
+
     (tmp_path / "env.yaml").write_text(ENVELOPE.format(name="mine"))
     for _ in range(2):
-        res = cli("envelope", "env.yaml", "--out", "out", cwd=tmp_path)
-        assert res.returncode == 0, res.stderr
+        envelope(tmp_path / "env.yaml", out=tmp_path / "out")
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["mine"]
     assert sorted(p.name for p in (tmp_path / "out" / "mine").iterdir()) == \
         ["envelope.parquet", "envelope.yaml", "vehicle.yaml"]
@@ -304,16 +305,27 @@ def _vehicle_with_mass(path: Path, mass: float) -> Path:
     return path
 
 
-def test_saved_scenario_flies_the_same_vehicle_from_anywhere(tmp_path):
-    a, b, c = (tmp_path / d for d in "abc")
-    for d in (a, b, c):
-        d.mkdir()
-    _vehicle_with_mass(a / "myveh.yaml", 9000.0)
-    _vehicle_with_mass(b / "myveh.yaml", 9800.0)  # another file of the same name elsewhere
-    write_scenario(a, "demo", "vehicle: myveh.yaml\n")
-    assert cli("run", "demo.yaml", "--out", str(tmp_path / "first"), cwd=a).returncode == 0
-    saved = tmp_path / "first" / "demo" / "scenario.yaml"
-    first = json.loads((tmp_path / "first" / "demo" / "summary.json").read_text())
+@pytest.fixture(scope="module")
+def myveh_runs(tmp_path_factory) -> dict[float, Path]:
+    """A run of the same scenario (``vehicle: myveh.yaml``) in two folders whose myveh.yaml differ in
+    mass: mass -> the folder holding myveh.yaml, demo.yaml and out/demo/ (read-only for the tests)."""
+    folders = {}
+    for mass in (9000.0, 9800.0):
+        d = tmp_path_factory.mktemp(f"mass{int(mass)}")
+        _vehicle_with_mass(d / "myveh.yaml", mass)
+        write_scenario(d, "demo", "vehicle: myveh.yaml\n")
+        res = cli("run", "demo.yaml", "--out", "out", cwd=d)
+        assert res.returncode == 0, res.stderr
+        folders[mass] = d
+    return folders
+
+
+def test_saved_scenario_flies_the_same_vehicle_from_anywhere(tmp_path, myveh_runs):
+    a, b = myveh_runs[9000.0], myveh_runs[9800.0]  # b holds another file of the same name, myveh.yaml
+    c = tmp_path / "c"
+    c.mkdir()
+    saved = a / "out" / "demo" / "scenario.yaml"
+    first = json.loads((a / "out" / "demo" / "summary.json").read_text())
     for where, out in ((b, "second"), (c, "third")):
         res = cli("run", str(saved), "--out", str(tmp_path / out), cwd=where)
         assert res.returncode == 0, res.stderr
@@ -323,15 +335,9 @@ def test_saved_scenario_flies_the_same_vehicle_from_anywhere(tmp_path):
         assert "9000" in (tmp_path / out / "demo" / "vehicle.yaml").read_text()
 
 
-def test_scenario_hash_covers_the_vehicles_values(tmp_path):
-    hashes = []
-    for mass in (9000.0, 9800.0):
-        d = tmp_path / str(int(mass))
-        d.mkdir()
-        _vehicle_with_mass(d / "myveh.yaml", mass)
-        write_scenario(d, "demo", "vehicle: myveh.yaml\n")
-        assert cli("run", "demo.yaml", "--out", "out", cwd=d).returncode == 0
-        hashes.append(json.loads((d / "out" / "demo" / "summary.json").read_text())["scenario_hash"])
+def test_scenario_hash_covers_the_vehicles_values(myveh_runs):
+    hashes = [json.loads((d / "out" / "demo" / "summary.json").read_text())["scenario_hash"]
+              for d in myveh_runs.values()]
     assert hashes[0] != hashes[1]
 
 
