@@ -7,14 +7,13 @@ from __future__ import annotations
 import os
 import shutil
 import time
-import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from hsavctl.analysis.grid import COLUMNS, Envelope, analyse_points, grid
-from hsavctl.errors import InputError, OutputError
+from hsavctl.errors import InputError
 
 __all__ = ["TABLE", "RESOLVED", "EnvelopeResult", "envelope", "evaluate", "write_envelope"]
 
@@ -108,15 +107,9 @@ def write_envelope(folder: Path, env: Envelope, vehicle, rows: list[dict], *, wa
     from hsavctl import __version__
     from hsavctl.config.loader import resolved_yaml
     from hsavctl.io.parquet import build_table
-    from hsavctl.io.run_folder import check_replaceable, replace_dir  # the run folder's replace-when-complete
+    from hsavctl.io.run_folder import partial_dir, replace_dir  # the run folder's replace-when-complete
 
-    check_replaceable(folder, FILES, "envelope")
-    try:
-        folder.parent.mkdir(parents=True, exist_ok=True)
-        work = folder.parent / f".{folder.name}.partial-{os.getpid()}-{uuid.uuid4().hex[:8]}"
-        work.mkdir()
-    except OSError as exc:
-        raise OutputError(f"{folder.parent}: cannot write the envelope folder there: {exc.strerror or exc}") from None
+    work = partial_dir(folder, FILES, "envelope")
     try:
         env_yaml = resolved_yaml(env)
         (work / RESOLVED).write_text(env_yaml, encoding="utf-8")

@@ -36,7 +36,7 @@ from typing import Any
 from hsavctl.errors import OutputError, RunFolderError
 
 __all__ = ["TIMESERIES", "RECORDING", "SUMMARY", "SCENARIO", "VEHICLE", "LOG", "utc_now", "log_line",
-           "write_run_folder", "replace_dir", "check_replaceable", "is_replaceable_run_dir", "file_check",
+           "write_run_folder", "partial_dir", "replace_dir", "check_replaceable", "is_replaceable_run_dir", "file_check",
            "damaged_files", "check_intact", "is_run_dir", "read_summary", "list_files", "verify_run_dir",
            "read_text", "read_columns", "clean_stale"]
 
@@ -100,13 +100,7 @@ def write_run_folder(final: Path, *, summary: dict, scenario_yaml: str, vehicle_
         The summary as written.
     """
     final = Path(final)
-    check_replaceable(final)
-    try:
-        final.parent.mkdir(parents=True, exist_ok=True)
-        work = final.parent / f".{final.name}.partial-{os.getpid()}-{uuid.uuid4().hex[:8]}"
-        work.mkdir()
-    except OSError as exc:
-        raise OutputError(f"{final.parent}: cannot write the run folder there: {exc.strerror or exc}") from None
+    work = partial_dir(final)
     lines = list(log)
     try:
         (work / SCENARIO).write_text(scenario_yaml, encoding="utf-8")
@@ -126,6 +120,24 @@ def write_run_folder(final: Path, *, summary: dict, scenario_yaml: str, vehicle_
             raise OutputError(f"{final.parent}: cannot write the run folder there: {exc.strerror or exc}") from None
         raise
     return summary
+
+
+def partial_dir(final: Path, files: frozenset[str] | None = None, kind: str = "run") -> Path:
+    """The hidden temporary folder, beside ``final``, that a ``kind`` folder (holding only ``files``)
+    is written in before :func:`replace_dir` moves it into place; first, :func:`check_replaceable`.
+
+    Raises:
+        RunFolderError: something hsavctl did not write is at ``final``.
+        OutputError: the folder cannot be created there.
+    """
+    check_replaceable(final, _RUN_FILES if files is None else files, kind)
+    try:
+        final.parent.mkdir(parents=True, exist_ok=True)
+        work = final.parent / f".{final.name}.partial-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+        work.mkdir()
+    except OSError as exc:
+        raise OutputError(f"{final.parent}: cannot write the {kind} folder there: {exc.strerror or exc}") from None
+    return work
 
 
 _WRITE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.ENOTDIR,
