@@ -235,7 +235,7 @@ def _check_memory(plan, executor) -> None:
 
     if not plan.runs:
         return
-    problem = sweep_memory_problem(plan.sweep, plan.runs[0].scenario, dask=executor.kind == "dask")
+    problem = sweep_memory_problem(plan.sweep, plan.runs[0].scenario, dask=executor.kind == "dask", runs=len(plan.runs))
     if problem is not None:
         raise InputError(f"{plan.path}: {problem[0]}: {problem[1]}")
     local = getattr(executor, "scheduler", None) is None  # a remote cluster's workers have their own memory

@@ -42,15 +42,17 @@ def expansion_size(sweep: Sweep) -> int:
     return n
 
 
-def estimate_sweep_bytes(sweep: Sweep, scenario, *, whole: bool = True, dask: bool = False) -> int:
+def estimate_sweep_bytes(sweep: Sweep, scenario, *, whole: bool = True, dask: bool = False,
+                         runs: int | None = None) -> int:
     """Memory the sweep process needs [bytes]: its expansion only (``whole`` False, a streamed dry
     run), or the whole sweep (plan, tasks, summaries, summary rows; Dask's task graph if ``dask``).
-    ``scenario``: a representative (the base) scenario."""
+    ``scenario``: a representative (the base) scenario; ``runs``: the number of runs where it is
+    known (a built plan), else the expansion's (:func:`expansion_size`)."""
     per_run = _EXPAND_BYTES + _PARAMETER_BYTES * len(sweep.parameters)
     if whole:
         size = len(json.dumps(scenario.model_dump(mode="json")))
         per_run += _SCENARIO_COPIES * size + _SUMMARY_BYTES + _ROW_BYTES + ((_DASK_BYTES + size) if dask else 0)
-    return int(math.ceil(_MARGIN * per_run * expansion_size(sweep)))
+    return int(math.ceil(_MARGIN * per_run * (expansion_size(sweep) if runs is None else runs)))
 
 
 def _gib(n: float) -> str:
@@ -67,15 +69,17 @@ def _largest_key(sweep: Sweep) -> tuple[str, str]:
     return f"parameters.{name}", f"use fewer values: the grid is {sizes}"
 
 
-def sweep_memory_problem(sweep: Sweep, scenario, *, whole: bool = True, dask: bool = False) -> tuple[str, str] | None:
+def sweep_memory_problem(sweep: Sweep, scenario, *, whole: bool = True, dask: bool = False,
+                         runs: int | None = None) -> tuple[str, str] | None:
     """``(key, message)`` when the sweep cannot fit in memory (:func:`estimate_sweep_bytes`), else None."""
-    need, budget = estimate_sweep_bytes(sweep, scenario, whole=whole, dask=dask), memory_budget_bytes()
+    need, budget = estimate_sweep_bytes(sweep, scenario, whole=whole, dask=dask, runs=runs), memory_budget_bytes()
     if need <= budget:
         return None
     key, hint = _largest_key(sweep)
     what = ("its expansion" if not whole else "the runs' scenarios, tasks, summaries and summary rows"
             + (", Dask's task graph" if dask else ""))
-    return key, (f"the sweep's {expansion_size(sweep):,} runs need about {_gib(need)} of memory ({what}), "
+    count = expansion_size(sweep) if runs is None else runs
+    return key, (f"the sweep's {count:,} runs need about {_gib(need)} of memory ({what}), "
                  f"more than the {_gib(budget)} it may use (half the physical memory); {hint}")
 
 
