@@ -17,7 +17,7 @@ from hsavctl.vehicle.layout import ALPHA, BETA, GAMMA, H, N_PARAMS, Q, V
 from hsavctl.vehicle.model import strict_feedback_terms
 
 
-@njit(cache=True, inline="always", fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
 def dsc_elevator(networks: bool, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray, c_g1: np.ndarray,
                  c_gf3: np.ndarray, c_g3: np.ndarray, dy: np.ndarray, aux: np.ndarray,
                  s: np.ndarray) -> float:
