@@ -168,8 +168,9 @@ def simulate(law: tuple, integrator: int, dense_output: bool, y0: np.ndarray, du
     _set_inputs(u, c, t, h_evt_t, h_evt_v, v_evt_t, v_evt_v, el_evt_t, el_evt_v, th_evt_t, th_evt_v)
     closed_loop_rhs(law, t, y, u, p, c, k1, aux, s)
     blk = np.empty((ROW_BLOCK, N_COLS))
-    _record(blk, out, 0, t, y, aux, c, p)
-    rows = 1
+    rows = np.int64(0)  # not a constant: a constant row number compiles _record once more for itself
+    _record(blk, out, rows, t, y, aux, c, p)
+    rows += 1
     steps = 0
     rejected = 0
     nfev = 1
