@@ -205,3 +205,29 @@ def test_a_signal_added_to_the_declaration_alone_reaches_parquet_and_rerun(tmp_p
     logged = [ch for ch in chunks if ch.entity_path == "/signals/altitude_ref_accel_ft_s2" and not ch.is_static]
     values = np.concatenate([ch.to_record_batch().column("Scalars:scalars").flatten().to_numpy() for ch in logged])
     np.testing.assert_array_equal(np.sort(values), np.sort(acc))
+
+
+# The packed vehicle parameters p as they were numbered by hand before the table VEHICLE.
+OLD_VEHICLE = ("MASS IYY AREA CHORD R_EARTH MU RHO0 SCALE_HEIGHT CL0 CL1 CD0 CD1 CD2 CT_LO0 CT_LO1 CT_HI0 CT_HI1 "
+               "CMA0 CMA1 CMA2 CMQ0 CMQ1 CMQ2 CE ENGINE_ZETA ENGINE_WN SOS0 SOS1 SOS2").split()
+
+
+def test_the_vehicle_parameters_keep_their_positions_and_values():
+    import yaml
+
+    from hsavctl.config.schema import Uncertainty
+    from hsavctl.vehicle.params import Vehicle, pack
+
+    assert {n: getattr(P, n) for n in OLD_VEHICLE} == {n: i for i, n in enumerate(OLD_VEHICLE)}
+    assert P.N_PARAMS == len(OLD_VEHICLE) == L.CTRL.offset["C_LQR_K"] - L.CTRL.offset["C_NOMINAL"]
+    raw = yaml.safe_load((REPO / "configs" / "vehicles" / "winged-cone.yaml").read_text())
+    v = Vehicle(**raw)
+    a = v.aerodynamics
+    p = pack(v, Uncertainty(mass=0.1, c_l=-0.05, density=0.15, c_e=0.02))
+    assert p[P.MASS] == v.mass_slug * 1.1
+    assert p[P.RHO0] == v.atmosphere.sea_level_density_slug_ft3 * 1.15
+    assert (p[P.CL0], p[P.CL1]) == tuple(c * 0.95 for c in a.lift_alpha)
+    assert p[P.CE] == a.elevator_effectiveness * 1.02
+    assert p[P.CD2] == a.drag_alpha[2]  # no drag uncertainty asked for
+    assert (p[P.SOS0], p[P.SOS1], p[P.SOS2]) == tuple(v.atmosphere.speed_of_sound_ft_s)
+    assert p[P.ENGINE_WN] == v.engine.natural_frequency_rad_s

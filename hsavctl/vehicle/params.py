@@ -61,27 +61,14 @@ def pack(vehicle: Vehicle, uncertainty=None) -> np.ndarray:
     ``uncertainty`` (a :class:`hsavctl.config.schema.Uncertainty` or None) multiplies each named
     quantity by (1 + delta): the simulated plant gets it, the controller's nominal model does not.
     """
-    a = vehicle.aerodynamics
-    f = _factors(uncertainty)
+    from types import SimpleNamespace
+
+    from hsavctl.declarations import VEHICLE
+
+    x = SimpleNamespace(vehicle=vehicle, factors=_factors(uncertainty))
     p = np.zeros(P.N_PARAMS)
-    p[P.MASS] = vehicle.mass_slug * f["mass"]
-    p[P.IYY] = vehicle.pitch_inertia_slug_ft2 * f["pitch_inertia"]
-    p[P.AREA] = vehicle.reference_area_ft2
-    p[P.CHORD] = vehicle.mean_chord_ft
-    p[P.R_EARTH] = vehicle.earth_radius_ft
-    p[P.MU] = vehicle.gravitational_parameter_ft3_s2
-    p[P.RHO0] = vehicle.atmosphere.sea_level_density_slug_ft3 * f["density"]
-    p[P.SCALE_HEIGHT] = vehicle.atmosphere.scale_height_ft
-    p[P.CL0], p[P.CL1] = (c * f["c_l"] for c in a.lift_alpha)
-    p[P.CD0], p[P.CD1], p[P.CD2] = (c * f["c_d"] for c in a.drag_alpha)
-    p[P.CT_LO0], p[P.CT_LO1] = (c * f["c_t"] for c in a.thrust_below_one)
-    p[P.CT_HI0], p[P.CT_HI1] = (c * f["c_t"] for c in a.thrust_above_one)
-    p[P.CMA0], p[P.CMA1], p[P.CMA2] = (c * f["c_m_alpha"] for c in a.moment_alpha)
-    p[P.CMQ0], p[P.CMQ1], p[P.CMQ2] = (c * f["c_m_q"] for c in a.moment_pitch_rate)
-    p[P.CE] = a.elevator_effectiveness * f["c_e"]
-    p[P.ENGINE_ZETA] = vehicle.engine.damping
-    p[P.ENGINE_WN] = vehicle.engine.natural_frequency_rad_s
-    p[P.SOS0], p[P.SOS1], p[P.SOS2] = vehicle.atmosphere.speed_of_sound_ft_s
+    for entry in VEHICLE:
+        p[getattr(P, entry.name)] = entry.fill(x)
     return p
 
 
