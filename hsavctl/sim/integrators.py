@@ -94,7 +94,6 @@ def _combine7(out: np.ndarray, y: np.ndarray, h: float, w: np.ndarray, k1: np.nd
                              + w7 * k7[j])
 
 
-@njit(cache=True, nogil=True, fastmath={"contract"}, error_model="numpy")
 def simulate(law: tuple, settings: Settings, arrays: Arrays, out: np.ndarray, stop: np.ndarray) -> RunStats:
     """Integrate the closed loop from ``arrays.y0`` over ``settings.duration_s``, with the
     controller law whose record ``law`` is (control/laws.py: each law's type compiles apart).
@@ -113,221 +112,244 @@ def simulate(law: tuple, settings: Settings, arrays: Arrays, out: np.ndarray, st
     Another thread sets ``stop[0]`` nonzero to stop the run at its next step; ``settings.max_steps``
     is the step budget (0: none). Returns the run's statistics and status (RunStats).
     """
-    integrator, dense_output, duration_s = settings.integrator, settings.dense_output, settings.duration_s
-    step_s, output_dt_s, rtol, max_steps = settings.step_s, settings.output_dt_s, settings.rtol, settings.max_steps
-    y0, atol, p, c, env, breaks = arrays.y0, arrays.atol, arrays.p, arrays.c, arrays.envelope, arrays.breaks
-    ev = arrays.events
-    sizes = law.sizes
-    n = y0.shape[0]
-    y = y0.copy()
-    k1 = np.empty(n)
-    k2 = np.empty(n)
-    k3 = np.empty(n)
-    k4 = np.empty(n)
-    k5 = np.empty(n)
-    k6 = np.empty(n)
-    k7 = np.empty(n)
-    yt = np.empty(n)
-    yn = yt  # the new solution overwrites the last stage's input, already consumed: one array
-    # less keeps the step's working set (stages, state, tolerances, centres) inside a 32 KB L1.
-    aux = np.zeros(L.N_AUX)
-    s = np.zeros(L.N_SCRATCH)
-    u = np.zeros(N_INPUT)
-    n_out = out.shape[1]
-    nb = breaks.shape[0]
-    # The adaptive pair's coefficients as scalars (RK4 uses none of them).
-    tab = _RK54_TABLEAUX[max(integrator - 1, 0)]
-    a21 = tab[1, 0]
-    a31, a32 = tab[2, 0], tab[2, 1]
-    a41, a42, a43 = tab[3, 0], tab[3, 1], tab[3, 2]
-    a51, a52, a53, a54 = tab[4, 0], tab[4, 1], tab[4, 2], tab[4, 3]
-    a61, a62, a63, a64, a65 = tab[5, 0], tab[5, 1], tab[5, 2], tab[5, 3], tab[5, 4]
-    b1, b2, b3, b4, b5, b6 = tab[6, 0], tab[6, 1], tab[6, 2], tab[6, 3], tab[6, 4], tab[6, 5]
-    c2, c3, c4, c5 = tab[8, 1], tab[8, 2], tab[8, 3], tab[8, 4]
-    err_w = tab[7]
+    return _core(settings.integrator, settings.dense_output)(law, settings, arrays, out, stop)
 
-    # With dense output, tsit5 steps across output times and fills them from its continuous
-    # extension (plus one right-hand-side evaluation per row for the algebraic signals); otherwise
-    # every output time ends a step.
-    dense = dense_output and integrator == INTEGRATOR_TSIT5
-    bw = np.empty(7)
-    yo = np.empty(n)
-    ko = np.empty(n)
-    auxo = np.zeros(L.N_AUX)
-    t_end = (n_out - 1) * output_dt_s
 
-    t = 0.0
-    _set_inputs(u, c, sizes.noise_n, t, ev)
-    closed_loop_rhs(law, t, y, u, p, c, k1, aux, s)
-    blk = np.empty((ROW_BLOCK, N_COLS))
-    rows = np.int64(0)  # not a constant: a constant row number compiles _record once more for itself
-    _record(blk, out, rows, t, y, aux, sizes, p)
-    rows += 1
-    steps = 0
-    rejected = 0
-    nfev = 1
-    sat_e = 0.0
-    sat_t = 0.0
-    status = _check(y, env)
-    bi = 0
-    k = 1  # the next output row
-    fresh = True  # adaptive pair: k1 and aux hold f(y) and aux(y) for the current y and inputs
-    h_first = min(step_s, 1e-4)  # adaptive: small first step after t = 0 and every event
-    h_next = h_first
-    while status == L.OK and k < n_out:
-        while bi < nb and breaks[bi] <= t + 1e-9:
-            bi += 1
-        seg_end = t_end
-        if bi < nb and breaks[bi] < seg_end - 1e-9:
-            seg_end = breaks[bi]
-        if not dense and k * output_dt_s < seg_end - 1e-9:
-            seg_end = k * output_dt_s
-        u0, u1, u2, u3, u4 = u[0], u[1], u[2], u[3], u[4]
+_CORES: dict = {}
+
+
+def _core(integrator: int, dense_output: bool):
+    """The compiled core of one integrator (and, for Tsitouras, with or without dense output):
+    ``integrator`` and ``dense`` are constants of its body, so numba compiles (and caches) only the
+    integrator a run uses, the other branches pruned before typing; the choice is the run's,
+    in Python. The body is the same source for all of them."""
+    dense = bool(dense_output) and integrator == INTEGRATOR_TSIT5
+    key = (int(integrator), dense)
+    if key not in _CORES:
+        _CORES[key] = _compiled_core(*key)
+    return _CORES[key]
+
+
+def _compiled_core(integrator: int, dense: bool):
+    @njit(cache=True, nogil=True, fastmath={"contract"}, error_model="numpy")
+    def simulate_core(law, settings, arrays, out, stop):
+        duration_s = settings.duration_s
+        step_s, output_dt_s, rtol, max_steps = settings.step_s, settings.output_dt_s, settings.rtol, settings.max_steps
+        y0, atol, p, c, env, breaks = arrays.y0, arrays.atol, arrays.p, arrays.c, arrays.envelope, arrays.breaks
+        ev = arrays.events
+        sizes = law.sizes
+        n = y0.shape[0]
+        y = y0.copy()
+        k1 = np.empty(n)
+        k2 = np.empty(n)
+        k3 = np.empty(n)
+        k4 = np.empty(n)
+        k5 = np.empty(n)
+        k6 = np.empty(n)
+        k7 = np.empty(n)
+        yt = np.empty(n)
+        yn = yt  # the new solution overwrites the last stage's input, already consumed: one array
+        # less keeps the step's working set (stages, state, tolerances, centres) inside a 32 KB L1.
+        aux = np.zeros(L.N_AUX)
+        s = np.zeros(L.N_SCRATCH)
+        u = np.zeros(N_INPUT)
+        n_out = out.shape[1]
+        nb = breaks.shape[0]
+        # The adaptive pair's coefficients as scalars (RK4 uses none of them), read at run time:
+        # as constants, LLVM would fold them into the error norm's reassociated sum and round differently.
+        tab = _RK54_TABLEAUX[max(settings.integrator - 1, 0)]
+        a21 = tab[1, 0]
+        a31, a32 = tab[2, 0], tab[2, 1]
+        a41, a42, a43 = tab[3, 0], tab[3, 1], tab[3, 2]
+        a51, a52, a53, a54 = tab[4, 0], tab[4, 1], tab[4, 2], tab[4, 3]
+        a61, a62, a63, a64, a65 = tab[5, 0], tab[5, 1], tab[5, 2], tab[5, 3], tab[5, 4]
+        b1, b2, b3, b4, b5, b6 = tab[6, 0], tab[6, 1], tab[6, 2], tab[6, 3], tab[6, 4], tab[6, 5]
+        c2, c3, c4, c5 = tab[8, 1], tab[8, 2], tab[8, 3], tab[8, 4]
+        err_w = tab[7]
+
+        # With dense output, tsit5 steps across output times and fills them from its continuous
+        # extension (plus one right-hand-side evaluation per row for the algebraic signals); otherwise
+        # every output time ends a step.
+        bw = np.empty(7)
+        yo = np.empty(n)
+        ko = np.empty(n)
+        auxo = np.zeros(L.N_AUX)
+        t_end = (n_out - 1) * output_dt_s
+
+        t = 0.0
         _set_inputs(u, c, sizes.noise_n, t, ev)
-        if u[0] != u0 or u[1] != u1 or u[2] != u2 or u[3] != u3 or u[4] != u4:
-            fresh = False  # an event: k1 and aux of the last step no longer hold
-        if integrator == INTEGRATOR_RK4:
-            seg_t0 = t
-            length = seg_end - seg_t0
-            m = int(math.ceil(length / step_s - 1e-9))
-            if m < 1:
-                m = 1
-            h = length / m
-            for i in range(m):
-                ts = seg_t0 + i * h
-                closed_loop_rhs(law, ts, y, u, p, c, k1, aux, s)
-                sat_e += h * aux[L.A_ELEV_SAT]
-                sat_t += h * aux[L.A_THR_SAT]
-                for j in range(n):
-                    yt[j] = y[j] + 0.5 * h * k1[j]
-                closed_loop_rhs(law, ts + 0.5 * h, yt, u, p, c, k2, aux, s)
-                for j in range(n):
-                    yt[j] = y[j] + 0.5 * h * k2[j]
-                closed_loop_rhs(law, ts + 0.5 * h, yt, u, p, c, k3, aux, s)
-                for j in range(n):
-                    yt[j] = y[j] + h * k3[j]
-                closed_loop_rhs(law, ts + h, yt, u, p, c, k4, aux, s)
-                for j in range(n):
-                    y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
-                steps += 1
-                nfev += 4
-                t = seg_t0 + (i + 1) * h
-                status = _check(y, env)
-                if status == L.OK:
-                    status = _budget(stop, max_steps, steps)
-                if status != L.OK:
-                    break
-            fresh = False  # aux is from the last stage, not from f(y)
-        else:
-            # The 5(4) pair, first same as last: k1 = f(y) is the last stage of the previous
-            # accepted step unless an event changed the inputs.
-            if not fresh:
-                closed_loop_rhs(law, t, y, u, p, c, k1, aux, s)
-                nfev += 1
-            sat_flag_e = aux[L.A_ELEV_SAT]
-            sat_flag_t = aux[L.A_THR_SAT]
-            while t < seg_end - 1e-12:
-                h = min(h_next, step_s)
-                last = False
-                if t + h >= seg_end - 1e-12:
-                    h = seg_end - t
-                    last = True
-                # The stage weights times h, once per step rather than once per component.
-                ha21 = h * a21
-                ha31, ha32 = h * a31, h * a32
-                ha41, ha42, ha43 = h * a41, h * a42, h * a43
-                ha51, ha52, ha53, ha54 = h * a51, h * a52, h * a53, h * a54
-                ha61, ha62, ha63, ha64, ha65 = h * a61, h * a62, h * a63, h * a64, h * a65
-                hb1, hb2, hb3, hb4, hb5, hb6 = h * b1, h * b2, h * b3, h * b4, h * b5, h * b6
-                for j in range(n):
-                    yt[j] = y[j] + ha21 * k1[j]
-                closed_loop_rhs(law, t + c2 * h, yt, u, p, c, k2, aux, s)
-                for j in range(n):
-                    yt[j] = y[j] + (ha31 * k1[j] + ha32 * k2[j])
-                closed_loop_rhs(law, t + c3 * h, yt, u, p, c, k3, aux, s)
-                for j in range(n):
-                    yt[j] = y[j] + (ha41 * k1[j] + ha42 * k2[j] + ha43 * k3[j])
-                closed_loop_rhs(law, t + c4 * h, yt, u, p, c, k4, aux, s)
-                for j in range(n):
-                    yt[j] = y[j] + (ha51 * k1[j] + ha52 * k2[j] + ha53 * k3[j] + ha54 * k4[j])
-                closed_loop_rhs(law, t + c5 * h, yt, u, p, c, k5, aux, s)
-                for j in range(n):
-                    yt[j] = y[j] + (ha61 * k1[j] + ha62 * k2[j] + ha63 * k3[j] + ha64 * k4[j] + ha65 * k5[j])
-                closed_loop_rhs(law, t + h, yt, u, p, c, k6, aux, s)
-                for j in range(n):
-                    yn[j] = y[j] + (hb1 * k1[j] + hb2 * k2[j] + hb3 * k3[j] + hb4 * k4[j] + hb5 * k5[j]
-                                   + hb6 * k6[j])
-                closed_loop_rhs(law, t + h, yn, u, p, c, k7, aux, s)
-                nfev += 6
-                err = _error_norm(h, y, yn, k1, k2, k3, k4, k5, k6, k7, err_w, rtol, atol)
-                if not math.isfinite(err):
-                    err = 1e10
-                if err <= 1.0:
-                    t_new = seg_end if last else t + h
-                    sat_e += h * sat_flag_e
-                    sat_t += h * sat_flag_t
-                    steps += 1
-                    status = _check(yn, env)
-                    if status == L.OK:
-                        status = _budget(stop, max_steps, steps + rejected)
-                    if status == L.OK and dense:
-                        # Rows inside (t, t_new) from the continuous extension; a row at t_new
-                        # is the step's end state with its last stage's signals.
-                        while k < n_out and k * output_dt_s <= t_new + 1e-12:
-                            t_k = k * output_dt_s
-                            if t_k >= t_new - 1e-12:
-                                _record(blk, out, rows, t_k, yn, aux, sizes, p)
-                            else:
-                                th = (t_k - t) / h
-                                for i in range(7):
-                                    bw[i] = th * (_TSIT5_DENSE[i, 0] + th * (_TSIT5_DENSE[i, 1] + th * (
-                                        _TSIT5_DENSE[i, 2] + th * _TSIT5_DENSE[i, 3])))
-                                _combine7(yo, y, h, bw, k1, k2, k3, k4, k5, k6, k7)
-                                closed_loop_rhs(law, t_k, yo, u, p, c, ko, auxo, s)
-                                nfev += 1
-                                _record(blk, out, rows, t_k, yo, auxo, sizes, p)
-                            rows += 1
-                            k += 1
-                    t = t_new
-                    for j in range(n):
-                        y[j] = yn[j]
-                        k1[j] = k7[j]  # FSAL within a segment
-                    sat_flag_e = aux[L.A_ELEV_SAT]
-                    sat_flag_t = aux[L.A_THR_SAT]
-                    fresh = True  # k1 = f(y) and aux = aux(y) (the k7 stage)
-                    fac = 0.9 * err ** -0.2 if err > 1e-10 else 5.0
-                    fac = min(5.0, max(0.2, fac))
-                    if not last or h >= h_next:
-                        h_next = min(step_s, h * fac)
-                    if status != L.OK:
-                        break
-                else:
-                    fresh = False
-                    rejected += 1
-                    h_next = h * max(0.2, 0.9 * err ** -0.2)
-                    if h_next < 1e-12:
-                        status = L.STEP_FLOOR
-                        break
-                    status = _budget(stop, max_steps, steps + rejected)
-                    if status != L.OK:
-                        break
-        if status != L.OK:
-            break
-        t = seg_end
-        if bi < nb and abs(breaks[bi] - seg_end) <= 1e-9:
-            h_next = h_first  # an event is next: its transient starts small
-        # Rows at t that stepping has not written (rk4, dopri5: every output time ends a step).
-        while k < n_out and k * output_dt_s <= t + 1e-12:
-            if not fresh:
-                closed_loop_rhs(law, t, y, u, p, c, k1, aux, s)
-                nfev += 1
-                fresh = integrator != INTEGRATOR_RK4
-            _record(blk, out, rows, k * output_dt_s, y, aux, sizes, p)
-            rows += 1
-            k += 1
-    if status != L.OK and rows < n_out:
         closed_loop_rhs(law, t, y, u, p, c, k1, aux, s)
+        blk = np.empty((ROW_BLOCK, N_COLS))
+        rows = np.int64(0)  # not a constant: a constant row number compiles _record once more for itself
         _record(blk, out, rows, t, y, aux, sizes, p)
         rows += 1
-    _flush(blk, out, rows - rows % ROW_BLOCK, rows % ROW_BLOCK)  # the last, partial block
-    return RunStats(rows, t, steps, sat_e, sat_t, rejected, nfev, status)
+        steps = 0
+        rejected = 0
+        nfev = 1
+        sat_e = 0.0
+        sat_t = 0.0
+        status = _check(y, env)
+        bi = 0
+        k = 1  # the next output row
+        fresh = True  # adaptive pair: k1 and aux hold f(y) and aux(y) for the current y and inputs
+        h_first = min(step_s, 1e-4)  # adaptive: small first step after t = 0 and every event
+        h_next = h_first
+        while status == L.OK and k < n_out:
+            while bi < nb and breaks[bi] <= t + 1e-9:
+                bi += 1
+            seg_end = t_end
+            if bi < nb and breaks[bi] < seg_end - 1e-9:
+                seg_end = breaks[bi]
+            if not dense and k * output_dt_s < seg_end - 1e-9:
+                seg_end = k * output_dt_s
+            u0, u1, u2, u3, u4 = u[0], u[1], u[2], u[3], u[4]
+            _set_inputs(u, c, sizes.noise_n, t, ev)
+            if u[0] != u0 or u[1] != u1 or u[2] != u2 or u[3] != u3 or u[4] != u4:
+                fresh = False  # an event: k1 and aux of the last step no longer hold
+            if integrator == INTEGRATOR_RK4:
+                seg_t0 = t
+                length = seg_end - seg_t0
+                m = int(math.ceil(length / step_s - 1e-9))
+                if m < 1:
+                    m = 1
+                h = length / m
+                for i in range(m):
+                    ts = seg_t0 + i * h
+                    closed_loop_rhs(law, ts, y, u, p, c, k1, aux, s)
+                    sat_e += h * aux[L.A_ELEV_SAT]
+                    sat_t += h * aux[L.A_THR_SAT]
+                    for j in range(n):
+                        yt[j] = y[j] + 0.5 * h * k1[j]
+                    closed_loop_rhs(law, ts + 0.5 * h, yt, u, p, c, k2, aux, s)
+                    for j in range(n):
+                        yt[j] = y[j] + 0.5 * h * k2[j]
+                    closed_loop_rhs(law, ts + 0.5 * h, yt, u, p, c, k3, aux, s)
+                    for j in range(n):
+                        yt[j] = y[j] + h * k3[j]
+                    closed_loop_rhs(law, ts + h, yt, u, p, c, k4, aux, s)
+                    for j in range(n):
+                        y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+                    steps += 1
+                    nfev += 4
+                    t = seg_t0 + (i + 1) * h
+                    status = _check(y, env)
+                    if status == L.OK:
+                        status = _budget(stop, max_steps, steps)
+                    if status != L.OK:
+                        break
+                fresh = False  # aux is from the last stage, not from f(y)
+            else:
+                # The 5(4) pair, first same as last: k1 = f(y) is the last stage of the previous
+                # accepted step unless an event changed the inputs.
+                if not fresh:
+                    closed_loop_rhs(law, t, y, u, p, c, k1, aux, s)
+                    nfev += 1
+                sat_flag_e = aux[L.A_ELEV_SAT]
+                sat_flag_t = aux[L.A_THR_SAT]
+                while t < seg_end - 1e-12:
+                    h = min(h_next, step_s)
+                    last = False
+                    if t + h >= seg_end - 1e-12:
+                        h = seg_end - t
+                        last = True
+                    # The stage weights times h, once per step rather than once per component.
+                    ha21 = h * a21
+                    ha31, ha32 = h * a31, h * a32
+                    ha41, ha42, ha43 = h * a41, h * a42, h * a43
+                    ha51, ha52, ha53, ha54 = h * a51, h * a52, h * a53, h * a54
+                    ha61, ha62, ha63, ha64, ha65 = h * a61, h * a62, h * a63, h * a64, h * a65
+                    hb1, hb2, hb3, hb4, hb5, hb6 = h * b1, h * b2, h * b3, h * b4, h * b5, h * b6
+                    for j in range(n):
+                        yt[j] = y[j] + ha21 * k1[j]
+                    closed_loop_rhs(law, t + c2 * h, yt, u, p, c, k2, aux, s)
+                    for j in range(n):
+                        yt[j] = y[j] + (ha31 * k1[j] + ha32 * k2[j])
+                    closed_loop_rhs(law, t + c3 * h, yt, u, p, c, k3, aux, s)
+                    for j in range(n):
+                        yt[j] = y[j] + (ha41 * k1[j] + ha42 * k2[j] + ha43 * k3[j])
+                    closed_loop_rhs(law, t + c4 * h, yt, u, p, c, k4, aux, s)
+                    for j in range(n):
+                        yt[j] = y[j] + (ha51 * k1[j] + ha52 * k2[j] + ha53 * k3[j] + ha54 * k4[j])
+                    closed_loop_rhs(law, t + c5 * h, yt, u, p, c, k5, aux, s)
+                    for j in range(n):
+                        yt[j] = y[j] + (ha61 * k1[j] + ha62 * k2[j] + ha63 * k3[j] + ha64 * k4[j] + ha65 * k5[j])
+                    closed_loop_rhs(law, t + h, yt, u, p, c, k6, aux, s)
+                    for j in range(n):
+                        yn[j] = y[j] + (hb1 * k1[j] + hb2 * k2[j] + hb3 * k3[j] + hb4 * k4[j] + hb5 * k5[j]
+                                       + hb6 * k6[j])
+                    closed_loop_rhs(law, t + h, yn, u, p, c, k7, aux, s)
+                    nfev += 6
+                    err = _error_norm(h, y, yn, k1, k2, k3, k4, k5, k6, k7, err_w, rtol, atol)
+                    if not math.isfinite(err):
+                        err = 1e10
+                    if err <= 1.0:
+                        t_new = seg_end if last else t + h
+                        sat_e += h * sat_flag_e
+                        sat_t += h * sat_flag_t
+                        steps += 1
+                        status = _check(yn, env)
+                        if status == L.OK:
+                            status = _budget(stop, max_steps, steps + rejected)
+                        if status == L.OK and dense:
+                            # Rows inside (t, t_new) from the continuous extension; a row at t_new
+                            # is the step's end state with its last stage's signals.
+                            while k < n_out and k * output_dt_s <= t_new + 1e-12:
+                                t_k = k * output_dt_s
+                                if t_k >= t_new - 1e-12:
+                                    _record(blk, out, rows, t_k, yn, aux, sizes, p)
+                                else:
+                                    th = (t_k - t) / h
+                                    for i in range(7):
+                                        bw[i] = th * (_TSIT5_DENSE[i, 0] + th * (_TSIT5_DENSE[i, 1] + th * (
+                                            _TSIT5_DENSE[i, 2] + th * _TSIT5_DENSE[i, 3])))
+                                    _combine7(yo, y, h, bw, k1, k2, k3, k4, k5, k6, k7)
+                                    closed_loop_rhs(law, t_k, yo, u, p, c, ko, auxo, s)
+                                    nfev += 1
+                                    _record(blk, out, rows, t_k, yo, auxo, sizes, p)
+                                rows += 1
+                                k += 1
+                        t = t_new
+                        for j in range(n):
+                            y[j] = yn[j]
+                            k1[j] = k7[j]  # FSAL within a segment
+                        sat_flag_e = aux[L.A_ELEV_SAT]
+                        sat_flag_t = aux[L.A_THR_SAT]
+                        fresh = True  # k1 = f(y) and aux = aux(y) (the k7 stage)
+                        fac = 0.9 * err ** -0.2 if err > 1e-10 else 5.0
+                        fac = min(5.0, max(0.2, fac))
+                        if not last or h >= h_next:
+                            h_next = min(step_s, h * fac)
+                        if status != L.OK:
+                            break
+                    else:
+                        fresh = False
+                        rejected += 1
+                        h_next = h * max(0.2, 0.9 * err ** -0.2)
+                        if h_next < 1e-12:
+                            status = L.STEP_FLOOR
+                            break
+                        status = _budget(stop, max_steps, steps + rejected)
+                        if status != L.OK:
+                            break
+            if status != L.OK:
+                break
+            t = seg_end
+            if bi < nb and abs(breaks[bi] - seg_end) <= 1e-9:
+                h_next = h_first  # an event is next: its transient starts small
+            # Rows at t that stepping has not written (rk4, dopri5: every output time ends a step).
+            while k < n_out and k * output_dt_s <= t + 1e-12:
+                if not fresh:
+                    closed_loop_rhs(law, t, y, u, p, c, k1, aux, s)
+                    nfev += 1
+                    fresh = integrator != INTEGRATOR_RK4
+                _record(blk, out, rows, k * output_dt_s, y, aux, sizes, p)
+                rows += 1
+                k += 1
+        if status != L.OK and rows < n_out:
+            closed_loop_rhs(law, t, y, u, p, c, k1, aux, s)
+            _record(blk, out, rows, t, y, aux, sizes, p)
+            rows += 1
+        _flush(blk, out, rows - rows % ROW_BLOCK, rows % ROW_BLOCK)  # the last, partial block
+        return RunStats(rows, t, steps, sat_e, sat_t, rejected, nfev, status)
+
+    return simulate_core
