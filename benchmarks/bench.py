@@ -394,8 +394,8 @@ def profile(prob, reps: int = 5) -> list[tuple[str, float]]:
             acc += dy[0]
         return acc
 
-    # rbf_eval_update is inlined into its caller (dsc_elevator, compiled on its own) and compiled
-    # with the caller's flags: the same ones here as in the core, so that the loops vectorise as there.
+    # rbf_eval_update is compiled on its own with reassociation (its own flags); the loop around it
+    # has the flags of its caller in the core (dsc_elevator), so that it is measured as called there.
     @njit(fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
     def loop_network(n, w, centres, inv, s, dw):
         acc = 0.0

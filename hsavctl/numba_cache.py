@@ -19,6 +19,10 @@ from pathlib import Path
 
 PACKAGE = Path(__file__).parent
 
+# njit options of the compiled functions that only compiled code calls: numba then builds no
+# Python or C entry point for them (part of a first run's compile time; their code is the same).
+INTERNAL = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
+
 
 def cache_root() -> str:
     """hsavctl's cache folder: $HSAVCTL_CACHE_DIR, else $XDG_CACHE_HOME/hsavctl, else ~/.cache/hsavctl."""

@@ -11,6 +11,7 @@ import numpy as np
 from numba import njit
 
 from hsavctl.control import layout as L
+from hsavctl.numba_cache import INTERNAL
 from hsavctl.sim.records import Sizes
 from hsavctl.control.backstepping_generated import backstepping_law
 from hsavctl.control.common import pi_throttle, report_surfaces
@@ -19,7 +20,7 @@ from hsavctl.vehicle.layout import ALPHA, BETA, BETA_DOT, GAMMA, H, N_PARAMS, Q,
 from hsavctl.vehicle.model import thrust_segment
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **INTERNAL)
 def backstepping_elevator(y: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float, aux: np.ndarray) -> float:
     """The backstepping baseline (tools/generate_backstepping.py): the nominal model's exact
     derivatives of the virtual controls in place of the DSC filters."""

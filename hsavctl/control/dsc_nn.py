@@ -12,12 +12,13 @@ from numba import njit
 from hsavctl.control import layout as L
 from hsavctl.control.common import guidance, pi_throttle, report_surfaces
 from hsavctl.control.rbf import rbf_eval_update
+from hsavctl.numba_cache import INTERNAL
 from hsavctl.sim.records import Sizes
 from hsavctl.vehicle.layout import ALPHA, BETA, GAMMA, H, N_PARAMS, Q, V
 from hsavctl.vehicle.model import strict_feedback_terms
 
 
-@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy", **INTERNAL)
 def dsc_elevator(networks: bool, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray, c_g1: np.ndarray,
                  c_gf3: np.ndarray, c_g3: np.ndarray, dy: np.ndarray, aux: np.ndarray,
                  s: np.ndarray) -> float:

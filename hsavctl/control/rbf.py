@@ -56,7 +56,7 @@ def exp_nonpositive(x: float) -> float:
     return p * _bits_as_float64((np.int64(kf) + 1023) << 52)
 
 
-@njit(inline="always", fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
 def rbf_eval_update(weights: np.ndarray, centres_t: np.ndarray, inv_eta2: float, s: np.ndarray,
                     gain: float, sigma: float, coef: float, dw: np.ndarray) -> float:
     """Return W^T xi(s) and write the update law dW = gain (coef xi(s) - sigma W) into ``dw`` in

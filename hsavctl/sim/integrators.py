@@ -13,6 +13,7 @@ from numba import njit
 
 from hsavctl.control import layout as L
 from hsavctl.control.layout import E_ALPHA_MAX, E_H_MAX, E_H_MIN, E_V_MAX, E_V_MIN, N_ENVELOPE  # noqa: F401
+from hsavctl.numba_cache import INTERNAL
 from hsavctl.sim.recorder import N_COLS, ROW_BLOCK, _flush, _record  # noqa: F401
 from hsavctl.sim.records import Arrays, Events, RunStats, Settings
 from hsavctl.sim.rhs import N_INPUT, U_ELEV_DELTA, U_H_CMD, U_NOISE_IDX, U_THR_DELTA, U_V_CMD, closed_loop_rhs
@@ -20,7 +21,7 @@ from hsavctl.sim.tableaux import _RK54_TABLEAUX, _TSIT5_DENSE, INTEGRATOR_RK4, I
 from hsavctl.vehicle.layout import ALPHA, H, V
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **INTERNAL)
 def _check(y: np.ndarray, env: np.ndarray) -> int:
     # Non-finite controller states reach the plant within a step, and NaN errors make the
     # adaptive step fail; checking the plant and fixed states is enough.
@@ -36,7 +37,7 @@ def _check(y: np.ndarray, env: np.ndarray) -> int:
     return L.OK
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **INTERNAL)
 def _budget(stop: np.ndarray, max_steps: int, steps: int) -> int:
     """STOPPED when another thread set the flag ``stop[0]``, STEP_BUDGET past ``max_steps`` steps."""
     if stop[0] != 0:
@@ -46,7 +47,7 @@ def _budget(stop: np.ndarray, max_steps: int, steps: int) -> int:
     return L.OK
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **INTERNAL)
 def _event_value(times: np.ndarray, values: np.ndarray, t: float, default: float) -> float:
     v = default
     for i in range(times.shape[0]):
@@ -57,7 +58,7 @@ def _event_value(times: np.ndarray, values: np.ndarray, t: float, default: float
     return v
 
 
-@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy", **INTERNAL)
 def _error_norm(h: float, y: np.ndarray, yn: np.ndarray, k1: np.ndarray, k2: np.ndarray, k3: np.ndarray,
                 k4: np.ndarray, k5: np.ndarray, k6: np.ndarray, k7: np.ndarray, e: np.ndarray, rtol: float,
                 atol: np.ndarray) -> float:
@@ -73,7 +74,7 @@ def _error_norm(h: float, y: np.ndarray, yn: np.ndarray, k1: np.ndarray, k2: np.
     return math.sqrt(err2 / n)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **INTERNAL)
 def _set_inputs(u: np.ndarray, c: np.ndarray, n: int, t: float, ev: Events) -> None:
     """The inputs at time t: trim plus the schedules' values; the noise sample of ``n``."""
     u[U_H_CMD] = c[L.H_TRIM] + _event_value(ev.h_t, ev.h_v, t, 0.0)
@@ -84,7 +85,7 @@ def _set_inputs(u: np.ndarray, c: np.ndarray, n: int, t: float, ev: Events) -> N
         u[U_NOISE_IDX] = min(n - 1, int(math.floor(t * c[L.NOISE_RATE] + 1e-9)))
 
 
-@njit(cache=True, fastmath={"contract"}, error_model="numpy")
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", **INTERNAL)
 def _combine7(out: np.ndarray, y: np.ndarray, h: float, w: np.ndarray, k1: np.ndarray, k2: np.ndarray,
               k3: np.ndarray, k4: np.ndarray, k5: np.ndarray, k6: np.ndarray, k7: np.ndarray) -> None:
     """out = y + h sum_i w_i k_i."""

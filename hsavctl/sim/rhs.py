@@ -17,13 +17,14 @@ from hsavctl.control import layout as L
 from hsavctl.control.common import saturate
 from hsavctl.control.layout import N_INPUT, U_ELEV_DELTA, U_H_CMD, U_NOISE_IDX, U_THR_DELTA, U_V_CMD  # noqa: F401
 from hsavctl.declarations import MEASURED
+from hsavctl.numba_cache import INTERNAL
 from hsavctl.vehicle import layout as P
 from hsavctl.vehicle.model import plant_derivatives
 
 MEAS_STATE = tuple(getattr(P, name) for name in MEASURED)  # plant states the controller measures
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy", **INTERNAL)
 def command_filter(y: np.ndarray, i0: int, u: float, wn: float, zeta: float, dy: np.ndarray) -> None:
     """Third-order filter wn^3 / ((s + wn)(s^2 + 2 zeta wn s + wn^2)) on states y[i0:i0+3]."""
     a = (1.0 + 2.0 * zeta) * wn
@@ -32,7 +33,7 @@ def command_filter(y: np.ndarray, i0: int, u: float, wn: float, zeta: float, dy:
     dy[i0 + 2] = wn * wn * wn * (u - y[i0]) - a * wn * y[i0 + 1] - a * y[i0 + 2]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy", **INTERNAL)
 def profile_value(c: np.ndarray, o: int, t: float) -> float:
     """The command profile block at c[o:] at time t: a piecewise-linear table (0 before its first
     point, held after its last) plus sinusoids amplitude sin(omega (t - t_start) + phase) on
@@ -72,9 +73,11 @@ def closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.nd
     """dy = f(t, y) for the whole closed loop; the algebraic signals go to ``aux``, ``s`` is the
     scratch space (declarations.SCRATCH); ``law.sizes`` (sim/records.py) locates the per-run blocks.
 
-    Compiled with reassociation so that the DSC (networks included) is inlined here with its
-    loops still vectorised (3-4 % of the core's time, in interleaved runs); the plant is a call
-    of its own and keeps strict IEEE arithmetic, the same as trim's."""
+    Compiled with reassociation, as are the command filter, the profiles and the DSC (each
+    compiled on its own with these flags, set explicitly so that they do not depend on which
+    function compiles them first), so that the networks' loops vectorise (3-4 % of the core's
+    time, in interleaved runs); the plant is a call of its own and keeps strict IEEE arithmetic,
+    the same as trim's."""
     dy[L.Z2] = 0.0
     dy[L.Z3] = 0.0
     dy[L.V_INT] = 0.0
