@@ -98,7 +98,7 @@ lines = [
     f"N_TERMS = {len(replacements)}  # common subexpressions: the size of the analytic derivatives",
     "",
     "",
-    '@njit(cache=True, error_model="numpy")',
+    '@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")',
     f"def backstepping_law({args},",
     f"                     {params}):",
     '    """(delta_e, S1, S2, S3, alpha1, alpha2, y_r) of the backstepping design; see the generator."""',

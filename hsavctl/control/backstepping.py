@@ -20,7 +20,9 @@ from hsavctl.vehicle.layout import ALPHA, BETA, BETA_DOT, GAMMA, H, N_PARAMS, Q,
 from hsavctl.vehicle.model import thrust_segment
 
 
-@njit(cache=True, error_model="numpy", **INTERNAL)
+# The flags closed_loop_rhs has, set here and on backstepping_law so that they do not depend on which
+# function compiles them first (vehicle/model.py plant_derivatives).
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy", **INTERNAL)
 def backstepping_elevator(y: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float, aux: np.ndarray) -> float:
     """The backstepping baseline (tools/generate_backstepping.py): the nominal model's exact
     derivatives of the virtual controls in place of the DSC filters."""

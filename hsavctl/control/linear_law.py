@@ -14,7 +14,7 @@ from hsavctl.sim.records import Sizes
 from hsavctl.vehicle.layout import H, N_PLANT, V
 
 
-@njit(cache=True, error_model="numpy", **INTERNAL)
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy", **INTERNAL)  # closed_loop_rhs's
 def linear_controls(y: np.ndarray, c: np.ndarray, dy: np.ndarray, aux: np.ndarray) -> tuple[float, float]:
     """LQR with integral action: [delta_e, beta_c] = u_trim - K [x - x_ref; int(h - h_d); int(e_V)],
     x_ref the nominal trim with h and V replaced by the filtered references."""

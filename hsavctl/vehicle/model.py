@@ -82,7 +82,11 @@ def thrust_coefficient(beta: float, p: np.ndarray) -> float:
     return ct0 + ct1 * beta
 
 
-@njit(cache=_CACHE, error_model="numpy")
+# fastmath=False is set, not left to the default: a numba function without flags of its own takes
+# those of the function that first compiles it, and the cache keeps that version (its key ignores
+# the flags). Set, the model has strict IEEE arithmetic whichever of trim, the network fit or the
+# core compiles it first (docs/architecture.md, reproducibility of the last bits).
+@njit(cache=_CACHE, fastmath=False, error_model="numpy")
 def plant_derivatives(x: np.ndarray, elevator_rad: float, throttle_cmd: float, p: np.ndarray,
                       dx: np.ndarray) -> None:
     """Write the plant state derivative into ``dx`` (the paper's vehicle model, all seven states).
@@ -131,7 +135,7 @@ def plant_derivatives(x: np.ndarray, elevator_rad: float, throttle_cmd: float, p
     dx[BETA_DOT] = -2.0 * zeta * wn * x[BETA_DOT] - wn * wn * beta + wn * wn * throttle_cmd
 
 
-@njit(cache=_CACHE, error_model="numpy")
+@njit(cache=_CACHE, fastmath=False, error_model="numpy")  # set: see plant_derivatives
 def strict_feedback_terms(x1: float, x2: float, x3: float, vel: float, alt: float, beta: float,
                           p: np.ndarray, out: np.ndarray) -> None:
     """f1, g1, f3, g3 of the strict/pure-feedback form (the paper's strict-feedback form), into ``out[0:4]``.
