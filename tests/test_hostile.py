@@ -5,9 +5,14 @@ The rule behind every test: bad input or a bad environment gives exit 2 and a on
 naming the file, key or path; a run that cannot finish in reasonable time says so and stops;
 nothing hsavctl did not write is removed or overwritten; no process is left behind.
 
-Every case goes through the real CLI (``python -m hsavctl`` in its own process group, so that a
-hang is killed and a leftover child is seen) or the public API (``hsavctl.open_run``,
-``hsavctl.write_run``). Scenarios are short (0.5 s of flight) and sweeps small.
+Most cases run the CLI in this process (``cli``: the typer application with the exit code, stdout,
+stderr and traceback a ``python -m hsavctl`` process would give, a timeout, and a check that no
+child process outlives it), so that the compiled core is loaded once, not once per case. What
+needs a process of its own goes through the real entry point (``cli_process``: ``python -m
+hsavctl`` in its own process group, so that a hang is killed and a leftover child is seen):
+signals, stdin, a whole process's memory limit, two writers at once, and one case of each kind
+(names, YAML, CSV, special files, --out targets, budgets, corrupted folders), so that the entry
+point itself is exercised. Scenarios are short (0.5 s of flight) and sweeps small.
 """
 
 from __future__ import annotations
@@ -17,7 +22,6 @@ import fcntl
 import hashlib
 import json
 import os
-import resource
 import shutil
 import signal
 import stat
@@ -27,6 +31,7 @@ import time
 from pathlib import Path
 
 import pytest
+from hostile_support import PIN_THREADS, cli, cli_process, group_gone, limit_memory, wait_for_second_thread
 
 REPO = Path(__file__).resolve().parent.parent
 WINGED_CONE = REPO / "configs" / "vehicles" / "winged-cone.yaml"
@@ -42,49 +47,6 @@ outputs: {{recording: false}}
 """
 
 # ---------------------------------------------------------------- helpers
-
-
-def _group_gone(pgid: int, wait_s: float = 3.0) -> bool:
-    deadline = time.monotonic() + wait_s
-    while True:
-        try:
-            os.killpg(pgid, 0)
-        except ProcessLookupError:
-            return True
-        except PermissionError:
-            return False
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(0.05)
-
-
-def _limit_memory(gib: float):
-    def apply():
-        limit = int(gib * 2**30)
-        resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-    return apply
-
-
-def cli(*args: str, cwd: Path, timeout: float = 60, stdin: str | None = None, memory_gib: float | None = None,
-        env: dict | None = None) -> subprocess.CompletedProcess:
-    """Run ``python -m hsavctl ARGS`` in its own session; fail the test if it hangs past ``timeout``
-    or leaves a process of its group behind."""
-    proc = subprocess.Popen([sys.executable, "-m", "hsavctl", *args], cwd=cwd, text=True,
-                            stdin=subprocess.PIPE if stdin is not None else subprocess.DEVNULL,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True,
-                            preexec_fn=_limit_memory(memory_gib) if memory_gib else None,
-                            env={**os.environ, **(env or {})})
-    try:
-        out, err = proc.communicate(stdin, timeout=timeout)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.communicate()
-        pytest.fail(f"hsavctl {' '.join(args)} did not finish in {timeout} s")
-    leftover = not _group_gone(proc.pid)
-    if leftover:
-        os.killpg(proc.pid, signal.SIGKILL)
-    assert not leftover, f"hsavctl {' '.join(args)} left a process behind"
-    return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
 
 
 def assert_input_error(res: subprocess.CompletedProcess, *names: str) -> str:
@@ -178,7 +140,7 @@ def test_run_refuses_to_replace_a_folder_it_did_not_write(tmp_path):
     (precious / "thesis.txt").write_text("x")
     write_scenario(tmp_path, "precious")
     before = snapshot(tmp_path / "out")
-    res = cli("run", "precious.yaml", "--out", "out", cwd=tmp_path)
+    res = cli_process("run", "precious.yaml", "--out", "out", cwd=tmp_path)
     assert_input_error(res, "precious")
     assert snapshot(tmp_path / "out") == before
 
@@ -379,7 +341,8 @@ def _damage(path: Path, how: str) -> None:
 def test_inspect_names_the_damaged_file(tmp_path, finished_run, how):
     run = copy_run(finished_run, tmp_path)
     _damage(run / "timeseries.parquet", how)
-    res = cli("inspect", str(run), cwd=tmp_path)
+    call = cli_process if how == "deleted" else cli  # one case through the real entry point
+    res = call("inspect", str(run), cwd=tmp_path)
     assert_input_error(res, "timeseries.parquet")
     assert "status ok" not in res.stdout
 
@@ -473,7 +436,7 @@ def test_a_step_below_its_floor_is_its_own_reason():
 
 def test_step_budget_ends_the_run_failed_with_its_reason(tmp_path):
     write_scenario(tmp_path, "demo")
-    res = cli("run", "demo.yaml", "--out", "out", "--set", "simulation.max_steps=20", cwd=tmp_path)
+    res = cli_process("run", "demo.yaml", "--out", "out", "--set", "simulation.max_steps=20", cwd=tmp_path)
     assert res.returncode == 1, res.stderr
     summary = json.loads((tmp_path / "out" / "demo" / "summary.json").read_text())
     assert summary["status"] == "failed"
@@ -526,9 +489,10 @@ def test_a_signal_stops_the_core_and_removes_the_partial_folder(tmp_path, sig, c
             "--set", "simulation.step_s=1e-5", "--set", "simulation.duration_s=60",
             "--set", "simulation.output_rate_hz=1", "--set", "simulation.max_steps=100000000"]
     proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True, env={**os.environ, **PIN_THREADS})
     try:
-        time.sleep(6)  # imports, the compiled core loaded, the run under way
+        wait_for_second_thread(proc)  # imports done, the compiled core loaded and running on its thread
+        time.sleep(0.2)
         assert proc.poll() is None, proc.communicate()
         sent = time.monotonic()
         proc.send_signal(sig)
@@ -540,7 +504,7 @@ def test_a_signal_stops_the_core_and_removes_the_partial_folder(tmp_path, sig, c
             proc.communicate()
     assert proc.returncode == code, (proc.returncode, err)
     assert "Traceback" not in err
-    assert _group_gone(proc.pid)
+    assert group_gone(proc.pid)
     leftovers = list((tmp_path / "out").iterdir()) if (tmp_path / "out").exists() else []
     assert leftovers == [], leftovers
 
@@ -553,7 +517,8 @@ def _fifo(path: Path) -> Path:
 @pytest.mark.parametrize("special", ["/dev/zero", "/dev/urandom", "fifo"])
 def test_special_files_are_not_read(tmp_path, special):
     target = str(_fifo(tmp_path / "pipe")) if special == "fifo" else special
-    res = cli("validate", target, cwd=tmp_path, timeout=20, memory_gib=3)
+    call = cli_process if special == "/dev/zero" else cli  # one case through the real entry point
+    res = call("validate", target, cwd=tmp_path, timeout=20, memory_gib=3)
     assert_input_error(res, target)
     write_scenario(tmp_path, "demo", f"commands: {{altitude_profile: {{table_csv: {target}}}}}\n")
     res = cli("validate", "demo.yaml", cwd=tmp_path, timeout=20, memory_gib=3)
@@ -565,11 +530,13 @@ def test_special_files_are_not_read(tmp_path, special):
 
 @pytest.mark.parametrize("what", ["scenario", "csv"])
 def test_files_over_the_size_limit_are_refused(tmp_path, what):
+    from hsavctl.io.limited import CSV_LIMIT_BYTES, YAML_LIMIT_BYTES
+
     big = tmp_path / "big.txt"
-    with big.open("w") as fh:
-        line = "0." + "0" * 120 + ", 1.0\n" if what == "csv" else "# " + "x" * 1000 + "\n"
-        for _ in range(300_000):  # 38 MB of valid CSV, 300 MB of valid YAML
-            fh.write(line)
+    line = "0." + "0" * 120 + ", 1.0\n" if what == "csv" else "# " + "x" * 1000 + "\n"
+    limit = CSV_LIMIT_BYTES if what == "csv" else YAML_LIMIT_BYTES
+    with big.open("w") as fh:  # valid CSV or YAML, 1 MiB past the limit
+        fh.write(line * ((limit + 2**20) // len(line) + 1))
     if what == "scenario":
         target, name = str(big), str(big)
     else:
@@ -583,7 +550,7 @@ def test_dry_run_of_a_large_sweep_streams(tmp_path):
     write_sweep(tmp_path, "huge", samples=100_000)
     proc = subprocess.Popen([sys.executable, "-m", "hsavctl", "sweep", "huge.yaml", "--out", "out", "--dry-run"],
                             cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True, preexec_fn=_limit_memory(3))
+                            start_new_session=True, preexec_fn=limit_memory(3))
     try:
         t0 = time.monotonic()
         lines = [proc.stdout.readline() for _ in range(5)]
@@ -597,7 +564,7 @@ def test_dry_run_of_a_large_sweep_streams(tmp_path):
 
 def test_a_run_that_needs_too_much_memory_is_refused(tmp_path):
     write_scenario(tmp_path, "demo")
-    res = cli("run", "demo.yaml", "--out", "out", "--set", "sensors.sample_rate_hz=10000",
+    res = cli_process("run", "demo.yaml", "--out", "out", "--set", "sensors.sample_rate_hz=10000",
               "--set", "sensors.noise.altitude_ft=1", "--set", "simulation.output_rate_hz=1",
               "--set", "simulation.duration_s=100000", cwd=tmp_path,
               timeout=30, memory_gib=4)
@@ -793,7 +760,7 @@ def test_concurrent_replaces_of_a_run_folder_are_safe(tmp_path, finished_run):
 
 
 def test_validate_reads_dev_stdin_once(tmp_path):
-    res = cli("validate", "/dev/stdin", cwd=tmp_path, stdin=SHORT.format(name="demo"))
+    res = cli_process("validate", "/dev/stdin", cwd=tmp_path, stdin=SHORT.format(name="demo"))
     assert res.returncode == 0, res.stderr
     assert "empty" not in res.stderr
 
@@ -807,7 +774,8 @@ def test_csv_tables(tmp_path, csv, expect):
     path = tmp_path / "table.csv"
     path.write_bytes(csv if isinstance(csv, bytes) else csv.encode())
     write_scenario(tmp_path, "demo", "commands: {altitude_profile: {table_csv: table.csv}}\n")
-    res = cli("validate", "demo.yaml", cwd=tmp_path)
+    call = cli_process if expect == ":1:" else cli  # one case through the real entry point
+    res = call("validate", "demo.yaml", cwd=tmp_path)
     if expect is None:
         assert res.returncode == 0, res.stderr
     else:
@@ -865,7 +833,8 @@ def test_a_vehicle_file_is_never_printed(tmp_path):
 def test_names_cannot_escape_out(tmp_path, name):
     (tmp_path / "demo.yaml").write_text(SHORT.format(name=json.dumps(name)))
     before = snapshot(tmp_path)
-    res = cli("run", "demo.yaml", "--out", "out", cwd=tmp_path)
+    call = cli_process if name == "../escape" else cli  # one case through the real entry point
+    res = call("run", "demo.yaml", "--out", "out", cwd=tmp_path)
     assert_input_error(res, "name")
     assert snapshot(tmp_path) == before
 
@@ -877,7 +846,8 @@ def test_names_cannot_escape_out(tmp_path, name):
 ])
 def test_hostile_yaml(tmp_path, text, key):
     (tmp_path / "demo.yaml").write_text(text)
-    assert_input_error(cli("validate", "demo.yaml", cwd=tmp_path), "demo.yaml")
+    call = cli_process if text.startswith("a: &a") else cli  # one case (the bomb) through the real entry point
+    assert_input_error(call("validate", "demo.yaml", cwd=tmp_path), "demo.yaml")
 
 
 def test_special_file_modes_untouched(tmp_path):
