@@ -58,6 +58,12 @@ def limit_memory(gib: float):
     return apply
 
 
+def default_sigint() -> None:
+    """A ``preexec_fn``: SIGINT handled by default, as from a terminal, even when pytest itself was
+    started with it ignored (a background job of a non-interactive shell), which a child inherits."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def cli_process(*args: str, cwd: Path, timeout: float = 60, stdin: str | None = None,
                 memory_gib: float | None = None, env: dict | None = None) -> subprocess.CompletedProcess:
     """Run ``python -m hsavctl ARGS`` in its own session; fail the test if it hangs past ``timeout``
@@ -80,16 +86,24 @@ def cli_process(*args: str, cwd: Path, timeout: float = 60, stdin: str | None = 
     return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
 
 
-def wait_for_second_thread(proc: subprocess.Popen, timeout: float = 60) -> None:
-    """Wait until ``proc`` (started with :data:`PIN_THREADS`) runs a second thread: the compiled
-    core's, which :func:`hsavctl.sim.driver.run_problem` starts once the run is under way."""
+def wait_for_second_thread(proc: subprocess.Popen, timeout: float = 60, lasting_s: float = 0.3) -> None:
+    """Wait until ``proc`` (started with :data:`PIN_THREADS`) has run a second thread for
+    ``lasting_s``: the compiled core's, which :func:`hsavctl.sim.driver.run_problem` starts once the
+    run is under way (a thread that lives a moment while the interpreter starts does not count)."""
     deadline = time.monotonic() + timeout
+    seen: dict[str, float] = {}  # thread id -> when first seen
+    main = str(proc.pid)
     while time.monotonic() < deadline:
         if proc.poll() is not None:
             pytest.fail(f"hsavctl ended before its run was under way: {proc.communicate()}")
-        with contextlib.suppress(FileNotFoundError, ProcessLookupError):
-            if len(os.listdir(f"/proc/{proc.pid}/task")) >= 2:
-                return
+        try:
+            tids = set(os.listdir(f"/proc/{proc.pid}/task")) - {main}
+        except (FileNotFoundError, ProcessLookupError):
+            tids = set()
+        now = time.monotonic()
+        seen = {tid: seen.get(tid, now) for tid in tids}
+        if any(now - first >= lasting_s for first in seen.values()):
+            return
         time.sleep(0.02)
     pytest.fail(f"the run did not get under way in {timeout} s")
 

@@ -10,9 +10,10 @@ stderr and traceback a ``python -m hsavctl`` process would give, a timeout, and 
 child process outlives it), so that the compiled core is loaded once, not once per case. What
 needs a process of its own goes through the real entry point (``cli_process``: ``python -m
 hsavctl`` in its own process group, so that a hang is killed and a leftover child is seen):
-signals, stdin, a whole process's memory limit, two writers at once, and one case of each kind
-(names, YAML, CSV, special files, --out targets, budgets, corrupted folders), so that the entry
-point itself is exercised. Scenarios are short (0.5 s of flight) and sweeps small.
+signals (a run of the compiled core), stdin, a whole process's memory limit, two writers at once,
+and one case of each kind (names, YAML, CSV, special files, --out targets, budgets, corrupted
+folders), so that the entry point itself is exercised. Sweeps start their worker processes either
+way. Scenarios are short (0.2-0.5 s of flight) and sweeps small.
 """
 
 from __future__ import annotations
@@ -31,7 +32,8 @@ import time
 from pathlib import Path
 
 import pytest
-from hostile_support import PIN_THREADS, cli, cli_process, group_gone, limit_memory, wait_for_second_thread
+from hostile_support import (PIN_THREADS, cli, cli_process, default_sigint, group_gone, limit_memory,
+                             wait_for_second_thread)
 
 REPO = Path(__file__).resolve().parent.parent
 WINGED_CONE = REPO / "configs" / "vehicles" / "winged-cone.yaml"
@@ -436,7 +438,7 @@ def test_a_step_below_its_floor_is_its_own_reason():
 
 def test_step_budget_ends_the_run_failed_with_its_reason(tmp_path):
     write_scenario(tmp_path, "demo")
-    res = cli_process("run", "demo.yaml", "--out", "out", "--set", "simulation.max_steps=20", cwd=tmp_path)
+    res = cli("run", "demo.yaml", "--out", "out", "--set", "simulation.max_steps=20", cwd=tmp_path)
     assert res.returncode == 1, res.stderr
     summary = json.loads((tmp_path / "out" / "demo" / "summary.json").read_text())
     assert summary["status"] == "failed"
@@ -466,7 +468,8 @@ def test_wall_time_budget_ends_a_run_that_does_not_finish(tmp_path):
 def test_settings_that_cannot_finish_are_refused(tmp_path, setting, key):
     write_scenario(tmp_path, "demo")
     extra = ["--set", "simulation.integrator=rk4"] if "step_s" in setting else []
-    res = cli("run", "demo.yaml", "--out", "out", *extra, "--set", setting, cwd=tmp_path, timeout=30)
+    call = cli_process if "step_s" in setting else cli  # one budget case through the real entry point
+    res = call("run", "demo.yaml", "--out", "out", *extra, "--set", setting, cwd=tmp_path, timeout=30)
     assert_input_error(res, key)
     assert not (tmp_path / "out").exists()
 
@@ -474,6 +477,7 @@ def test_settings_that_cannot_finish_are_refused(tmp_path, setting, key):
 def test_a_steep_climb_meets_the_default_step_budget(tmp_path):
     write_scenario(tmp_path, "demo")
     # 0.5 s of flight: the default budget (max_steps) of 150,000 steps, where the climb needs ~1,000,000
+    # (0.2 s of it finishes within its budget of 120,000 steps)
     res = cli("run", "demo.yaml", "--out", "out", "--set", "initial.flight_path_angle_deg=30",
               cwd=tmp_path, timeout=60)
     assert res.returncode in (1, 2), res.stderr
@@ -489,10 +493,9 @@ def test_a_signal_stops_the_core_and_removes_the_partial_folder(tmp_path, sig, c
             "--set", "simulation.step_s=1e-5", "--set", "simulation.duration_s=60",
             "--set", "simulation.output_rate_hz=1", "--set", "simulation.max_steps=100000000"]
     proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True, env={**os.environ, **PIN_THREADS})
+                            start_new_session=True, env={**os.environ, **PIN_THREADS}, preexec_fn=default_sigint)
     try:
         wait_for_second_thread(proc)  # imports done, the compiled core loaded and running on its thread
-        time.sleep(0.2)
         assert proc.poll() is None, proc.communicate()
         sent = time.monotonic()
         proc.send_signal(sig)
@@ -565,9 +568,8 @@ def test_dry_run_of_a_large_sweep_streams(tmp_path):
 def test_a_run_that_needs_too_much_memory_is_refused(tmp_path):
     write_scenario(tmp_path, "demo")
     res = cli_process("run", "demo.yaml", "--out", "out", "--set", "sensors.sample_rate_hz=10000",
-              "--set", "sensors.noise.altitude_ft=1", "--set", "simulation.output_rate_hz=1",
-              "--set", "simulation.duration_s=100000", cwd=tmp_path,
-              timeout=30, memory_gib=4)
+                      "--set", "sensors.noise.altitude_ft=1", "--set", "simulation.output_rate_hz=1",
+                      "--set", "simulation.duration_s=100000", cwd=tmp_path, timeout=30, memory_gib=4)
     assert_input_error(res, "GiB")
     assert not (tmp_path / "out").exists()
 
