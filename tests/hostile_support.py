@@ -198,6 +198,9 @@ def cli(*args: str, cwd: Path, timeout: float = 60, memory_gib: float | None = N
         for s, handler in handlers.items():
             signal.signal(s, handler)
     left = _leftovers(before)
+    for pid in left:
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(pid, signal.SIGKILL)
     assert not left, f"{what} left processes behind: {left}"
     code, err = res.exit_code, res.stderr
     if res.exception is not None and not isinstance(res.exception, SystemExit):
