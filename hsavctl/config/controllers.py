@@ -91,6 +91,44 @@ class DscNominalController(Strict):
     velocity: VelocityLoop = Field(default_factory=VelocityLoop, description="PI velocity loop")
 
 
+# ---- dsc-nn-cf: the DSC with command-filtered saturation compensation (docs/actuators-and-saturation.md)
+
+
+class CfVelocityLoop(VelocityLoop):
+    """The PI velocity loop of dsc-nn-cf: the paper's, plus back-calculation anti-windup."""
+
+    anti_windup_gain_1_s: float = Field(
+        default=1.0, ge=0, le=1e4,
+        description="Back-calculation gain k_aw of the PI integrator while the throttle channel limits the "
+                    "command; 0: no anti-windup [1/s]")
+
+
+class Compensation(Strict):
+    """The limits of dsc-nn-cf's filters on the virtual controls (docs/actuators-and-saturation.md,
+    "Limited filters on the virtual controls")."""
+
+    pitch_angle_range_deg: float = Field(
+        default=10.0, gt=0, le=90, description="Half range Dtheta of the commanded pitch angle z2 about the "
+                                               "networks' centre (the trim pitch angle) [deg]")
+    pitch_rate_max_deg_s: float = Field(
+        default=5.0, gt=0, le=1e4, description="q_max: limit on |z2'| and on the commanded pitch rate |z3| [deg/s]")
+    pitch_acceleration_max_deg_s2: float = Field(
+        default=20.0, gt=0, le=1e6, description="a_max: limit on |z3'| [deg/s^2]")
+
+
+class DscNnCfController(Strict):
+    """The paper's DSC with RBF networks plus command-filtered saturation compensation (Farrell,
+    Polycarpou, Sharma & Dong, IEEE TAC 54(6) 2009): limited filters, compensating signals
+    xi1..xi3 taken out of the errors the update laws see, anti-windup on the PI integrator."""
+
+    kind: Literal["dsc-nn-cf"] = "dsc-nn-cf"
+    altitude: AltitudeLoop = Field(default_factory=AltitudeLoop, description="DSC altitude loop")
+    networks: Networks = Field(default_factory=Networks, description="The four RBF networks")
+    velocity: CfVelocityLoop = Field(default_factory=CfVelocityLoop, description="PI velocity loop with anti-windup")
+    compensation: Compensation = Field(default_factory=Compensation,
+                                       description="Limits of the filters on the virtual controls")
+
+
 class BacksteppingController(Strict):
     """The same three steps without the first-order filters: the virtual controls are
     differentiated analytically along the nominal model (tools/generate_backstepping.py), the
@@ -160,7 +198,8 @@ def _controller_kind(v) -> str | None:
 
 
 Controller = Annotated[
-    Union[Annotated[DscNnController, Tag("dsc-nn")], Annotated[DscNominalController, Tag("dsc-nominal")],
+    Union[Annotated[DscNnController, Tag("dsc-nn")], Annotated[DscNnCfController, Tag("dsc-nn-cf")],
+          Annotated[DscNominalController, Tag("dsc-nominal")],
           Annotated[LinearController, Tag("linear")], Annotated[BacksteppingController, Tag("backstepping")],
           Annotated[OpenLoopController, Tag("open-loop")]],
     Discriminator(_controller_kind, custom_error_type="unknown_controller_kind",

@@ -8,7 +8,8 @@ from typing import Literal
 
 from pydantic import Field, field_validator, model_validator
 
-from hsavctl.config.controllers import (AltitudeLoop, BacksteppingController, Controller, DscNnController,  # noqa: F401
+from hsavctl.config.controllers import (AltitudeLoop, BacksteppingController, CfVelocityLoop,  # noqa: F401
+                                         Compensation, Controller, DscNnCfController, DscNnController,
                                          DscNominalController, ElevatorChange, LinearController, LqrWeights,
                                          Network, Networks, OpenLoopController, ThrottleChange, VelocityLoop)
 from hsavctl.config.strict import Strict, _ascending  # noqa: F401
@@ -104,22 +105,56 @@ class Commands(Strict):
 # ---------------------------------------------------------------- plant and simulation
 
 
+ActuatorModel = Literal["ideal", "first-order", "second-order"]
+
+
 class Actuators(Strict):
+    """Per channel (elevator; throttle command): a model (ideal, first-order, second-order), its
+    position limits and a rate limit, applied inside the actuator (docs/design-choices.md,
+    "Actuator models"). Without a model, a channel with a rate limit is first-order (the
+    rate-limited actuator of earlier versions) and one without is ideal."""
+
+    elevator_model: ActuatorModel = Field(
+        default="ideal", description="ideal: the deflection is the command, clipped to its limits; first-order: "
+                                     "time constant rate_limit_time_constant_s; second-order: natural frequency and "
+                                     "damping below")
     elevator_min_deg: float = Field(default=-20.0, ge=-90, le=0, description="Lower elevator limit [deg]")
     elevator_max_deg: float = Field(default=20.0, ge=0, le=90, description="Upper elevator limit [deg]")
+    elevator_rate_max_deg_s: float | None = Field(
+        default=None, gt=0, description="Elevator rate limit (first- or second-order model); none: no limit [deg/s]")
+    elevator_natural_frequency_rad_s: float = Field(
+        default=50.0, gt=0, le=1e4, description="Natural frequency w_a of the second-order elevator [rad/s]")
+    elevator_damping: float = Field(default=0.7, gt=0, le=10, description="Damping ratio zeta_a of the second-order elevator [-]")
+    throttle_model: ActuatorModel = Field(default="ideal", description="Model of the throttle command channel, as elevator_model")
     throttle_min: float = Field(default=0.0, ge=0, description="Lowest throttle command [-]")
     throttle_max: float = Field(default=3.0, gt=0, description="Highest throttle command [-]")
-    elevator_rate_max_deg_s: float | None = Field(
-        default=None, gt=0, description="Elevator rate limit; none: the elevator follows its command at once [deg/s]")
     throttle_rate_max_1_s: float | None = Field(
-        default=None, gt=0, description="Throttle-command rate limit; none: no limit [1/s]")
+        default=None, gt=0, description="Throttle-command rate limit (first- or second-order model); none: no limit [1/s]")
+    throttle_natural_frequency_rad_s: float = Field(
+        default=50.0, gt=0, le=1e4, description="Natural frequency of the second-order throttle command channel [rad/s]")
+    throttle_damping: float = Field(default=0.7, gt=0, le=10, description="Damping ratio of the second-order throttle command channel [-]")
     rate_limit_time_constant_s: float = Field(
-        default=0.005, gt=0, le=1.0, description="Time constant of a rate-limited actuator inside its rate limit [s]")
+        default=0.005, gt=0, le=1.0, description="Time constant T of a first-order actuator (both channels) [s]")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _implied_models(cls, data):
+        """A rate limit without a model: the first-order actuator that earlier versions had."""
+        if isinstance(data, dict):
+            data = dict(data)
+            for ch, rate in (("elevator", "elevator_rate_max_deg_s"), ("throttle", "throttle_rate_max_1_s")):
+                if f"{ch}_model" not in data and data.get(rate) is not None:
+                    data[f"{ch}_model"] = "first-order"
+        return data
 
     @model_validator(mode="after")
     def _ordered(self):
         if self.throttle_min >= self.throttle_max:
             raise ValueError(f"throttle_min ({self.throttle_min}) must be below throttle_max ({self.throttle_max})")
+        for ch, rate in (("elevator", self.elevator_rate_max_deg_s), ("throttle", self.throttle_rate_max_1_s)):
+            if getattr(self, f"{ch}_model") == "ideal" and rate is not None:
+                raise ValueError(f"{ch}_model ideal has no state to rate-limit: set {ch}_model to first-order or "
+                                 f"second-order, or remove the {ch} rate limit")
         return self
 
 

@@ -1,6 +1,6 @@
 """One interface for every controller law, dispatched at compile time.
 
-Each law module (control/dsc_nn.py, dsc_nominal.py, backstepping.py, linear_law.py, open_loop.py)
+Each law module (control/dsc_nn.py, dsc_nominal.py, dsc_nn_cf.py, backstepping.py, linear_law.py, open_loop.py)
 has a record ``Data`` (a NamedTuple of what the law needs beyond the parameter vector c, with a
 class name of its own: numba names compiled functions by their argument types' names) and a
 compiled ``controls(law, y, u, c, h_cmd, v_cmd, dy, aux, s)`` that returns the (elevator [rad],
@@ -28,6 +28,7 @@ LAWS = {
     L.KIND_DSC_NOMINAL: "hsavctl.control.dsc_nominal",  # shares dsc_nn's record and law
     L.KIND_LINEAR: "hsavctl.control.linear_law",
     L.KIND_BACKSTEPPING: "hsavctl.control.backstepping",
+    L.KIND_DSC_NN_CF: "hsavctl.control.dsc_nn_cf",
 }
 
 

@@ -28,6 +28,7 @@ KIND_DSC_NN = 1
 KIND_DSC_NOMINAL = 2  # the same DSC with the nominal model's f1, g1, f3, g3 in place of the networks
 KIND_LINEAR = 3  # LQR with integral action, designed at trim
 KIND_BACKSTEPPING = 4  # the three DSC steps without filters, virtual controls differentiated analytically
+KIND_DSC_NN_CF = 5  # dsc-nn with command-filtered saturation compensation (control/dsc_nn_cf.py)
 
 # Input vector u: the piecewise-constant commands of the current step.
 U_H_CMD = 0  # altitude command [ft]
@@ -89,8 +90,35 @@ NOISE_RATE = 47  # sensor sample rate [Hz]
 DELAY_S = 48  # measurement delay [s] (0: none), first-order Pade
 ELEV_RATE_MAX = 49  # elevator rate limit [rad/s] (0: none)
 THR_RATE_MAX = 50  # throttle command rate limit [1/s] (0: none)
-ACT_TAU = 51  # time constant of the rate-limited actuators [s]
-N_CTRL = 52
+ACT_TAU = 51  # time constant of the first-order actuators [s]
+# -- actuator models and dsc-nn-cf (control/actuators.py, control/dsc_nn_cf.py), appended:
+ELEV_MODEL = 52  # elevator actuator model: ACT_IDEAL, ACT_FIRST_ORDER or ACT_SECOND_ORDER
+THR_MODEL = 53  # throttle command channel's model
+ELEV_WN = 54  # natural frequency of the second-order elevator [rad/s]
+ELEV_ZETA = 55  # its damping [-]
+THR_WN = 56  # the same for the throttle command channel [rad/s]
+THR_ZETA = 57
+EXT_OFF = 58  # offset in y of the optional state block (X_* below); 0: no block
+CF_THETA_RANGE = 59  # dsc-nn-cf: half range of z2 about X2_CENTRE [rad]
+CF_Q_MAX = 60  # dsc-nn-cf: limit on |z2'| and |z3| [rad/s]
+CF_A_MAX = 61  # dsc-nn-cf: limit on |z3'| [rad/s^2]
+K_AW = 62  # dsc-nn-cf: anti-windup gain of the PI integrator [1/s]
+N_CTRL = 63
+
+# Actuator model codes (c[ELEV_MODEL], c[THR_MODEL]).
+ACT_IDEAL = 0
+ACT_FIRST_ORDER = 1
+ACT_SECOND_ORDER = 2
+
+# The optional state block, after the network weights at y[c[EXT_OFF]:], present only when a run
+# uses it (a second-order channel, or kind dsc-nn-cf): states always present would count in the
+# adaptive integrators' RMS error norm and change every other run's steps.
+X_ELEV_RATE = 0  # rate of the second-order elevator [rad/s]
+X_THR_RATE = 1  # rate of the second-order throttle command channel [1/s]
+X_XI1 = 2  # dsc-nn-cf's compensating signals xi1 [rad], xi2 [rad], xi3 [rad/s]
+X_XI2 = 3
+X_XI3 = 4
+N_EXT = 5
 
 # Blocks after the scalars of c:
 C_NOMINAL = N_CTRL  # the nominal vehicle's packed parameters (the controller's design model)
@@ -118,7 +146,13 @@ A_V_ERR = 13  # V_d - V [ft/s]
 A_ELEV_SAT = 14  # 1 when the elevator is saturated
 A_THR_SAT = 15
 A_MEAS0 = 16  # measured V, gamma, h, alpha, q (what the controller sees)
-N_AUX = 21
+# -- actuator rates and dsc-nn-cf's compensating signals, appended:
+A_ELEV_RATE = 21  # elevator rate applied [rad/s] (0 for the ideal model)
+A_THR_CMD_RATE = 22  # throttle command rate applied [1/s] (0 for the ideal model)
+A_XI1 = 23  # dsc-nn-cf's xi1 [rad], xi2 [rad], xi3 [rad/s] (0 for the other kinds)
+A_XI2 = 24
+A_XI3 = 25
+N_AUX = 26
 
 # Divergence codes returned by the core.
 OK = 0

@@ -10,8 +10,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hsavctl.config.schema import (BacksteppingController, DscNnController, DscNominalController, LinearController,
-                                   OpenLoopController, Profile, Scenario)
+from hsavctl.config.schema import (BacksteppingController, DscNnCfController, DscNnController, DscNominalController,
+                                   LinearController, OpenLoopController, Profile, Scenario)
 from hsavctl.control import layout as L
 from hsavctl.control import laws
 from hsavctl.control.weights import NetworkSet, build_networks
@@ -21,7 +21,9 @@ from hsavctl.vehicle.params import Vehicle, pack
 from hsavctl.vehicle.trim import Trim, trim
 
 KINDS = {"open-loop": L.KIND_OPEN_LOOP, "dsc-nn": L.KIND_DSC_NN, "dsc-nominal": L.KIND_DSC_NOMINAL,
-         "linear": L.KIND_LINEAR, "backstepping": L.KIND_BACKSTEPPING}
+         "linear": L.KIND_LINEAR, "backstepping": L.KIND_BACKSTEPPING, "dsc-nn-cf": L.KIND_DSC_NN_CF}
+
+ACTUATOR_MODELS = {"ideal": L.ACT_IDEAL, "first-order": L.ACT_FIRST_ORDER, "second-order": L.ACT_SECOND_ORDER}
 
 INTEGRATORS = {"rk4": core.INTEGRATOR_RK4, "dopri5": core.INTEGRATOR_DOPRI5, "tsit5": core.INTEGRATOR_TSIT5}
 
@@ -207,6 +209,10 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     c[L.ELEV_RATE_MAX] = math.radians(act.elevator_rate_max_deg_s) if act.elevator_rate_max_deg_s else 0.0
     c[L.THR_RATE_MAX] = act.throttle_rate_max_1_s or 0.0
     c[L.ACT_TAU] = act.rate_limit_time_constant_s
+    c[L.ELEV_MODEL] = ACTUATOR_MODELS[act.elevator_model]
+    c[L.THR_MODEL] = ACTUATOR_MODELS[act.throttle_model]
+    c[L.ELEV_WN], c[L.ELEV_ZETA] = act.elevator_natural_frequency_rad_s, act.elevator_damping
+    c[L.THR_WN], c[L.THR_ZETA] = act.throttle_natural_frequency_rad_s, act.throttle_damping
     c[L.ELEV_MIN] = math.radians(act.elevator_min_deg)
     c[L.ELEV_MAX] = math.radians(act.elevator_max_deg)
     c[L.THR_MIN] = act.throttle_min
@@ -224,7 +230,7 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     nets = None
     weights0 = np.zeros(0)
     centres = tuple(np.zeros((d, 1)) for d in (2, 2, 3, 2))
-    if isinstance(ctl, (DscNnController, DscNominalController, BacksteppingController)):
+    if isinstance(ctl, (DscNnController, DscNominalController, BacksteppingController, DscNnCfController)):
         a, vl = ctl.altitude, ctl.velocity
         c[L.K1], c[L.K2], c[L.K3] = a.k1, a.k2, a.k3
         c[L.TAU2], c[L.TAU3], c[L.K_H] = a.tau2_s, a.tau3_s, a.k_h
@@ -240,7 +246,13 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
         c[L.THR_TRIM] = tr_nominal.throttle
         k = lqr_gain(ctl, nominal, tr_nominal)
         c[L.C_LQR_K:L.C_LQR_K + 2 * L.N_LQR] = k.ravel()
-    if isinstance(ctl, DscNnController):
+    if isinstance(ctl, DscNnCfController):  # its limits (docs/actuators-and-saturation.md, section 3)
+        cp = ctl.compensation
+        c[L.CF_THETA_RANGE] = math.radians(cp.pitch_angle_range_deg)
+        c[L.CF_Q_MAX] = math.radians(cp.pitch_rate_max_deg_s)
+        c[L.CF_A_MAX] = math.radians(cp.pitch_acceleration_max_deg_s2)
+        c[L.K_AW] = ctl.velocity.anti_windup_gain_1_s
+    if isinstance(ctl, (DscNnController, DscNnCfController)):
         nw = ctl.networks
         for i, name in enumerate(("gf1", "g1", "gf3", "g3")):
             net = getattr(nw, name)
@@ -254,7 +266,11 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
         centres = tuple(_transposed(nets.centres[n]) for n in ("gf1", "g1", "gf3", "g3"))
         weights0 = np.concatenate([nets.weights[n] for n in ("gf1", "g1", "gf3", "g3")])
 
-    y0 = np.zeros(L.N_FIXED + weights0.size)
+    # The optional block after the weights (control/layout.py, X_*): only for a run that uses it,
+    # so that every other run keeps its state vector, and with it its steps, bit for bit.
+    extended = isinstance(ctl, DscNnCfController) or "second-order" in (act.elevator_model, act.throttle_model)
+    y0 = np.zeros(L.N_FIXED + weights0.size + (L.N_EXT if extended else 0))
+    c[L.EXT_OFF] = L.N_FIXED + weights0.size if extended else 0.0
     y0[: P.N_PLANT] = tr.state()
     y0[L.H_REF] = tr.altitude_ft
     y0[L.V_REF] = tr.velocity_ft_s
@@ -262,7 +278,7 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     y0[L.Z3] = 0.0  # z3(0) = x3(0) = q(0)
     # V_INT starts at 0: without trim feed-forward the integrator builds the trim throttle up
     # from zero (the paper's command filter).
-    y0[L.N_FIXED:] = weights0
+    y0[L.N_FIXED:L.N_FIXED + weights0.size] = weights0  # the optional block starts at rest: rates and xi 0
     for ch, i in enumerate(core.MEAS_STATE):
         y0[L.DELAY0 + ch] = y0[i]  # the delay line starts in trim
     y0[L.ELEV_ACT] = tr.elevator_rad
@@ -293,7 +309,7 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     n_rows = int(round(sim.duration_s * sim.output_rate_hz)) + 1
     kind = KINDS[ctl.kind]
     data = laws.law_module(kind).Data
-    if kind in (L.KIND_DSC_NN, L.KIND_DSC_NOMINAL):
+    if kind in (L.KIND_DSC_NN, L.KIND_DSC_NOMINAL, L.KIND_DSC_NN_CF):
         law = data(*centres)
     else:
         law = data(kind)

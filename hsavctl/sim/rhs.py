@@ -12,9 +12,8 @@ import math
 import numpy as np
 from numba import njit
 
-from hsavctl.control import laws
+from hsavctl.control import actuators, laws
 from hsavctl.control import layout as L
-from hsavctl.control.common import saturate
 from hsavctl.control.layout import N_INPUT, U_ELEV_DELTA, U_H_CMD, U_NOISE_IDX, U_THR_DELTA, U_V_CMD  # noqa: F401
 from hsavctl.vehicle.layout import ALPHA, GAMMA, H, Q, V
 from hsavctl.vehicle.model import plant_derivatives
@@ -110,26 +109,15 @@ def closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.nd
         for ch in range(L.N_MEAS):
             aux[L.A_MEAS0 + ch] = y[MEAS_STATE[ch]]
 
+    ext = int(c[L.EXT_OFF])  # the optional state block (control/layout.py): its law and actuators write it
+    if ext > 0:
+        for i in range(ext, ext + L.N_EXT):
+            dy[i] = 0.0
     elev_cmd, thr_cmd = laws.controls(law, y, u, c, h_cmd, v_cmd, dy, aux, s)
 
     if sensed:
         for ch in range(L.N_MEAS):
             y[MEAS_STATE[ch]] = s[8 + ch]
 
-    elev = saturate(elev_cmd, c[L.ELEV_MIN], c[L.ELEV_MAX])
-    thr = saturate(thr_cmd, c[L.THR_MIN], c[L.THR_MAX])
-    dy[L.ELEV_ACT] = 0.0
-    dy[L.THR_ACT] = 0.0
-    if c[L.ELEV_RATE_MAX] > 0.0:  # a rate-limited actuator following the saturated command
-        dy[L.ELEV_ACT] = saturate((elev - y[L.ELEV_ACT]) / c[L.ACT_TAU], -c[L.ELEV_RATE_MAX], c[L.ELEV_RATE_MAX])
-        elev = y[L.ELEV_ACT]
-    if c[L.THR_RATE_MAX] > 0.0:
-        dy[L.THR_ACT] = saturate((thr - y[L.THR_ACT]) / c[L.ACT_TAU], -c[L.THR_RATE_MAX], c[L.THR_RATE_MAX])
-        thr = y[L.THR_ACT]
-    aux[L.A_ELEV] = elev
-    aux[L.A_ELEV_CMD] = elev_cmd
-    aux[L.A_THR_CMD] = thr
-    aux[L.A_THR_CMD_RAW] = thr_cmd
-    aux[L.A_ELEV_SAT] = 1.0 if (elev_cmd < c[L.ELEV_MIN] or elev_cmd > c[L.ELEV_MAX]) else 0.0
-    aux[L.A_THR_SAT] = 1.0 if (thr_cmd < c[L.THR_MIN] or thr_cmd > c[L.THR_MAX]) else 0.0
+    elev, thr = actuators.apply(y, c, elev_cmd, thr_cmd, dy, aux)  # the actuators (control/actuators.py)
     plant_derivatives(y, elev, thr, p, dy)
