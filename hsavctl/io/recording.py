@@ -79,6 +79,14 @@ SERIES: tuple[Series, ...] = (
     Series("/networks/g1", "g1_weight_norm", 1.0, "-", "||W_g1||", _PALETTE[1]),
     Series("/networks/gf3", "gf3_weight_norm", 1.0, "-", "||W_gf3||", _PALETTE[2]),
     Series("/networks/g3", "g3_weight_norm", 1.0, "-", "||W_g3||", _PALETTE[3]),
+    # actuators (docs/design-choices.md, "Actuator models") and dsc-nn-cf's compensating signals
+    Series("/actuators/elevator_rate", "elevator_rate_rad_s", _DEG, "deg/s", "elevator rate", _ACTUAL),
+    Series("/actuators/throttle_command_raw", "throttle_cmd_raw", 1.0, "-", "throttle command before its channel",
+           _COMMAND),
+    Series("/actuators/throttle_command_rate", "throttle_cmd_rate_1_s", 1.0, "1/s", "throttle command rate", _ACTUAL),
+    Series("/compensation/xi1", "xi1_rad", _DEG, "deg", "xi1", _PALETTE[0]),
+    Series("/compensation/xi2", "xi2_rad", _DEG, "deg", "xi2", _PALETTE[1]),
+    Series("/compensation/xi3", "xi3_rad_s", _DEG, "deg/s", "xi3", _PALETTE[2]),
 )
 
 # Every entity path a full recording holds (series first, then the scenario document).
@@ -99,7 +107,8 @@ def _blueprint(present: set[str]):
     """Views laid out like the paper's figures; a view only for entities actually present.
 
     Tab 1 is Fig. 1 (flight-path angle, altitude, elevator, throttle, velocity); tab 2 the DSC
-    surfaces and RBF weight norms; tab 3 the other states. The scenario document sits alongside.
+    surfaces and RBF weight norms; tab 3 the actuators' rates and dsc-nn-cf's compensating
+    signals; tab 4 the other states. The scenario document sits alongside.
     """
     import rerun.blueprint as rrb
 
@@ -123,6 +132,12 @@ def _blueprint(present: set[str]):
              view("Surfaces S1, S2 [deg]", "/surfaces/s1", "/surfaces/s2"),
              view("Surface S3 [deg/s]", "/surfaces/s3"),
              view("RBF weight norms [-]", "/networks/gf1", "/networks/g1", "/networks/gf3", "/networks/g3")),
+        grid("Actuators & compensation",
+             view("Elevator rate [deg/s]", "/actuators/elevator_rate"),
+             view("Throttle command [-]", "/throttle/command", "/actuators/throttle_command_raw"),
+             view("Throttle command rate [1/s]", "/actuators/throttle_command_rate"),
+             view("Compensating signals xi1, xi2 [deg]", "/compensation/xi1", "/compensation/xi2"),
+             view("Compensating signal xi3 [deg/s]", "/compensation/xi3")),
         grid("States",
              view("Angle of attack [deg]", "/angle_of_attack"),
              view("Pitch angle [deg]", "/pitch_angle"),
