@@ -149,8 +149,8 @@ def test_the_optional_state_block_only_when_used(winged_cone):
     second = build_problem(make_scenario(actuators={"elevator_model": "second-order"}), winged_cone)
     cf = build_problem(make_scenario(controller={"kind": "dsc-nn-cf"}), winged_cone)
     n_weights = plain.y0.size - L.N_FIXED
-    assert first.y0.size == plain.y0.size and plain.ctrl[L.EXT_OFF] == 0.0 and first.ctrl[L.EXT_OFF] == 0.0
+    assert first.y0.size == plain.y0.size and plain.law.sizes.ext == 0 and first.law.sizes.ext == 0
     for prob in (second, cf):
         assert prob.y0.size == L.N_FIXED + n_weights + L.N_EXT
-        assert prob.ctrl[L.EXT_OFF] == L.N_FIXED + n_weights
+        assert prob.law.sizes.ext == L.N_FIXED + n_weights
         assert np.all(prob.y0[L.N_FIXED + n_weights:] == 0.0)  # at rest

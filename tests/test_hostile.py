@@ -137,6 +137,10 @@ def tmpfs(folder: Path, size: str, *options: str):
         subprocess.run(["umount", "-l", str(folder)], check=False)
 
 
+ONE_WORKER = ("--workers", "1")
+"""For the sweeps of a few short runs: one worker process to start (each loads the compiled core)
+rather than one per core of a shared machine; how many workers run does not matter to these tests."""
+
 needs_root = pytest.mark.skipif(not IS_ROOT, reason="mounting a small tmpfs needs root")
 
 
@@ -155,7 +159,7 @@ def finished_sweep(tmp_path_factory) -> Path:
     """A finished two-run sweep folder named ci-smoke (read-only for the tests: they copy it)."""
     work = tmp_path_factory.mktemp("sweep")
     write_sweep(work, "ci-smoke")
-    res = cli("sweep", "ci-smoke.yaml", "--out", "out", cwd=work)
+    res = cli("sweep", "ci-smoke.yaml", "--out", "out", *ONE_WORKER, cwd=work)
     assert res.returncode == 0, res.stderr
     return work / "out" / "ci-smoke"
 
@@ -220,16 +224,51 @@ def test_run_replaces_its_own_finished_and_failed_runs(tmp_path, finished_run):
     assert json.loads((tmp_path / "out" / "demo" / "summary.json").read_text())["status"] == "ok"
 
 
+ENVELOPE = """\
+name: {name}
+vehicle: winged-cone
+altitude_ft: {{values: [110000]}}
+velocity_ft_s: {{values: [15060]}}
+flight_path_angle_deg: {{values: [0]}}
+"""
+
+
+@pytest.mark.parametrize("target", ["a user's folder", "a plain file"])
+def test_envelope_refuses_to_replace_what_it_did_not_write(tmp_path, target):
+    (tmp_path / "env.yaml").write_text(ENVELOPE.format(name="precious"))
+    (tmp_path / "out").mkdir()
+    if target == "a plain file":
+        (tmp_path / "out" / "precious").write_text("not an envelope")
+    else:
+        (tmp_path / "out" / "precious").mkdir()
+        (tmp_path / "out" / "precious" / "thesis.txt").write_text("x")
+    before = snapshot(tmp_path / "out")
+    res = cli("envelope", "env.yaml", "--out", "out", cwd=tmp_path)
+    assert_input_error(res, "precious")
+    assert snapshot(tmp_path / "out") == before
+
+
+def test_envelope_replaces_its_own_folder(tmp_path):
+    from hsavctl.analysis.grid_run import envelope
+
+    (tmp_path / "env.yaml").write_text(ENVELOPE.format(name="mine"))
+    for _ in range(2):
+        envelope(tmp_path / "env.yaml", out=tmp_path / "out")
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["mine"]
+    assert sorted(p.name for p in (tmp_path / "out" / "mine").iterdir()) == \
+        ["envelope.parquet", "envelope.yaml", "vehicle.yaml"]
+
+
 @needs_root
 def test_sweep_on_a_full_disk_stops_and_can_be_resumed(tmp_path):
     write_sweep(tmp_path, "full", samples=6)
     disk = tmp_path / "disk"
     with tmpfs(disk, "160k"):
-        res = cli("sweep", "full.yaml", "--out", str(disk), cwd=tmp_path, timeout=120)
+        res = cli("sweep", "full.yaml", "--out", str(disk), *ONE_WORKER, cwd=tmp_path, timeout=120)
         assert_input_error(res, str(disk))
         assert "space" in res.stderr.lower()
         subprocess.run(["mount", "-o", "remount,size=64m", str(disk)], check=True)
-        res = cli("sweep", "full.yaml", "--out", str(disk), "--resume", cwd=tmp_path, timeout=120)
+        res = cli("sweep", "full.yaml", "--out", str(disk), "--resume", *ONE_WORKER, cwd=tmp_path, timeout=120)
         assert res.returncode == 0, res.stderr
         manifest = json.loads((disk / "full" / "manifest.json").read_text())
         assert (disk / "full" / "summary.parquet").is_file()
@@ -266,16 +305,27 @@ def _vehicle_with_mass(path: Path, mass: float) -> Path:
     return path
 
 
-def test_saved_scenario_flies_the_same_vehicle_from_anywhere(tmp_path):
-    a, b, c = (tmp_path / d for d in "abc")
-    for d in (a, b, c):
-        d.mkdir()
-    _vehicle_with_mass(a / "myveh.yaml", 9000.0)
-    _vehicle_with_mass(b / "myveh.yaml", 9800.0)  # another file of the same name elsewhere
-    write_scenario(a, "demo", "vehicle: myveh.yaml\n")
-    assert cli("run", "demo.yaml", "--out", str(tmp_path / "first"), cwd=a).returncode == 0
-    saved = tmp_path / "first" / "demo" / "scenario.yaml"
-    first = json.loads((tmp_path / "first" / "demo" / "summary.json").read_text())
+@pytest.fixture(scope="module")
+def myveh_runs(tmp_path_factory) -> dict[float, Path]:
+    """A run of the same scenario (``vehicle: myveh.yaml``) in two folders whose myveh.yaml differ in
+    mass: mass -> the folder holding myveh.yaml, demo.yaml and out/demo/ (read-only for the tests)."""
+    folders = {}
+    for mass in (9000.0, 9800.0):
+        d = tmp_path_factory.mktemp(f"mass{int(mass)}")
+        _vehicle_with_mass(d / "myveh.yaml", mass)
+        write_scenario(d, "demo", "vehicle: myveh.yaml\n")
+        res = cli("run", "demo.yaml", "--out", "out", cwd=d)
+        assert res.returncode == 0, res.stderr
+        folders[mass] = d
+    return folders
+
+
+def test_saved_scenario_flies_the_same_vehicle_from_anywhere(tmp_path, myveh_runs):
+    a, b = myveh_runs[9000.0], myveh_runs[9800.0]  # b holds another file of the same name, myveh.yaml
+    c = tmp_path / "c"
+    c.mkdir()
+    saved = a / "out" / "demo" / "scenario.yaml"
+    first = json.loads((a / "out" / "demo" / "summary.json").read_text())
     for where, out in ((b, "second"), (c, "third")):
         res = cli("run", str(saved), "--out", str(tmp_path / out), cwd=where)
         assert res.returncode == 0, res.stderr
@@ -285,15 +335,9 @@ def test_saved_scenario_flies_the_same_vehicle_from_anywhere(tmp_path):
         assert "9000" in (tmp_path / out / "demo" / "vehicle.yaml").read_text()
 
 
-def test_scenario_hash_covers_the_vehicles_values(tmp_path):
-    hashes = []
-    for mass in (9000.0, 9800.0):
-        d = tmp_path / str(int(mass))
-        d.mkdir()
-        _vehicle_with_mass(d / "myveh.yaml", mass)
-        write_scenario(d, "demo", "vehicle: myveh.yaml\n")
-        assert cli("run", "demo.yaml", "--out", "out", cwd=d).returncode == 0
-        hashes.append(json.loads((d / "out" / "demo" / "summary.json").read_text())["scenario_hash"])
+def test_scenario_hash_covers_the_vehicles_values(myveh_runs):
+    hashes = [json.loads((d / "out" / "demo" / "summary.json").read_text())["scenario_hash"]
+              for d in myveh_runs.values()]
     assert hashes[0] != hashes[1]
 
 
@@ -365,7 +409,7 @@ def test_resume_reruns_a_run_whose_parquet_body_was_overwritten(tmp_path, finish
     _damage(target, "body")
     damaged = target.read_bytes()
     write_sweep(tmp_path, "ci-smoke")
-    res = cli("sweep", "ci-smoke.yaml", "--out", "out", "--resume", cwd=tmp_path)
+    res = cli("sweep", "ci-smoke.yaml", "--out", "out", "--resume", *ONE_WORKER, cwd=tmp_path)
     assert res.returncode == 0, res.stderr
     assert target.read_bytes() != damaged
     import pyarrow.parquet as pq
@@ -411,6 +455,22 @@ def test_values_that_can_only_fail_are_validation_errors(tmp_path, setting, key)
 # ================================================================ hangs and memory
 
 
+def test_a_step_below_its_floor_is_its_own_reason():
+    """A tolerance no step can meet (validation refuses it from a file, so the scenario is built
+    past validation with model_copy) makes the adaptive step shrink below its 1e-12 s floor: the run
+    fails with that reason, not with the one of a non-finite state."""
+    import hsavctl
+
+    scenario = hsavctl.scenario_from_dict({"name": "floor", "initial": {"altitude_ft": 85000, "velocity_ft_s": 15060},
+                                           "simulation": {"duration_s": 0.5}, "outputs": {"recording": False}})
+    for tolerance in (1e-40, 1e-300):
+        sim = scenario.simulation.model_copy(update={"tolerance": tolerance})
+        run = hsavctl.simulate(scenario.model_copy(update={"simulation": sim}))
+        assert run.status.value == "failed", (tolerance, run.reason)
+        assert "step size fell below its floor" in run.reason and "t = " in run.reason, run.reason
+        assert "non-finite" not in run.reason
+
+
 def test_step_budget_ends_the_run_failed_with_its_reason(tmp_path):
     write_scenario(tmp_path, "demo")
     res = cli("run", "demo.yaml", "--out", "out", "--set", "simulation.max_steps=20", cwd=tmp_path)
@@ -450,8 +510,9 @@ def test_settings_that_cannot_finish_are_refused(tmp_path, setting, key):
 
 def test_a_steep_climb_meets_the_default_step_budget(tmp_path):
     write_scenario(tmp_path, "demo")
+    # 0.5 s of flight: the default budget (max_steps) of 150,000 steps, where the climb needs ~1,000,000
     res = cli("run", "demo.yaml", "--out", "out", "--set", "initial.flight_path_angle_deg=30",
-              "--set", "simulation.duration_s=5", cwd=tmp_path, timeout=60)
+              cwd=tmp_path, timeout=60)
     assert res.returncode in (1, 2), res.stderr
     if res.returncode == 1:
         reason = json.loads((tmp_path / "out" / "demo" / "summary.json").read_text())["reason"]
@@ -551,6 +612,52 @@ def test_a_sweep_whose_expansion_needs_too_much_memory_is_refused(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+def _grid(axes: int, values: int) -> str:
+    keys = ["uncertainty.mass", "uncertainty.c_l", "uncertainty.c_d", "uncertainty.c_m_alpha",
+            "uncertainty.c_t", "uncertainty.density"][:axes]
+    return "".join(f"  {k}: {{values: {[round(-0.01 + 0.02 * i / values, 6) for i in range(values)]}}}\n"
+                   for k in keys)
+
+
+@pytest.mark.parametrize("command", [["sweep"], ["sweep", "--dry-run"], ["validate"]])
+def test_a_grid_whose_expansion_cannot_fit_is_refused_before_it_is_built(tmp_path, command):
+    path = tmp_path / "vast.yaml"
+    write_scenario(tmp_path, "base", file="base.yaml")
+    path.write_text(f"name: vast\nbase: base.yaml\nmethod: grid\nparameters:\n{_grid(6, 100)}")  # 1e12 runs
+    res = cli(*command, "vast.yaml", *(["--out", "out"] if command[0] == "sweep" else []), cwd=tmp_path,
+              timeout=30, memory_gib=3)
+    err = assert_input_error(res, "vast.yaml:", "parameters.uncertainty", "GiB")
+    assert "1,000,000,000,000 runs" in err, err
+    assert not (tmp_path / "out").exists()
+
+
+def test_samples_times_a_grid_that_cannot_fit_is_refused(tmp_path):
+    """samples is capped at 1,000,000, but crossed with a grid axis the runs multiply."""
+    write_sweep(tmp_path, "crossed", samples=1_000_000,
+                parameters="  uncertainty.mass: {uniform: [-0.01, 0.01]}\n" + _grid(1, 1000).replace(
+                    "uncertainty.mass", "uncertainty.c_l"))
+    res = cli("sweep", "crossed.yaml", "--out", "out", cwd=tmp_path, timeout=30, memory_gib=3)
+    err = assert_input_error(res, "crossed.yaml:4:", "samples", "parameters.uncertainty.c_l (1000 values)")
+    assert "1,000,000,000 runs" in err, err
+    assert not (tmp_path / "out").exists()
+
+
+def test_workers_whose_runs_cannot_fit_at_once_are_refused(tmp_path, monkeypatch):
+    """Each worker holds one run: the sweep refuses more workers than the memory holds runs of."""
+    import hsavctl
+    import hsavctl.sweep.memory as memory
+    from hsavctl.config.feasibility import estimate_run_bytes
+    from hsavctl.sweep.expand import load_sweep
+
+    plan = load_sweep(write_sweep(tmp_path, "pair"))
+    one = estimate_run_bytes(plan.runs[0].scenario)
+    monkeypatch.setattr(memory, "memory_budget_bytes", lambda: int(1.5 * one))  # one run fits, two do not
+    assert memory.sweep_memory_problem(plan.sweep, plan.runs[0].scenario) is None
+    with pytest.raises(hsavctl.InputError, match=r"pair\.yaml: --workers 2: 2 runs at once need"):
+        hsavctl.run_sweep(plan, tmp_path / "out", workers=2)
+    assert not (tmp_path / "out").exists()
+
+
 # ================================================================ tracebacks, and exit 1 where 2 is meant
 
 
@@ -588,9 +695,36 @@ def test_out_on_a_read_only_or_full_disk(tmp_path, command, mount):
     source = write_scenario(tmp_path, "demo") if command == "run" else write_sweep(tmp_path)
     disk = tmp_path / "disk"
     with tmpfs(disk, "16k" if mount == "full" else "1m", *(["ro"] if mount == "read-only" else [])):
-        res = cli(command, source.name, "--out", str(disk), cwd=tmp_path)
+        res = cli(command, source.name, "--out", str(disk), *(ONE_WORKER if command == "sweep" else ()), cwd=tmp_path)
         assert_input_error(res, str(disk))
         assert [p for p in disk.iterdir() if not p.name.startswith(".")] == [] or mount == "full"
+
+
+@contextlib.contextmanager
+def immutable(folder: Path):
+    """``folder`` with the immutable attribute (chattr +i: nothing in it can be created, renamed or
+    removed, even by root), cleared afterwards; skips where the attribute cannot be set."""
+    folder.mkdir(parents=True, exist_ok=True)
+    if shutil.which("chattr") is None:
+        pytest.skip("no chattr to set the immutable attribute")
+    res = subprocess.run(["chattr", "+i", str(folder)], capture_output=True, text=True)
+    if res.returncode != 0:
+        pytest.skip(f"chattr +i is not permitted here (needs CAP_LINUX_IMMUTABLE on ext4 or the like): "
+                    f"{res.stderr.strip()}")
+    try:
+        yield folder
+    finally:
+        subprocess.run(["chattr", "-i", str(folder)], check=True)
+
+
+@pytest.mark.parametrize("command", ["run", "sweep"])
+def test_out_that_is_immutable(tmp_path, command):
+    source = write_scenario(tmp_path, "demo") if command == "run" else write_sweep(tmp_path)
+    out = tmp_path / "frozen"
+    with immutable(out):
+        res = cli(command, source.name, "--out", str(out), cwd=tmp_path)
+        assert_input_error(res, str(out))
+        assert list(out.iterdir()) == []
 
 
 def test_compare_out_under_a_file(tmp_path, finished_run):
@@ -698,7 +832,7 @@ def test_a_sweep_killed_before_any_run_finished_starts_again(tmp_path):
     folder = tmp_path / "out" / "mini"
     (folder / "runs" / ".0123abcd.partial-99999-deadbeef").mkdir(parents=True)
     (folder / ".lock").write_text("")
-    res = cli("sweep", "mini.yaml", "--out", "out", cwd=tmp_path)
+    res = cli("sweep", "mini.yaml", "--out", "out", *ONE_WORKER, cwd=tmp_path)
     assert res.returncode == 0, res.stderr
     assert (folder / "manifest.json").is_file()
 

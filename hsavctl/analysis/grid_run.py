@@ -7,7 +7,6 @@ from __future__ import annotations
 import os
 import shutil
 import time
-import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -22,6 +21,8 @@ TABLE = "envelope.parquet"
 RESOLVED = "envelope.yaml"
 VEHICLE = "vehicle.yaml"
 EXECUTORS = ("local", "dask")
+FILES = frozenset({TABLE, RESOLVED, VEHICLE})
+"""What an envelope folder holds: the only folder :func:`write_envelope` replaces."""
 
 
 def _chunks(points: list, n: int) -> list[list]:
@@ -99,16 +100,16 @@ def _columns(rows: list[dict]) -> dict[str, np.ndarray]:
 
 
 def write_envelope(folder: Path, env: Envelope, vehicle, rows: list[dict], *, wall_s: float) -> Path:
-    """Write ``folder`` (replacing an older one only once the new one is complete)."""
+    """Write ``folder`` (replacing an older envelope folder only once the new one is complete;
+    anything else there raises :class:`~hsavctl.errors.RunFolderError` and is left untouched)."""
     import pyarrow.parquet as pq
 
     from hsavctl import __version__
     from hsavctl.config.loader import resolved_yaml
     from hsavctl.io.parquet import build_table
+    from hsavctl.io.run_folder import partial_dir, replace_dir  # the run folder's replace-when-complete
 
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    work = folder.parent / f".{folder.name}.partial-{os.getpid()}-{uuid.uuid4().hex[:8]}"
-    work.mkdir()
+    work = partial_dir(folder, FILES, "envelope")
     try:
         env_yaml = resolved_yaml(env)
         (work / RESOLVED).write_text(env_yaml, encoding="utf-8")
@@ -118,9 +119,7 @@ def write_envelope(folder: Path, env: Envelope, vehicle, rows: list[dict], *, wa
         table = build_table(_columns(rows), units={k: v[0] for k, v in COLUMNS.items()},
                             descriptions={k: v[1] for k, v in COLUMNS.items()}, metadata=meta)
         pq.write_table(table, work / TABLE)
-        from hsavctl.io.run_folder import replace_dir  # the run folder's replace-when-complete, reused
-
-        replace_dir(work, folder)
+        replace_dir(work, folder, files=FILES, kind="envelope")
     except BaseException:
         shutil.rmtree(work, ignore_errors=True)
         raise
@@ -164,6 +163,10 @@ def envelope(source, *, vehicle=None, workers: int = 1, executor: str = "local",
             vehicle = load_vehicle(env.vehicle, Path.cwd())
     else:
         env, vehicle = load_envelope(source)
+    if out is not None:  # before the grid is computed: what is there and not ours stays
+        from hsavctl.io.run_folder import check_replaceable
+
+        check_replaceable(Path(out) / env.name, FILES, "envelope")
     t0 = time.perf_counter()
     rows = evaluate(env, vehicle, workers=workers, executor=executor)
     wall = time.perf_counter() - t0

@@ -76,11 +76,11 @@ def throttle_position(y: np.ndarray, c: np.ndarray, cmd: float) -> float:
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def apply(y: np.ndarray, c: np.ndarray, elev_cmd: float, thr_cmd: float, dy: np.ndarray,
+def apply(y: np.ndarray, c: np.ndarray, ext: int, elev_cmd: float, thr_cmd: float, dy: np.ndarray,
           aux: np.ndarray) -> tuple[float, float]:
     """Both channels: (elevator [rad], throttle command [-]) the plant sees; writes the actuator
-    states' derivatives and the recorded signals (position, rate, command, saturation flags)."""
-    ext = int(c[L.EXT_OFF])
+    states' derivatives and the recorded signals (position, rate, command, saturation flags).
+    ``ext``: where the optional state block (declarations.OPTIONAL) starts in y."""
     elev, elev_rate = channel(int(c[L.ELEV_MODEL]), y, L.ELEV_ACT, ext + L.X_ELEV_RATE, elev_cmd, c[L.ELEV_MIN],
                               c[L.ELEV_MAX], c[L.ELEV_RATE_MAX], c[L.ACT_TAU], c[L.ELEV_WN], c[L.ELEV_ZETA], dy)
     thr, thr_rate = channel(int(c[L.THR_MODEL]), y, L.THR_ACT, ext + L.X_THR_RATE, thr_cmd, c[L.THR_MIN],

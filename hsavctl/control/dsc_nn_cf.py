@@ -19,21 +19,22 @@ from hsavctl.control import actuators
 from hsavctl.control import layout as L
 from hsavctl.control.common import guidance, report_surfaces, saturate
 from hsavctl.control.rbf import rbf_eval_update
+from hsavctl.sim.records import Sizes
 from hsavctl.vehicle.layout import ALPHA, BETA, GAMMA, H, N_PARAMS, Q, V
 from hsavctl.vehicle.model import strict_feedback_terms
 
 
 @njit(cache=True, inline="always", fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
-def cf_elevator(y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray, c_g1: np.ndarray, c_gf3: np.ndarray,
+def cf_elevator(ext: int, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray, c_g1: np.ndarray, c_gf3: np.ndarray,
                 c_g3: np.ndarray, dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> float:
-    """Elevator command delta_0 of dsc-nn-cf; writes z2', z3', the weights' and xi's derivatives."""
+    """Elevator command delta_0 of dsc-nn-cf; writes z2', z3', the weights' and xi's derivatives.
+    ext: where the optional state block (xi1..xi3) starts in y; s: the scratch space."""
     x1 = y[GAMMA]
     x2 = y[GAMMA] + y[ALPHA]  # pitch angle theta
     x3 = y[Q]
-    s[0] = (x1 - c[L.X1_CENTRE]) / c[L.X1_HALF]
-    s[1] = (x2 - c[L.X2_CENTRE]) / c[L.X2_HALF]
-    s[2] = (x3 - c[L.X3_CENTRE]) / c[L.X3_HALF]
-    ext = int(c[L.EXT_OFF])
+    s[L.S_NET_IN] = (x1 - c[L.X1_CENTRE]) / c[L.X1_HALF]
+    s[L.S_NET_IN + 1] = (x2 - c[L.X2_CENTRE]) / c[L.X2_HALF]
+    s[L.S_NET_IN + 2] = (x3 - c[L.X3_CENTRE]) / c[L.X3_HALF]
     xi1 = y[ext + L.X_XI1]
     xi2 = y[ext + L.X_XI2]
     xi3 = y[ext + L.X_XI3]
@@ -47,10 +48,10 @@ def cf_elevator(y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray, c_g1: np.ndarra
     v1 = s1 - xi1  # compensated error (section 3.3)
     s3 = x3 - y[L.Z3]
     v3 = s3 - xi3
-    n1 = int(c[L.N_GF1])
-    n2 = int(c[L.N_G1])
-    n3 = int(c[L.N_GF3])
-    n4 = int(c[L.N_G3])
+    n1 = c_gf1.shape[1]
+    n2 = c_g1.shape[1]
+    n3 = c_gf3.shape[1]
+    n4 = c_g3.shape[1]
     o1 = L.N_FIXED
     o2 = o1 + n1
     o3 = o2 + n2
@@ -80,7 +81,7 @@ def cf_elevator(y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray, c_g1: np.ndarra
 
     # Compensating signals (section 3.3), with the nominal model's g1, g3 (paper eq. 10) at the
     # measured state.
-    out = s[4:8]
+    out = s[L.S_TERMS:L.S_TERMS + 4]
     strict_feedback_terms(x1, x2, x3, y[V], y[H], y[BETA], c[L.C_NOMINAL:L.C_NOMINAL + N_PARAMS], out)
     g1_hat = out[1]
     g3_hat = out[3]
@@ -112,9 +113,10 @@ def pi_throttle_aw(y: np.ndarray, c: np.ndarray, dy: np.ndarray, aux: np.ndarray
 
 
 class DscCfData(NamedTuple):
-    """dsc-nn-cf's record (its type selects the law in the core): the networks' centres, each
-    (d, N) with the coordinates contiguous, as dsc-nn's."""
+    """dsc-nn-cf's record (its type selects the law in the core): the per-run sizes and offsets,
+    the networks' centres, each (d, N) with the coordinates contiguous, as dsc-nn's."""
 
+    sizes: Sizes
     c_gf1: np.ndarray
     c_g1: np.ndarray
     c_gf3: np.ndarray
@@ -125,7 +127,7 @@ class DscCfData(NamedTuple):
 def controls(law: DscCfData, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float,
              dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     """(elevator, throttle) commands of kind dsc-nn-cf."""
-    elev_cmd = cf_elevator(y, c, law.c_gf1, law.c_g1, law.c_gf3, law.c_g3, dy, aux, s)
+    elev_cmd = cf_elevator(law.sizes.ext, y, c, law.c_gf1, law.c_g1, law.c_gf3, law.c_g3, dy, aux, s)
     thr_cmd = pi_throttle_aw(y, c, dy, aux)
     return elev_cmd, thr_cmd
 

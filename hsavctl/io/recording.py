@@ -79,15 +79,22 @@ SERIES: tuple[Series, ...] = (
     Series("/networks/g1", "g1_weight_norm", 1.0, "-", "||W_g1||", _PALETTE[1]),
     Series("/networks/gf3", "gf3_weight_norm", 1.0, "-", "||W_gf3||", _PALETTE[2]),
     Series("/networks/g3", "g3_weight_norm", 1.0, "-", "||W_g3||", _PALETTE[3]),
-    # actuators (docs/design-choices.md, "Actuator models") and dsc-nn-cf's compensating signals
-    Series("/actuators/elevator_rate", "elevator_rate_rad_s", _DEG, "deg/s", "elevator rate", _ACTUAL),
-    Series("/actuators/throttle_command_raw", "throttle_cmd_raw", 1.0, "-", "throttle command before its channel",
-           _COMMAND),
-    Series("/actuators/throttle_command_rate", "throttle_cmd_rate_1_s", 1.0, "1/s", "throttle command rate", _ACTUAL),
-    Series("/compensation/xi1", "xi1_rad", _DEG, "deg", "xi1", _PALETTE[0]),
-    Series("/compensation/xi2", "xi2_rad", _DEG, "deg", "xi2", _PALETTE[1]),
-    Series("/compensation/xi3", "xi3_rad_s", _DEG, "deg/s", "xi3", _PALETTE[2]),
 )
+
+
+
+def _declared_series() -> tuple[Series, ...]:
+    """The columns that hsavctl/declarations.py marks ``rerun`` (beyond the paper's panels above),
+    each at ``/signals/<column>`` in its own unit."""
+    from hsavctl.declarations import SIGNALS
+
+    styled = {s.column for s in SERIES}
+    return tuple(Series(f"/signals/{sg.column}", sg.column, 1.0, sg.unit or "-", sg.description, _ACTUAL)
+                 for sg in SIGNALS if sg.rerun and sg.column and sg.column not in styled)
+
+
+DECLARED_SERIES = _declared_series()
+SERIES = SERIES + DECLARED_SERIES
 
 # Every entity path a full recording holds (series first, then the scenario document).
 RECORDING_ENTITIES: tuple[str, ...] = tuple(s.entity for s in SERIES) + (SCENARIO_ENTITY,)
@@ -107,8 +114,8 @@ def _blueprint(present: set[str]):
     """Views laid out like the paper's figures; a view only for entities actually present.
 
     Tab 1 is Fig. 1 (flight-path angle, altitude, elevator, throttle, velocity); tab 2 the DSC
-    surfaces and RBF weight norms; tab 3 the actuators' rates and dsc-nn-cf's compensating
-    signals; tab 4 the other states. The scenario document sits alongside.
+    surfaces and RBF weight norms; tab 3 the other states; tab 4 the signals that
+    hsavctl/declarations.py adds to the recording. The scenario document sits alongside.
     """
     import rerun.blueprint as rrb
 
@@ -132,17 +139,12 @@ def _blueprint(present: set[str]):
              view("Surfaces S1, S2 [deg]", "/surfaces/s1", "/surfaces/s2"),
              view("Surface S3 [deg/s]", "/surfaces/s3"),
              view("RBF weight norms [-]", "/networks/gf1", "/networks/g1", "/networks/gf3", "/networks/g3")),
-        grid("Actuators & compensation",
-             view("Elevator rate [deg/s]", "/actuators/elevator_rate"),
-             view("Throttle command [-]", "/throttle/command", "/actuators/throttle_command_raw"),
-             view("Throttle command rate [1/s]", "/actuators/throttle_command_rate"),
-             view("Compensating signals xi1, xi2 [deg]", "/compensation/xi1", "/compensation/xi2"),
-             view("Compensating signal xi3 [deg/s]", "/compensation/xi3")),
         grid("States",
              view("Angle of attack [deg]", "/angle_of_attack"),
              view("Pitch angle [deg]", "/pitch_angle"),
              view("Pitch rate [deg/s]", "/pitch_rate"),
              view("Mach [-]", "/mach")),
+        grid("Signals", *(view(s.display_name, s.entity) for s in DECLARED_SERIES)),
     ) if t is not None]
     scenario = rrb.TextDocumentView(name="Scenario", origin=SCENARIO_ENTITY)
     root = rrb.Horizontal(rrb.Tabs(*tabs, active_tab=0), scenario, column_shares=[3, 1]) if tabs else scenario
