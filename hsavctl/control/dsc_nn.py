@@ -17,6 +17,30 @@ from hsavctl.vehicle.layout import ALPHA, BETA, GAMMA, H, N_PARAMS, Q, V
 from hsavctl.vehicle.model import strict_feedback_terms
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def network_inputs(y: np.ndarray, c: np.ndarray, s: np.ndarray) -> tuple[float, float, float]:
+    """(x1, x2, x3) = (gamma, theta, q), and the networks' scaled inputs into the scratch's S_NET_IN."""
+    x1 = y[GAMMA]
+    x2 = y[GAMMA] + y[ALPHA]  # pitch angle theta
+    x3 = y[Q]
+    s[L.S_NET_IN] = (x1 - c[L.X1_CENTRE]) / c[L.X1_HALF]
+    s[L.S_NET_IN + 1] = (x2 - c[L.X2_CENTRE]) / c[L.X2_HALF]
+    s[L.S_NET_IN + 2] = (x3 - c[L.X3_CENTRE]) / c[L.X3_HALF]
+    return x1, x2, x3
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def network_offsets(c_gf1: np.ndarray, c_g1: np.ndarray, c_gf3: np.ndarray,
+                    c_g3: np.ndarray) -> tuple[int, int, int, int, int]:
+    """Where W_gf1, W_g1, W_gf3 and W_g3 start in y, and where the last ends (centres (d, N))."""
+    o1 = L.N_FIXED
+    o2 = o1 + c_gf1.shape[1]
+    o3 = o2 + c_g1.shape[1]
+    o4 = o3 + c_gf3.shape[1]
+    o5 = o4 + c_g3.shape[1]
+    return o1, o2, o3, o4, o5
+
+
 @njit(cache=True, inline="always", fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
 def dsc_elevator(networks: bool, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray, c_g1: np.ndarray,
                  c_gf3: np.ndarray, c_g3: np.ndarray, dy: np.ndarray, aux: np.ndarray,
@@ -29,27 +53,14 @@ def dsc_elevator(networks: bool, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray
     Each network is evaluated together with its update law (eqs. 18, 19, 31, 32) in one pass over
     its nodes: the coefficient each law multiplies the basis by (S1, -S1 yr', S3, -S3 z3') is
     known before that network is needed, in the order gf1, g1 (step 1), then gf3, g3 (step 3)."""
-    x1 = y[GAMMA]
-    x2 = y[GAMMA] + y[ALPHA]  # pitch angle theta
-    x3 = y[Q]
-    s[L.S_NET_IN] = (x1 - c[L.X1_CENTRE]) / c[L.X1_HALF]
-    s[L.S_NET_IN + 1] = (x2 - c[L.X2_CENTRE]) / c[L.X2_HALF]
-    s[L.S_NET_IN + 2] = (x3 - c[L.X3_CENTRE]) / c[L.X3_HALF]
+    x1, x2, x3 = network_inputs(y, c, s)
 
     yr, yr_dot = guidance(y, c, aux)
     s1 = x1 - yr
     s3 = x3 - y[L.Z3]
     # Defined on both paths: numba's inlining of this function (through control/laws.py) does not
     # take variables that only one branch defines.
-    n1 = c_gf1.shape[1]
-    n2 = c_g1.shape[1]
-    n3 = c_gf3.shape[1]
-    n4 = c_g3.shape[1]
-    o1 = L.N_FIXED
-    o2 = o1 + n1
-    o3 = o2 + n2
-    o4 = o3 + n3
-    o5 = o4 + n4
+    o1, o2, o3, o4, o5 = network_offsets(c_gf1, c_g1, c_gf3, c_g3)
     out = s[L.S_TERMS:L.S_TERMS + 4]
     if networks:
         gf1 = rbf_eval_update(y[o1:o2], c_gf1, c[L.INV_ETA2_GF1], s, c[L.GAMMA_GF1], c[L.SIGMA1], s1, dy[o1:o2])

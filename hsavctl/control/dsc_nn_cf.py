@@ -10,17 +10,15 @@ Its states beyond dsc-nn's, xi1..xi3, sit in the optional block after the networ
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import numpy as np
 from numba import njit
 
 from hsavctl.control import actuators
 from hsavctl.control import layout as L
 from hsavctl.control.common import guidance, report_surfaces, saturate
+from hsavctl.control.dsc_nn import DscData, network_inputs, network_offsets
 from hsavctl.control.rbf import rbf_eval_update
-from hsavctl.sim.records import Sizes
-from hsavctl.vehicle.layout import ALPHA, BETA, GAMMA, H, N_PARAMS, Q, V
+from hsavctl.vehicle.layout import BETA, H, N_PARAMS, V
 from hsavctl.vehicle.model import strict_feedback_terms
 
 
@@ -29,12 +27,7 @@ def cf_elevator(ext: int, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray, c_g1:
                 c_g3: np.ndarray, dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> float:
     """Elevator command delta_0 of dsc-nn-cf; writes z2', z3', the weights' and xi's derivatives.
     ext: where the optional state block (xi1..xi3) starts in y; s: the scratch space."""
-    x1 = y[GAMMA]
-    x2 = y[GAMMA] + y[ALPHA]  # pitch angle theta
-    x3 = y[Q]
-    s[L.S_NET_IN] = (x1 - c[L.X1_CENTRE]) / c[L.X1_HALF]
-    s[L.S_NET_IN + 1] = (x2 - c[L.X2_CENTRE]) / c[L.X2_HALF]
-    s[L.S_NET_IN + 2] = (x3 - c[L.X3_CENTRE]) / c[L.X3_HALF]
+    x1, x2, x3 = network_inputs(y, c, s)
     xi1 = y[ext + L.X_XI1]
     xi2 = y[ext + L.X_XI2]
     xi3 = y[ext + L.X_XI3]
@@ -48,15 +41,7 @@ def cf_elevator(ext: int, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray, c_g1:
     v1 = s1 - xi1  # compensated error (section 3.3)
     s3 = x3 - y[L.Z3]
     v3 = s3 - xi3
-    n1 = c_gf1.shape[1]
-    n2 = c_g1.shape[1]
-    n3 = c_gf3.shape[1]
-    n4 = c_g3.shape[1]
-    o1 = L.N_FIXED
-    o2 = o1 + n1
-    o3 = o2 + n2
-    o4 = o3 + n3
-    o5 = o4 + n4
+    o1, o2, o3, o4, o5 = network_offsets(c_gf1, c_g1, c_gf3, c_g3)
     # Step 1; the update laws see v1 (section 3.4).
     gf1 = rbf_eval_update(y[o1:o2], c_gf1, c[L.INV_ETA2_GF1], s, c[L.GAMMA_GF1], c[L.SIGMA1], v1, dy[o1:o2])
     g1 = rbf_eval_update(y[o2:o3], c_g1, c[L.INV_ETA2_G1], s, c[L.GAMMA_G1], c[L.SIGMA2], -v1 * yr_dot, dy[o2:o3])
@@ -112,15 +97,11 @@ def pi_throttle_aw(y: np.ndarray, c: np.ndarray, dy: np.ndarray, aux: np.ndarray
     return cmd
 
 
-class DscCfData(NamedTuple):
-    """dsc-nn-cf's record (its type selects the law in the core): the per-run sizes and offsets,
-    the networks' centres, each (d, N) with the coordinates contiguous, as dsc-nn's."""
+class DscCfData(DscData):
+    """dsc-nn-cf's record: dsc-nn's fields (the per-run sizes and offsets, the networks' centres),
+    under a class name of its own, whose type selects this law in the core (control/laws.py)."""
 
-    sizes: Sizes
-    c_gf1: np.ndarray
-    c_g1: np.ndarray
-    c_gf3: np.ndarray
-    c_g3: np.ndarray
+    __slots__ = ()
 
 
 @njit(cache=True, inline="always", error_model="numpy")
