@@ -160,8 +160,9 @@ def simulate(law: tuple, settings: Settings, arrays: Arrays, out: np.ndarray, st
     _set_inputs(u, c, sizes.noise_n, t, ev)
     closed_loop_rhs(law, t, y, u, p, c, k1, aux, s)
     blk = np.empty((ROW_BLOCK, N_COLS))
-    _record(blk, out, 0, t, y, aux, sizes, p)
-    rows = 1
+    rows = np.int64(0)  # not a constant: a constant row number compiles _record once more for itself
+    _record(blk, out, rows, t, y, aux, sizes, p)
+    rows += 1
     steps = 0
     rejected = 0
     nfev = 1
