@@ -21,12 +21,13 @@ import math
 from hsavctl.declare import Entry, Signal
 
 _MEAS = ("V", "GAMMA", "H", "ALPHA", "Q")  # the measured plant states, in channel order
+ACTUATOR_MODELS = {"ideal": 0, "first-order": 1, "second-order": 2}  # actuators.*_model -> c[ELEV_MODEL] etc.
 _NETS = ("gf1", "g1", "gf3", "g3")
 
 
 def _pick(dsc=None, linear=None, nn=None, other=0.0):
-    """A fill: the value for the DSC-like kinds (dsc-nn, dsc-nominal, backstepping), the linear
-    kind, dsc-nn, or ``other``."""
+    """A fill: the value for the DSC-like kinds (dsc-nn, dsc-nn-cf, dsc-nominal, backstepping), the
+    linear kind, the kinds with networks (dsc-nn, dsc-nn-cf), or ``other``."""
     def fill(x):
         if nn is not None and x.nn:
             return nn(x)
@@ -107,8 +108,24 @@ STATE = (
     # The networks' weights (dsc-nn), W_gf1, W_g1, W_gf3, W_g3; empty for the other kinds.
     *(Entry(f"W_{n.upper()}", "1", f"weights of the {n} network", size=None, fill=lambda x, n=n: x.weights[n],
             label=f"{n}_weight", mode=f"network {n}", scale=1e-3) for n in _NETS),
+    # -- actuators and dsc-nn-cf: the optional block (OPTIONAL below), after the weights and only in
+    # the runs that use it (a second-order channel, or kind dsc-nn-cf): states always present would
+    # count in the adaptive step's RMS error norm and change every other run's steps.
+    Entry("EXT", "", "the optional block: second-order actuator rates, dsc-nn-cf's xi1..xi3 (start at 0)",
+          size=None, fill=lambda x: [0.0] * len(OPTIONAL) if x.extended else [],
+          label="optional", mode="actuators / compensation", scale=1e-3),
 )
 PLANT = ("V", "GAMMA", "H", "ALPHA", "Q", "BETA", "BETA_DOT")  # the vehicle's own states, first
+
+# The optional state block EXT, indices relative to its start (sim/records.py Sizes.ext).
+OPTIONAL = (
+    Entry("X_ELEV_RATE", "rad/s", "rate of the second-order elevator (control/actuators.py)",
+          label="elevator_actuator_rate_rad_s"),
+    Entry("X_THR_RATE", "1/s", "rate of the second-order throttle command channel", label="throttle_actuator_rate_1_s"),
+    Entry("X_XI1", "rad", "dsc-nn-cf's compensating signal xi1 (control/dsc_nn_cf.py)", label="xi1_rad"),
+    Entry("X_XI2", "rad", "dsc-nn-cf's compensating signal xi2", label="xi2_rad"),
+    Entry("X_XI3", "rad/s", "dsc-nn-cf's compensating signal xi3", label="xi3_rad_s"),
+)
 
 # The controller parameter vector c: scalars, then blocks of fixed size, then blocks whose size
 # is known per run (their offsets are integers in the law's record, sim/records.py Sizes).
@@ -154,7 +171,24 @@ CTRL = (
     Entry("ELEV_RATE_MAX", "rad/s", "elevator rate limit (0: none)", fill=lambda x: (
         math.radians(x.act.elevator_rate_max_deg_s) if x.act.elevator_rate_max_deg_s else 0.0)),
     Entry("THR_RATE_MAX", "1/s", "throttle command rate limit (0: none)", fill=lambda x: x.act.throttle_rate_max_1_s or 0.0),
-    Entry("ACT_TAU", "s", "time constant of the rate-limited actuators", fill=lambda x: x.act.rate_limit_time_constant_s),
+    Entry("ACT_TAU", "s", "time constant of the first-order actuators", fill=lambda x: x.act.rate_limit_time_constant_s),
+    # -- actuator models (control/actuators.py) and dsc-nn-cf (control/dsc_nn_cf.py)
+    Entry("ELEV_MODEL", "1", "elevator actuator model (ACTUATOR_MODELS)", fill=lambda x: ACTUATOR_MODELS[x.act.elevator_model]),
+    Entry("THR_MODEL", "1", "throttle command channel's model", fill=lambda x: ACTUATOR_MODELS[x.act.throttle_model]),
+    Entry("ELEV_WN", "rad/s", "natural frequency of the second-order elevator",
+          fill=lambda x: x.act.elevator_natural_frequency_rad_s),
+    Entry("ELEV_ZETA", "1", "damping of the second-order elevator", fill=lambda x: x.act.elevator_damping),
+    Entry("THR_WN", "rad/s", "natural frequency of the second-order throttle command channel",
+          fill=lambda x: x.act.throttle_natural_frequency_rad_s),
+    Entry("THR_ZETA", "1", "damping of the second-order throttle command channel", fill=lambda x: x.act.throttle_damping),
+    Entry("CF_THETA_RANGE", "rad", "dsc-nn-cf: half range of z2 about X2_CENTRE",
+          fill=lambda x: math.radians(x.ctl.compensation.pitch_angle_range_deg) if x.cf else 0.0),
+    Entry("CF_Q_MAX", "rad/s", "dsc-nn-cf: limit on |z2'| and |z3|",
+          fill=lambda x: math.radians(x.ctl.compensation.pitch_rate_max_deg_s) if x.cf else 0.0),
+    Entry("CF_A_MAX", "rad/s^2", "dsc-nn-cf: limit on |z3'|",
+          fill=lambda x: math.radians(x.ctl.compensation.pitch_acceleration_max_deg_s2) if x.cf else 0.0),
+    Entry("K_AW", "1/s", "dsc-nn-cf: anti-windup gain of the PI integrator",
+          fill=lambda x: x.ctl.velocity.anti_windup_gain_1_s if x.cf else 0.0),
     # Blocks.
     Entry("C_NOMINAL", "", "the nominal vehicle's packed parameters (the controller's design model)", size=29,  # vehicle/layout.py N_PARAMS
           fill=lambda x: x.nominal),
@@ -183,10 +217,12 @@ SIGNALS = (
     Signal("pitch_rate_rad_s", "rad/s", "pitch rate q", state="Q"),
     Signal("throttle", "1", "engine throttle setting beta", state="BETA"),
     Signal("throttle_rate_1_s", "1/s", "engine throttle rate betadot", state="BETA_DOT"),
-    Signal("elevator_rad", "rad", "applied elevator deflection delta_e (after saturation)", aux="A_ELEV"),
+    Signal("elevator_rad", "rad", "applied elevator deflection delta_e (what the actuator delivers, inside its limits)",
+           aux="A_ELEV"),
     Signal("elevator_cmd_rad", "rad", "elevator commanded by the controller (before saturation)", aux="A_ELEV_CMD"),
-    Signal("throttle_cmd", "1", "applied throttle command beta_c (after saturation)", aux="A_THR_CMD"),
-    Signal("throttle_cmd_raw", "1", "throttle command before saturation", aux="A_THR_CMD_RAW"),
+    Signal("throttle_cmd", "1", "applied throttle command beta_c (what the throttle channel delivers, inside its limits)",
+           aux="A_THR_CMD"),
+    Signal("throttle_cmd_raw", "1", "throttle command before saturation", aux="A_THR_CMD_RAW", rerun=True),
     Signal("altitude_cmd_ft", "ft", "unfiltered altitude command", aux="A_H_CMD"),
     Signal("velocity_cmd_ft_s", "ft/s", "unfiltered velocity command", aux="A_V_CMD"),
     Signal("altitude_ref_ft", "ft", "filtered altitude reference h_d", state="H_REF"),
@@ -220,6 +256,16 @@ SIGNALS = (
     Signal("pitch_rate_measured_rad_s", "rad/s", "pitch rate the controller sees", aux="A_MEAS_Q", group="A_MEAS"),
     *(Signal(f"{n}_weight_norm", "1", f"Euclidean norm of the W_{n} weights", computed=f"weight_norm:{k}")
       for k, n in enumerate(_NETS)),
+    # -- the actuators' rates (control/actuators.py) and dsc-nn-cf's compensating signals
+    Signal("elevator_rate_rad_s", "rad/s", "elevator rate the actuator delivers (0 for the ideal model)",
+           aux="A_ELEV_RATE", rerun=True),
+    Signal("throttle_cmd_rate_1_s", "1/s", "rate of the throttle command the throttle channel delivers "
+           "(0 for the ideal model)", aux="A_THR_CMD_RATE", rerun=True),
+    Signal("xi1_rad", "rad", "dsc-nn-cf compensating signal xi1 (S1 - xi1 is what the update laws see)",
+           aux="A_XI1", rerun=True),
+    Signal("xi2_rad", "rad", "dsc-nn-cf compensating signal xi2", aux="A_XI2", rerun=True),
+    Signal("xi3_rad_s", "rad/s", "dsc-nn-cf compensating signal xi3 (S3 - xi3 is what the update laws see)",
+           aux="A_XI3", rerun=True),
 )
 
 # The 16-slot scratch space of one right-hand-side evaluation (no allocation in the core).

@@ -32,6 +32,12 @@ OLD_CTRL_SCALARS = ("K1 K2 K3 TAU2 TAU3 K_H GAMMA_GF1 GAMMA_G1 GAMMA_GF3 GAMMA_G
                     "X2_CENTRE X3_CENTRE X1_HALF X2_HALF X3_HALF INV_ETA2_GF1 INV_ETA2_G1 INV_ETA2_GF3 INV_ETA2_G3 "
                     "ELEV_TRIM THR_TRIM H_TRIM V_TRIM GAMMA_D_MAX NOISE_RATE DELAY_S ELEV_RATE_MAX THR_RATE_MAX "
                     "ACT_TAU").split()
+# Appended since (the actuator models and dsc-nn-cf: docs/actuators-and-saturation.md).
+NEW_CTRL_SCALARS = ("ELEV_MODEL THR_MODEL ELEV_WN ELEV_ZETA THR_WN THR_ZETA CF_THETA_RANGE CF_Q_MAX CF_A_MAX "
+                    "K_AW").split()
+NEW_AUX = ("A_ELEV_RATE", "A_THR_CMD_RATE", "A_XI1", "A_XI2", "A_XI3")
+NEW_COLUMNS = {"elevator_rate_rad_s": "A_ELEV_RATE", "throttle_cmd_rate_1_s": "A_THR_CMD_RATE", "xi1_rad": "A_XI1",
+               "xi2_rad": "A_XI2", "xi3_rad_s": "A_XI3"}
 OLD_INTS_IN_C = ("N_GF1", "N_G1", "N_GF3", "N_G3", "PROF_H", "PROF_V", "NOISE_OFF", "NOISE_N")
 OLD_AUX = ("A_ELEV A_ELEV_CMD A_THR_CMD A_THR_CMD_RAW A_GAMMA_D A_GAMMA_D_DOT A_S1 A_S2 A_S3 A_X2BAR A_X3BAR "
            "A_H_CMD A_V_CMD A_V_ERR A_ELEV_SAT A_THR_SAT").split()
@@ -80,7 +86,7 @@ def test_typical_sizes_are_the_ones_before():
 
 
 def test_c_holds_the_same_parameters_and_no_integers():
-    scalars = {name: getattr(L, name) for name in OLD_CTRL_SCALARS}
+    scalars = {name: getattr(L, name) for name in OLD_CTRL_SCALARS + NEW_CTRL_SCALARS}
     assert sorted(scalars.values()) == list(range(L.N_CTRL))  # each once, before the blocks
     assert (L.C_NOMINAL, L.C_LQR_K - L.C_NOMINAL, L.C_X_TRIM - L.C_LQR_K) == (L.N_CTRL, P.N_PARAMS, 2 * L.N_LQR)
     assert L.CTRL.end == L.C_X_TRIM + P.N_PLANT
@@ -88,11 +94,12 @@ def test_c_holds_the_same_parameters_and_no_integers():
 
 
 def test_aux_slots_and_the_recorded_columns_are_the_ones_before():
-    assert L.N_AUX == 21 and sorted(getattr(L, a) for a in OLD_AUX) + list(range(L.A_MEAS0, L.A_MEAS0 + 5)) == sorted(
+    assert L.N_AUX == 26 and sorted(getattr(L, a) for a in OLD_AUX) + list(range(L.A_MEAS0, L.A_MEAS0 + 5)) == sorted(
         range(21))
-    assert list(columns.COLUMNS) == list(OLD_COLUMNS)
-    assert core.N_COLS == 41
-    for name, src in OLD_COLUMNS.items():
+    assert sorted(getattr(L, a) for a in NEW_AUX) == list(range(21, 26))  # appended
+    assert list(columns.COLUMNS) == list(OLD_COLUMNS) + list(NEW_COLUMNS)
+    assert core.N_COLS == 46
+    for name, src in {**OLD_COLUMNS, **NEW_COLUMNS}.items():
         got = columns._SOURCE[name]
         if src == "time":
             assert got == core.COL_TIME
@@ -127,7 +134,7 @@ def test_build_problem_packs_c_y0_and_the_integer_sizes(winged_cone):
     assert (sizes.n_gf1, sizes.n_g1, sizes.n_gf3, sizes.n_g3) == tuple(getattr(nets, n).nodes for n in D.NETWORKS)
     assert all(isinstance(v, int) for v in sizes)
     assert sizes.prof_h == L.CTRL.end and sizes.noise_n == 21 and sizes.noise_off + 5 * 21 == c.size
-    assert y0.size == L.N_FIXED + sum(sizes[4:])
+    assert y0.size == L.N_FIXED + sum(sizes[4:8]) and sizes.ext == 0  # no optional block (declarations.OPTIONAL)
     np.testing.assert_array_equal(y0[L.DELAY0:L.DELAY0 + 5], y0[[P.V, P.GAMMA, P.H, P.ALPHA, P.Q]])
     assert (y0[L.H_REF], y0[L.Z2], y0[L.ELEV_ACT]) == (prob.trim.altitude_ft, prob.trim.pitch_angle_rad,
                                                      prob.trim.elevator_rad)
@@ -189,7 +196,7 @@ def test_a_signal_added_to_the_declaration_alone_reaches_parquet_and_rerun(tmp_p
     assert r.returncode == 0, r.stdout + r.stderr
     run = tmp_path / "out" / "fig1-altitude-step"
     table = pq.read_table(run / "timeseries.parquet")
-    want = list(OLD_COLUMNS)
+    want = list(OLD_COLUMNS) + list(NEW_COLUMNS)
     want.insert(want.index("gf1_weight_norm"), "altitude_ref_accel_ft_s2")  # where the line went
     assert table.column_names == want
     field = table.schema.field("altitude_ref_accel_ft_s2")

@@ -69,6 +69,10 @@ def _core_vector_field(scenario, vehicle, frozen_weights: bool = True):
     info = [(e.label, e.mode, e.scale) for e in L.STATE.fixed]  # hsavctl/declarations.py STATE
     if not frozen_weights:
         for e in L.STATE.variable:
+            if e.name == "EXT":  # the optional block (actuator rates, xi1..xi3), when the run has it
+                if prob.law.sizes.ext:
+                    info += [(o.label, e.mode, e.scale) for o in L.OPTIONAL.entries]
+                continue
             n_nodes = getattr(prob.law.sizes, "n_" + e.name[2:].lower())
             info += [(f"{e.label}_{j}", e.mode, e.scale) for j in range(n_nodes)]
     assert len(info) == n

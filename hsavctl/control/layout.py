@@ -50,6 +50,17 @@ KIND_DSC_NN = 1
 KIND_DSC_NOMINAL = 2  # the same DSC with the nominal model's f1, g1, f3, g3 in place of the networks
 KIND_LINEAR = 3  # LQR with integral action, designed at trim
 KIND_BACKSTEPPING = 4  # the three DSC steps without filters, virtual controls differentiated analytically
+KIND_DSC_NN_CF = 5  # dsc-nn with command-filtered saturation compensation (control/dsc_nn_cf.py)
+
+# Actuator model codes (c[ELEV_MODEL], c[THR_MODEL]; declarations.ACTUATOR_MODELS).
+ACT_IDEAL = _D.ACTUATOR_MODELS["ideal"]
+ACT_FIRST_ORDER = _D.ACTUATOR_MODELS["first-order"]
+ACT_SECOND_ORDER = _D.ACTUATOR_MODELS["second-order"]
+
+# The optional state block (X_ELEV_RATE ... X_XI3), relative to its start Sizes.ext (sim/records.py).
+OPTIONAL = _Layout(_D.OPTIONAL)
+globals().update(OPTIONAL.constants())
+N_EXT = OPTIONAL.end
 
 # Divergence codes returned by the core (RunStats.status).
 OK = 0

@@ -11,8 +11,8 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from hsavctl.config.schema import (BacksteppingController, DscNnController, DscNominalController, LinearController,
-                                   OpenLoopController, Profile, Scenario)
+from hsavctl.config.schema import (BacksteppingController, DscNnCfController, DscNnController, DscNominalController,
+                                   LinearController, OpenLoopController, Profile, Scenario)
 from hsavctl.control import layout as L
 from hsavctl.control import laws
 from hsavctl.control.weights import NetworkSet, build_networks
@@ -23,7 +23,7 @@ from hsavctl.vehicle.params import Vehicle, pack
 from hsavctl.vehicle.trim import Trim, trim
 
 KINDS = {"open-loop": L.KIND_OPEN_LOOP, "dsc-nn": L.KIND_DSC_NN, "dsc-nominal": L.KIND_DSC_NOMINAL,
-         "linear": L.KIND_LINEAR, "backstepping": L.KIND_BACKSTEPPING}
+         "linear": L.KIND_LINEAR, "backstepping": L.KIND_BACKSTEPPING, "dsc-nn-cf": L.KIND_DSC_NN_CF}
 
 INTEGRATORS = {"rk4": core.INTEGRATOR_RK4, "dopri5": core.INTEGRATOR_DOPRI5, "tsit5": core.INTEGRATOR_TSIT5}
 
@@ -193,12 +193,14 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     prof_h, knots_h = _profile_block(cmd.altitude_profile)
     prof_v, knots_v = _profile_block(cmd.velocity_profile)
     noise = _noise_block(scenario)
-    nn = isinstance(ctl, DscNnController)
+    cf = isinstance(ctl, DscNnCfController)
+    nn = isinstance(ctl, DscNnController) or cf  # the kinds with networks
     nets = build_networks(ctl.networks, nominal, tr_nominal) if nn else None
     x = SimpleNamespace(  # the build context that declarations' ``fill`` functions read
         scenario=scenario, ctl=ctl, act=scenario.actuators, sens=scenario.sensors, cmd=cmd, tr=tr,
         trn=tr_nominal, x0=tr.state(), nominal=nominal, nets=nets, nn=nn, linear=isinstance(ctl, LinearController),
-        dsc=isinstance(ctl, (DscNnController, DscNominalController, BacksteppingController)),
+        dsc=isinstance(ctl, (DscNnController, DscNominalController, BacksteppingController, DscNnCfController)),
+        cf=cf, extended=cf or "second-order" in (scenario.actuators.elevator_model, scenario.actuators.throttle_model),
         prof_h=prof_h, prof_v=prof_v, noise=noise,
         weights={n: nets.weights[n] if nn else np.zeros(0) for n in NETWORKS})
     if x.linear:
@@ -208,8 +210,10 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     c = _pack(L.CTRL, x)
     y0 = _pack(L.STATE, x)
     offsets = L.CTRL.variable_offsets({"PROF_H": prof_h.size, "PROF_V": prof_v.size, "NOISE": noise.size})
+    ext = L.STATE.variable_offsets({**{f"W_{n.upper()}": x.weights[n].size for n in NETWORKS}, "EXT": 0})["EXT"]
     sizes = Sizes(prof_h=offsets["PROF_H"], prof_v=offsets["PROF_V"], noise_off=offsets["NOISE"],
-                  noise_n=noise.size // L.N_MEAS, **{f"n_{n}": x.weights[n].size for n in NETWORKS})
+                  noise_n=noise.size // L.N_MEAS, **{f"n_{n}": x.weights[n].size for n in NETWORKS},
+                  ext=ext if x.extended else 0)
     centres = (tuple(_transposed(nets.centres[n]) for n in NETWORKS) if nn
                else tuple(np.zeros((d, 1)) for d in (2, 2, 3, 2)))
 
@@ -232,7 +236,7 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     n_rows = int(round(sim.duration_s * sim.output_rate_hz)) + 1
     kind = KINDS[ctl.kind]
     data = laws.law_module(kind).Data
-    law = data(sizes, *centres) if kind in (L.KIND_DSC_NN, L.KIND_DSC_NOMINAL) else data(sizes, kind)
+    law = data(sizes, *centres) if kind in (L.KIND_DSC_NN, L.KIND_DSC_NOMINAL, L.KIND_DSC_NN_CF) else data(sizes, kind)
     return CoreProblem(
         kind=kind, y0=y0, plant=plant, nominal=nominal, ctrl=c, centres=centres, law=law,
         events=Events(h_t, h_v, v_t, v_v, e_t, e_v, t_t, t_v), breaks=breaks, envelope=env,

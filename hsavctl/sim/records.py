@@ -19,6 +19,7 @@ class Sizes(NamedTuple):
     n_g1: int
     n_gf3: int
     n_g3: int
+    ext: int  # offset in y of the optional state block (declarations.OPTIONAL); 0: the run has none
 
 
 class Events(NamedTuple):
