@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import os
 import signal
 import threading
 
@@ -24,6 +25,17 @@ def fail(message: str, code: int) -> None:
     raise typer.Exit(code)
 
 
+def _quiet_stdout() -> None:
+    """Point stdout at /dev/null, so that the interpreter's last flush into the closed pipe does
+    not print a second error on its way out."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, 1)
+        os.close(devnull)
+    except OSError:
+        pass
+
+
 @contextlib.contextmanager
 def handle_errors():
     """Map HsavError to its exit code with its message, never a traceback. SIGINT exits 130 and
@@ -34,6 +46,9 @@ def handle_errors():
         yield
     except HsavError as exc:
         fail(str(exc), exc.exit_code)
+    except BrokenPipeError:  # the reader left (`hsavctl ... | head`): stop quietly, as a Unix tool does
+        _quiet_stdout()
+        raise typer.Exit(128 + signal.SIGPIPE)
     except OSError as exc:  # the environment (a full disk, a read-only folder): exit 2, never a traceback
         where = f"{exc.filename}: " if exc.filename else ""
         fail(f"{where}{exc.strerror or exc}", 2)
