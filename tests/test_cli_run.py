@@ -50,7 +50,7 @@ def test_a_diverged_run_exits_1_and_keeps_its_data(hsavctl, tmp_path):
     assert table.schema.metadata[b"status"] == b"diverged"
 
 
-def test_trim_command_prints_the_specification_numbers(hsavctl):
+def test_trim_command_prints_the_documented_trim(hsavctl):
     r = hsavctl("trim", "--altitude-ft", "110000", "--velocity-ft-s", "15060", "--json")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)

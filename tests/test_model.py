@@ -1,4 +1,4 @@
-"""The vehicle model against the specification (section 1), term by term, and trim."""
+"""The vehicle model against its equations (paper eqs. 1-6, docs/vehicle-model.md), term by term, and trim."""
 
 import math
 
@@ -17,7 +17,7 @@ from tests_support import spec_rhs
     (14000.0, 0.01, 95000.0, 0.05, 0.02, 0.6, 0.1, 0.02, 0.5),
     (16000.0, -0.02, 120000.0, -0.01, -0.03, 1.4, -0.2, -0.05, 1.2),  # beta >= 1 branch
 ])
-def test_derivatives_match_the_specification(winged_cone, state):
+def test_derivatives_match_the_equations_of_motion(winged_cone, state):
     *x, de, bc = state
     got = derivatives(np.array(x), de, bc, pack(winged_cone))
     want = spec_rhs(np.array(x), de, bc)
@@ -25,14 +25,14 @@ def test_derivatives_match_the_specification(winged_cone, state):
 
 
 def test_density_and_dynamic_pressure_at_cruise_by_hand(winged_cone):
-    # Spec: rho = 2.4325e-5 slug/ft^3 at 110,000 ft. qbar = rho V^2 / 2 at 15,060 ft/s.
+    # docs/vehicle-model.md: rho = 2.4325e-5 slug/ft^3 at 110,000 ft, qbar = rho V^2 / 2 at 15,060 ft/s.
     p = pack(winged_cone)
     rho = p[P.RHO0] * math.exp(-110000.0 / p[P.SCALE_HEIGHT])
     assert rho == pytest.approx(2.4325e-5, rel=2e-4)
     assert 0.5 * rho * 15060.0**2 == pytest.approx(2758.5, rel=1e-3)
 
 
-def test_trim_at_the_papers_cruise_gives_the_specification_numbers(winged_cone):
+def test_trim_at_the_papers_cruise_gives_the_documented_numbers(winged_cone):
     tr = trim(pack(winged_cone), 110000.0, 15060.0, 0.0)
     assert tr.alpha_rad == pytest.approx(0.031227, abs=5e-7)
     assert tr.throttle == pytest.approx(0.17619, abs=5e-6)
@@ -72,7 +72,7 @@ def test_strict_feedback_form_reproduces_the_plant(winged_cone):
     f1, g1, f3, g3 = out
     assert f1 + g1 * x2 == pytest.approx(dx[P.GAMMA], rel=1e-12)
     assert f3 + g3 * de == pytest.approx(dx[P.Q], rel=1e-12)
-    # The spec's literal nominal expressions.
+    # The nominal expressions written out (docs/vehicle-model.md, paper eq. 8).
     rho = 0.00238 * math.exp(-x[P.H] / 24000.0)
     V = x[P.V]
     assert g1 == pytest.approx(0.31015 * rho * V * 3603.0 / 9375.0, rel=1e-12)

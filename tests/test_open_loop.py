@@ -1,4 +1,4 @@
-"""The plant in open loop against an independent integration of the specification's equations
+"""The plant in open loop against an independent integration of its equations (docs/vehicle-model.md)
 (scipy's solve_ivp on a plain-Python right-hand side), at trim points other than the paper's."""
 
 import math

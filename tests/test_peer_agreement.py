@@ -1,7 +1,7 @@
 """hsavctl agrees with an independent integration of the same closed loop.
 
 The peer (``benchmarks/peers/scipy_peer.py``) is the model and controller written again from the
-spec with numpy and integrated by ``scipy.integrate.solve_ivp`` (RK45); it shares only design data
+paper's equations (docs/vehicle-model.md) with numpy and integrated by ``scipy.integrate.solve_ivp`` (RK45); it shares only design data
 (trim, network centres and initial weights) with hsavctl. On the first 10 s of Fig. 1, hsavctl's
 default integrator (tsit5) at tolerance 1e-12 and the peer at rtol 1e-10 were measured to differ
 by at most

@@ -8,7 +8,8 @@ from conftest import make_scenario  # noqa: F401  (re-exported)
 
 
 def spec_rhs(y, de, bc):
-    """Spec section 1 as plain Python, independent of the compiled model."""
+    """The paper's eqs. 1-6 with the winged-cone's coefficients and constants (docs/vehicle-model.md),
+    as plain Python, independent of the compiled model."""
     V, gamma, h, alpha, q, beta, betadot = y
     m, Iyy, S, c, RE, mu = 9375.0, 7.0e6, 3603.0, 80.0, 20903500.0, 1.39e16
     rho = 0.00238 * math.exp(-h / 24000.0)

@@ -65,7 +65,7 @@ def ddt(expr):
 
 
 x1, x2, x3 = gam, gam + alp, q
-f1 = gdot - CL1 * rho * V * S / (2 * m) * x2  # gammadot = f1 + g1 x2 (spec section 3)
+f1 = gdot - CL1 * rho * V * S / (2 * m) * x2  # gammadot = f1 + g1 x2 (paper eq. 8, docs/vehicle-model.md)
 g1 = CL1 * rho * V * S / (2 * m)
 yr = sp.asin(kh * (hd0 - h) / V)
 s1 = x1 - yr

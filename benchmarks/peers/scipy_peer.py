@@ -1,8 +1,8 @@
 """The peer: hsavctl's closed loop written plainly, as a researcher would, with numpy and
 ``scipy.integrate.solve_ivp``.
 
-The right-hand side below is written from ``shared/reference/model-and-controller.md`` (the spec)
-and does not call any of hsavctl's compiled functions. What it takes from hsavctl is design data
+The right-hand side below is written from the paper's equations as docs/vehicle-model.md gives them (and the
+controller's, docs/design-choices.md) and does not call any of hsavctl's compiled functions. What it takes from hsavctl is design data
 only, from :func:`hsavctl.sim.driver.build_problem`: the trim (from which the peer builds its
 own initial state), the network centres, initial weights and input scaling, and the throttle
 feed-forward (the nominal model's trim throttle). The peer's state layout is its own.

@@ -119,7 +119,8 @@ def grid_centres(n_nodes: int, dim: int) -> np.ndarray:
 
 
 def diagonal_centres(n_nodes: int, dim: int) -> np.ndarray:
-    """Centres on the diagonal (every input equal), as much of the literature does (spec 8)."""
+    """Centres on the diagonal (every input equal), as much of the literature does
+    (docs/design-choices.md, "Network centres and widths")."""
     s = np.linspace(-1.0, 1.0, n_nodes) if n_nodes > 1 else np.zeros(1)
     return np.repeat(s[:, None], dim, axis=1)
 

@@ -142,7 +142,7 @@ def strict_feedback_terms(x1: float, x2: float, x3: float, vel: float, alt: floa
 
     x1 = gamma [rad], x2 = theta [rad], x3 = q [rad/s]; vel [ft/s], alt [ft] and beta [-] enter as
     the parameters the networks do not see. Written for a general coefficient set; with the
-    nominal winged-cone numbers it reduces to the spec's expressions (7.417e-3 = CMA1 - CE,
+    nominal winged-cone numbers it reduces to the expressions of docs/vehicle-model.md (7.417e-3 = CMA1 - CE,
     1.168 = cbar/2 * CE, 0.31015 = CL1 / 2).
     """
     alpha = x2 - x1
