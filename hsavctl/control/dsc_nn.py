@@ -18,6 +18,19 @@ from hsavctl.vehicle.layout import ALPHA, BETA, GAMMA, H, N_PARAMS, Q, V
 from hsavctl.vehicle.model import strict_feedback_terms
 
 
+@njit(cache=True, inline="always", fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
+def network_inputs(y: np.ndarray, c: np.ndarray, s: np.ndarray):
+    """The strict-feedback states x1 = gamma, x2 = theta = gamma + alpha, x3 = q (paper eq. 8), and
+    the networks' scaled inputs (x - centre) / half_range written to the scratch slots S_NET_IN."""
+    x1 = y[GAMMA]
+    x2 = y[GAMMA] + y[ALPHA]  # pitch angle theta
+    x3 = y[Q]
+    s[L.S_NET_IN] = (x1 - c[L.X1_CENTRE]) / c[L.X1_HALF]
+    s[L.S_NET_IN + 1] = (x2 - c[L.X2_CENTRE]) / c[L.X2_HALF]
+    s[L.S_NET_IN + 2] = (x3 - c[L.X3_CENTRE]) / c[L.X3_HALF]
+    return x1, x2, x3
+
+
 @njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy", **INTERNAL)
 def dsc_elevator(networks: bool, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray, c_g1: np.ndarray,
                  c_gf3: np.ndarray, c_g3: np.ndarray, dy: np.ndarray, aux: np.ndarray,
@@ -30,18 +43,12 @@ def dsc_elevator(networks: bool, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray
     Each network is evaluated together with its update law (eqs. 18, 19, 31, 32) in one pass over
     its nodes: the coefficient each law multiplies the basis by (S1, -S1 yr', S3, -S3 z3') is
     known before that network is needed, in the order gf1, g1 (step 1), then gf3, g3 (step 3)."""
-    x1 = y[GAMMA]
-    x2 = y[GAMMA] + y[ALPHA]  # pitch angle theta
-    x3 = y[Q]
-    s[L.S_NET_IN] = (x1 - c[L.X1_CENTRE]) / c[L.X1_HALF]
-    s[L.S_NET_IN + 1] = (x2 - c[L.X2_CENTRE]) / c[L.X2_HALF]
-    s[L.S_NET_IN + 2] = (x3 - c[L.X3_CENTRE]) / c[L.X3_HALF]
+    x1, x2, x3 = network_inputs(y, c, s)
 
     yr, yr_dot = guidance(y, c, aux)
     s1 = x1 - yr
     s3 = x3 - y[L.Z3]
-    # Defined on both paths: numba's inlining of this function (through control/laws.py) does not
-    # take variables that only one branch defines.
+    # Defined on both paths, before the branch: numba types a variable only where every path sets it.
     n1 = c_gf1.shape[1]
     n2 = c_g1.shape[1]
     n3 = c_gf3.shape[1]

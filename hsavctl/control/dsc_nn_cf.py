@@ -16,9 +16,9 @@ from numba import njit
 from hsavctl.control import actuators
 from hsavctl.control import layout as L
 from hsavctl.control.common import guidance, report_surfaces, saturate
-from hsavctl.control.dsc_nn import DscData
+from hsavctl.control.dsc_nn import DscData, network_inputs
 from hsavctl.control.rbf import rbf_eval_update
-from hsavctl.vehicle.layout import ALPHA, BETA, GAMMA, H, N_PARAMS, Q, V
+from hsavctl.vehicle.layout import BETA, H, N_PARAMS, V
 from hsavctl.vehicle.model import strict_feedback_terms
 
 
@@ -27,12 +27,7 @@ def cf_elevator(ext: int, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray, c_g1:
                 c_g3: np.ndarray, dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> float:
     """Elevator command delta_0 of dsc-nn-cf; writes z2', z3', the weights' and xi's derivatives.
     ext: where the optional state block (xi1..xi3) starts in y; s: the scratch space."""
-    x1 = y[GAMMA]
-    x2 = y[GAMMA] + y[ALPHA]  # pitch angle theta
-    x3 = y[Q]
-    s[L.S_NET_IN] = (x1 - c[L.X1_CENTRE]) / c[L.X1_HALF]
-    s[L.S_NET_IN + 1] = (x2 - c[L.X2_CENTRE]) / c[L.X2_HALF]
-    s[L.S_NET_IN + 2] = (x3 - c[L.X3_CENTRE]) / c[L.X3_HALF]
+    x1, x2, x3 = network_inputs(y, c, s)
     xi1 = y[ext + L.X_XI1]
     xi2 = y[ext + L.X_XI2]
     xi3 = y[ext + L.X_XI3]
