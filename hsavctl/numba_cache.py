@@ -16,6 +16,7 @@ import hashlib
 import os
 import re
 from pathlib import Path
+from types import FunctionType
 
 PACKAGE = Path(__file__).parent
 
@@ -83,3 +84,19 @@ def set_numba_cache_dir(version: str) -> None:
     """Point numba at :func:`numba_cache_dir` unless NUMBA_CACHE_DIR is set; before numba is imported."""
     if "NUMBA_CACHE_DIR" not in os.environ:
         os.environ["NUMBA_CACHE_DIR"] = numba_cache_dir(version)
+
+
+def specialise(fn: FunctionType, suffix: str, **names) -> FunctionType:
+    """A copy of the plain Python function ``fn`` whose global ``names`` are the values given, named
+    ``<qualname>_<suffix>``, for numba to compile: numba freezes a global at compile time, so a
+    callee bound this way is a direct call (or inlined), chosen in Python. Each copy compiles, and
+    is cached, on its own (numba's cache index is named after the qualified name); its closure and
+    defaults are ``fn``'s."""
+    glb = dict(fn.__globals__)
+    glb.update(names)
+    new = FunctionType(fn.__code__, glb, fn.__name__, fn.__defaults__, fn.__closure__)
+    new.__qualname__ = f"{fn.__qualname__}_{suffix}"
+    new.__module__ = fn.__module__
+    new.__doc__ = fn.__doc__
+    new.__annotations__ = dict(getattr(fn, "__annotations__", {}))
+    return new

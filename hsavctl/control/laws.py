@@ -5,9 +5,9 @@ has a record ``Data`` (a NamedTuple of what the law needs beyond the parameter v
 class name of its own: numba names compiled functions by their argument types' names) and a
 compiled ``controls(law, y, u, c, h_cmd, v_cmd, dy, aux, s)`` that returns the (elevator [rad],
 throttle [-]) commands before saturation, writes the derivatives of its own states into ``dy``
-and its signals into ``aux``. :func:`controls` picks the law by the type of ``law``: numba
-compiles the core once per type, so a run compiles its own law only, and each kind is cached
-on its own.
+and its signals into ``aux``. :func:`module_of` finds the law by the type of ``law``, in
+Python, and the right-hand side and the core are compiled with that law's ``controls`` bound
+(sim/rhs.py ``rhs_of``): a run compiles its own law only, and each kind is cached on its own.
 
 Adding a law: a module with ``Data`` and ``controls``, a ``KIND_*`` code in control/layout.py,
 its line in ``LAWS`` below and its ``Data`` built in ``hsavctl.sim.driver.build_problem``.
@@ -16,9 +16,6 @@ its line in ``LAWS`` below and its ``Data`` built in ``hsavctl.sim.driver.build_
 from __future__ import annotations
 
 import importlib
-
-from numba import types
-from numba.extending import overload
 
 from hsavctl.control import layout as L
 
@@ -37,22 +34,11 @@ def law_module(kind: int):
     return importlib.import_module(LAWS[kind])
 
 
-def controls(law, y, u, c, h_cmd, v_cmd, dy, aux, s):
-    """The commands of the law whose ``Data`` ``law`` is (compiled code only; see above)."""
-    raise NotImplementedError("controls() is compiled only: call it from a numba function")
-
-
-@overload(controls, inline="always")
-def _controls(law, y, u, c, h_cmd, v_cmd, dy, aux, s):
-    if not isinstance(law, types.BaseNamedTuple):
-        return None
-    cls = law.instance_class
-    module = importlib.import_module(cls.__module__)
-    if cls.__module__ not in LAWS.values() or getattr(module, "Data", None) is not cls:
-        return None
-    law_controls = module.controls
-
-    def impl(law, y, u, c, h_cmd, v_cmd, dy, aux, s):
-        return law_controls(law, y, u, c, h_cmd, v_cmd, dy, aux, s)
-
-    return impl
+def module_of(law):
+    """The law module whose record ``Data`` ``law`` is (an instance or its class)."""
+    cls = law if isinstance(law, type) else type(law)
+    name = cls.__module__
+    module = importlib.import_module(name) if name in LAWS.values() else None
+    if module is None or getattr(module, "Data", None) is not cls:
+        raise TypeError(f"{cls.__name__} is not the record of a controller law (control/laws.py LAWS)")
+    return module

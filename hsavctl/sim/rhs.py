@@ -1,5 +1,5 @@
 """The closed-loop right-hand side: command profiles and filters, the sensors (delay and noise),
-the controller law (dispatched on its record, control/laws.py), the actuators and the plant.
+the controller law (bound per law in Python, control/laws.py), the actuators and the plant.
 
 Works on flat float64 arrays laid out by :mod:`hsavctl.vehicle.layout` and
 :mod:`hsavctl.control.layout`; nothing allocates.
@@ -16,7 +16,7 @@ from hsavctl.control import actuators, laws
 from hsavctl.control import layout as L
 from hsavctl.control.layout import N_INPUT, U_ELEV_DELTA, U_H_CMD, U_NOISE_IDX, U_THR_DELTA, U_V_CMD  # noqa: F401
 from hsavctl.declarations import MEASURED
-from hsavctl.numba_cache import INTERNAL
+from hsavctl.numba_cache import INTERNAL, specialise
 from hsavctl.vehicle import layout as P
 from hsavctl.vehicle.model import plant_derivatives
 
@@ -66,11 +66,11 @@ def profile_value(c: np.ndarray, o: int, t: float) -> float:
     return v
 
 
-@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
-def closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.ndarray, c: np.ndarray,
-                    dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> None:
+def _closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.ndarray, c: np.ndarray,
+                     dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> None:
     """dy = f(t, y) for the whole closed loop; the algebraic signals go to ``aux``, ``s`` is the
     scratch space (declarations.SCRATCH); ``law.sizes`` (sim/records.py) locates the per-run blocks.
+    ``law_controls`` is the ``controls`` of the law whose record ``law`` is, bound by :func:`rhs_of`.
 
     Compiled with reassociation, as are the command filter, the profiles and the DSC (each
     compiled on its own with these flags, set explicitly so that they do not depend on which
@@ -118,7 +118,7 @@ def closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.nd
     if ext > 0:
         for i in range(ext, ext + L.N_EXT):
             dy[i] = 0.0
-    elev_cmd, thr_cmd = laws.controls(law, y, u, c, h_cmd, v_cmd, dy, aux, s)
+    elev_cmd, thr_cmd = law_controls(law, y, u, c, h_cmd, v_cmd, dy, aux, s)  # noqa: F821 (bound per law)
 
     if sensed:
         for ch in range(L.N_MEAS):
@@ -126,3 +126,24 @@ def closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.nd
 
     elev, thr = actuators.apply(y, c, ext, elev_cmd, thr_cmd, dy, aux)  # the actuators (control/actuators.py)
     plant_derivatives(y, elev, thr, p, dy)
+
+
+_RHS: dict = {}
+
+
+def rhs_of(law):
+    """The compiled right-hand side of the law whose record ``law`` is: :func:`_closed_loop_rhs`
+    with that law's ``controls`` bound in Python (control/laws.py), so that numba compiles (and
+    caches) the law a run uses, called directly, with no dispatch to type."""
+    module = laws.module_of(law)
+    if module.__name__ not in _RHS:
+        short = module.__name__.rsplit(".", 1)[-1]
+        _RHS[module.__name__] = njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")(
+            specialise(_closed_loop_rhs, short, law_controls=module.controls))
+    return _RHS[module.__name__]
+
+
+def closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.ndarray, c: np.ndarray,
+                    dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> None:
+    """dy = f(t, y) for the whole closed loop, from Python (linearisation, tests): :func:`rhs_of` ``law``."""
+    rhs_of(law)(law, t, y, u, p, c, dy, aux, s)
