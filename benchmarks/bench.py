@@ -374,7 +374,7 @@ def profile(prob, reps: int = 5) -> list[tuple[str, float]]:
     nfev, steps = int(stats[6]), int(stats[2])
     y = prob.y0.copy()
 
-    rhs = core.rhs_of(prob.law)
+    rhs = core.rhs_of(prob.law, prob.ctrl)
 
     @njit
     def loop_rhs(n, law, y, u, p, c, dy, aux, s):

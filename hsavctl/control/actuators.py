@@ -85,6 +85,24 @@ def apply(y: np.ndarray, c: np.ndarray, ext: int, elev_cmd: float, thr_cmd: floa
                               c[L.ELEV_MAX], c[L.ELEV_RATE_MAX], c[L.ACT_TAU], c[L.ELEV_WN], c[L.ELEV_ZETA], dy)
     thr, thr_rate = channel(int(c[L.THR_MODEL]), y, L.THR_ACT, ext + L.X_THR_RATE, thr_cmd, c[L.THR_MIN],
                             c[L.THR_MAX], c[L.THR_RATE_MAX], c[L.ACT_TAU], c[L.THR_WN], c[L.THR_ZETA], dy)
+    return _report(c, elev, elev_rate, elev_cmd, thr, thr_rate, thr_cmd, aux)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def ideal(c: np.ndarray, elev_cmd: float, thr_cmd: float, dy: np.ndarray, aux: np.ndarray) -> tuple[float, float]:
+    """:func:`apply` where both channels are ideal (what :func:`channel` does for them), for a run
+    without actuator dynamics: its right-hand side then compiles without the dynamic models."""
+    dy[L.ELEV_ACT] = 0.0
+    dy[L.THR_ACT] = 0.0
+    elev = saturate(elev_cmd, c[L.ELEV_MIN], c[L.ELEV_MAX])
+    thr = saturate(thr_cmd, c[L.THR_MIN], c[L.THR_MAX])
+    return _report(c, elev, 0.0, elev_cmd, thr, 0.0, thr_cmd, aux)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _report(c: np.ndarray, elev: float, elev_rate: float, elev_cmd: float, thr: float, thr_rate: float,
+            thr_cmd: float, aux: np.ndarray) -> tuple[float, float]:
+    """The actuators' recorded signals; returns (elevator, throttle command) as delivered."""
     aux[L.A_ELEV] = elev
     aux[L.A_ELEV_CMD] = elev_cmd
     aux[L.A_ELEV_RATE] = elev_rate

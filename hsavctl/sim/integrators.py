@@ -11,14 +11,13 @@ import math
 import numpy as np
 from numba import njit
 
-from hsavctl.control import laws
 from hsavctl.control import layout as L
 from hsavctl.control.layout import E_ALPHA_MAX, E_H_MAX, E_H_MIN, E_V_MAX, E_V_MIN, N_ENVELOPE  # noqa: F401
 from hsavctl.numba_cache import INTERNAL, specialise
 from hsavctl.sim.recorder import N_COLS, ROW_BLOCK, _flush, _record  # noqa: F401
 from hsavctl.sim.records import Arrays, Events, RunStats, Settings
 from hsavctl.sim.rhs import (N_INPUT, U_ELEV_DELTA, U_H_CMD, U_NOISE_IDX, U_THR_DELTA, U_V_CMD,  # noqa: F401
-                             closed_loop_rhs, rhs_of)
+                             closed_loop_rhs, rhs_of, variant)
 from hsavctl.sim.tableaux import _RK54_TABLEAUX, _TSIT5_DENSE, INTEGRATOR_RK4, INTEGRATOR_TSIT5
 from hsavctl.vehicle.layout import ALPHA, H, V
 
@@ -115,23 +114,23 @@ def simulate(law: tuple, settings: Settings, arrays: Arrays, out: np.ndarray, st
     Another thread sets ``stop[0]`` nonzero to stop the run at its next step; ``settings.max_steps``
     is the step budget (0: none). Returns the run's statistics and status (RunStats).
     """
-    return _core(settings.integrator, settings.dense_output, law)(law, settings, arrays, out, stop)
+    return _core(settings.integrator, settings.dense_output, law, arrays.c)(law, settings, arrays, out, stop)
 
 
 _CORES: dict = {}
 
 
-def _core(integrator: int, dense_output: bool, law):
+def _core(integrator: int, dense_output: bool, law, c: np.ndarray):
     """The compiled core of one integrator (and, for Tsitouras, with or without dense output) and
-    one law: ``integrator`` and ``dense`` are constants of its body, so numba compiles (and caches)
-    only the integrator a run uses, the other branches pruned before typing, and the law's
-    right-hand side (sim/rhs.py ``rhs_of``) is bound as a direct call; the choices are the run's,
-    in Python. The body is the same source for all of them."""
+    one right-hand side (the run's law and optional parts: sim/rhs.py ``rhs_of``): ``integrator``
+    and ``dense`` are constants of its body, so numba compiles (and caches) only the integrator a
+    run uses, the other branches pruned before typing, and the right-hand side is bound as a
+    direct call; the choices are the run's, in Python. The body is the same source for all."""
     dense = bool(dense_output) and integrator == INTEGRATOR_TSIT5
-    name = laws.module_of(law).__name__.rsplit(".", 1)[-1]
+    name = variant(law, c)
     key = (int(integrator), dense, name)
     if key not in _CORES:
-        _CORES[key] = _compiled_core(int(integrator), dense, name, rhs_of(law))
+        _CORES[key] = _compiled_core(int(integrator), dense, name, rhs_of(law, c))
     return _CORES[key]
 
 

@@ -70,7 +70,10 @@ def _closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.n
                      dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> None:
     """dy = f(t, y) for the whole closed loop; the algebraic signals go to ``aux``, ``s`` is the
     scratch space (declarations.SCRATCH); ``law.sizes`` (sim/records.py) locates the per-run blocks.
-    ``law_controls`` is the ``controls`` of the law whose record ``law`` is, bound by :func:`rhs_of`.
+    ``law_controls`` is the ``controls`` of the law whose record ``law`` is, and ``PROFILES``,
+    ``SENSORS``, ``ACTUATORS`` whether the run has command profiles, sensor delay or noise, and
+    actuator dynamics: compile-time constants bound by :func:`rhs_of` (:func:`parts`), so that a
+    run compiles the parts it has.
 
     Compiled with reassociation, as are the command filter, the profiles and the DSC (each
     compiled on its own with these flags, set explicitly so that they do not depend on which
@@ -81,8 +84,11 @@ def _closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.n
     dy[L.Z3] = 0.0
     dy[L.V_INT] = 0.0
     dy[L.H_INT] = 0.0
-    h_cmd = u[U_H_CMD] + profile_value(c, law.sizes.prof_h, t)
-    v_cmd = u[U_V_CMD] + profile_value(c, law.sizes.prof_v, t)
+    h_cmd = u[U_H_CMD]
+    v_cmd = u[U_V_CMD]
+    if PROFILES:  # noqa: F821 (bound per run, as the two below)
+        h_cmd += profile_value(c, law.sizes.prof_h, t)
+        v_cmd += profile_value(c, law.sizes.prof_v, t)
     command_filter(y, L.H_REF, h_cmd, c[L.FILTER_WN], c[L.FILTER_ZETA], dy)
     command_filter(y, L.V_REF, v_cmd, c[L.FILTER_WN], c[L.FILTER_ZETA], dy)
     aux[L.A_H_CMD] = h_cmd
@@ -94,7 +100,7 @@ def _closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.n
     n_noise = law.sizes.noise_n
     for ch in range(L.N_MEAS):
         dy[L.DELAY0 + ch] = 0.0
-    sensed = delay > 0.0 or n_noise > 0
+    sensed = SENSORS and (delay > 0.0 or n_noise > 0)  # noqa: F821
     if sensed:
         k = int(u[U_NOISE_IDX])
         for ch in range(L.N_MEAS):
@@ -124,26 +130,50 @@ def _closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.n
         for ch in range(L.N_MEAS):
             y[MEAS_STATE[ch]] = s[L.S_TRUE + ch]
 
-    elev, thr = actuators.apply(y, c, ext, elev_cmd, thr_cmd, dy, aux)  # the actuators (control/actuators.py)
+    if ACTUATORS:  # noqa: F821 (the actuators: control/actuators.py)
+        elev, thr = actuators.apply(y, c, ext, elev_cmd, thr_cmd, dy, aux)
+    else:
+        elev, thr = actuators.ideal(c, elev_cmd, thr_cmd, dy, aux)
     plant_derivatives(y, elev, thr, p, dy)
 
 
 _RHS: dict = {}
+PARTS = ("profiles", "sensors", "actuators")  # the optional parts of the right-hand side
 
 
-def rhs_of(law):
-    """The compiled right-hand side of the law whose record ``law`` is: :func:`_closed_loop_rhs`
-    with that law's ``controls`` bound in Python (control/laws.py), so that numba compiles (and
-    caches) the law a run uses, called directly, with no dispatch to type."""
-    module = laws.module_of(law)
-    if module.__name__ not in _RHS:
-        short = module.__name__.rsplit(".", 1)[-1]
-        _RHS[module.__name__] = njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")(
-            specialise(_closed_loop_rhs, short, law_controls=module.controls))
-    return _RHS[module.__name__]
+def parts(law, c: np.ndarray) -> tuple[bool, bool, bool]:
+    """Which optional parts the run whose law record is ``law`` and parameters ``c`` has (PARTS):
+    a command profile, sensor delay or noise, a dynamic actuator model."""
+    def profiled(o: int) -> bool:
+        return int(c[o]) > 0 or int(c[o + 1 + 2 * int(c[o])]) > 0  # table points, sinusoids
+
+    sz = law.sizes
+    return (profiled(sz.prof_h) or profiled(sz.prof_v), bool(c[L.DELAY_S] > 0.0 or sz.noise_n > 0),
+            bool(c[L.ELEV_MODEL] != L.ACT_IDEAL or c[L.THR_MODEL] != L.ACT_IDEAL))
+
+
+def variant(law, c: np.ndarray) -> str:
+    """The name of the right-hand side :func:`rhs_of` compiles for this run: the law's module and
+    the optional parts the run has, e.g. ``dsc_nn`` or ``backstepping_sensors_actuators``."""
+    on = parts(law, c)
+    return "_".join([laws.module_of(law).__name__.rsplit(".", 1)[-1]] + [p for p, f in zip(PARTS, on) if f])
+
+
+def rhs_of(law, c: np.ndarray):
+    """The compiled right-hand side of the run whose law record is ``law`` and parameters ``c``:
+    :func:`_closed_loop_rhs` with that law's ``controls`` (control/laws.py) and the run's
+    :func:`parts` bound in Python, so that numba compiles (and caches) the law a run uses, called
+    directly, and the optional parts it has (one compiled variant for each combination used)."""
+    name = variant(law, c)
+    if name not in _RHS:
+        module = laws.module_of(law)
+        flags = {p.upper(): flag for p, flag in zip(PARTS, parts(law, c))}
+        _RHS[name] = njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")(
+            specialise(_closed_loop_rhs, name, law_controls=module.controls, **flags))
+    return _RHS[name]
 
 
 def closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.ndarray, c: np.ndarray,
                     dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> None:
-    """dy = f(t, y) for the whole closed loop, from Python (linearisation, tests): :func:`rhs_of` ``law``."""
-    rhs_of(law)(law, t, y, u, p, c, dy, aux, s)
+    """dy = f(t, y) for the whole closed loop, from Python (linearisation, tests): :func:`rhs_of`."""
+    rhs_of(law, c)(law, t, y, u, p, c, dy, aux, s)
