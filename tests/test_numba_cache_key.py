@@ -16,8 +16,11 @@ def _uses_njit(path: Path) -> bool:
 def test_every_module_with_compiled_code_is_hashed():
     compiled = {p for p in numba_cache.PACKAGE.rglob("*.py") if _uses_njit(p)}
     assert {numba_cache.PACKAGE / "sim" / "rhs.py", numba_cache.PACKAGE / "sim" / "integrators.py",
-            numba_cache.PACKAGE / "control" / "laws.py"} <= compiled
+            numba_cache.PACKAGE / "control" / "dsc_nn.py"} <= compiled
     assert compiled <= set(numba_cache.compiled_sources())
+    # control/laws.py compiles nothing, but which law the right-hand side binds comes from it
+    # (sim/rhs.py imports it): it is hashed too.
+    assert numba_cache.PACKAGE / "control" / "laws.py" in set(numba_cache.compiled_sources())
 
 
 def test_a_change_to_any_compiled_module_changes_the_folder(tmp_path, monkeypatch):

@@ -168,12 +168,25 @@ def rhs_of(law, c: np.ndarray):
     if name not in _RHS:
         module = laws.module_of(law)
         flags = {p.upper(): flag for p, flag in zip(PARTS, parts(law, c))}
-        _RHS[name] = njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")(
+        _RHS[name] = njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy", **INTERNAL)(
             specialise(_closed_loop_rhs, name, law_controls=module.controls, **flags))
     return _RHS[name]
 
 
+def _call_rhs(law, t, y, u, p, c, dy, aux, s):
+    rhs(law, t, y, u, p, c, dy, aux, s)  # noqa: F821 (bound by closed_loop_rhs)
+
+
+_FROM_PYTHON: dict = {}
+
+
 def closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.ndarray, c: np.ndarray,
                     dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> None:
-    """dy = f(t, y) for the whole closed loop, from Python (linearisation, tests): :func:`rhs_of`."""
-    rhs_of(law, c)(law, t, y, u, p, c, dy, aux, s)
+    """dy = f(t, y) for the whole closed loop, from Python (linearisation, tests): :func:`rhs_of`
+    through an entry point compiled the first time Python calls it (the compiled right-hand side
+    has none: a first run does not compile one for the core)."""
+    name = variant(law, c)
+    if name not in _FROM_PYTHON:
+        _FROM_PYTHON[name] = njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")(
+            specialise(_call_rhs, name, rhs=rhs_of(law, c)))
+    _FROM_PYTHON[name](law, t, y, u, p, c, dy, aux, s)
