@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 
-from hsavctl.declare import Entry, Signal
+from hsavctl.declare import Entry, Kind, Signal, Status
 
 _MEAS = ("V", "GAMMA", "H", "ALPHA", "Q")  # the measured plant states, in channel order
 ACTUATOR_MODELS = {"ideal": 0, "first-order": 1, "second-order": 2}  # actuators.*_model -> c[ELEV_MODEL] etc.
@@ -107,13 +107,13 @@ STATE = (
           label="throttle_actuator", mode="actuators", scale=0.01),
     # The networks' weights (dsc-nn), W_gf1, W_g1, W_gf3, W_g3; empty for the other kinds.
     *(Entry(f"W_{n.upper()}", "1", f"weights of the {n} network", size=None, fill=lambda x, n=n: x.weights[n],
-            label=f"{n}_weight", mode=f"network {n}", scale=1e-3) for n in _NETS),
+            label=f"{n}_weight", mode=f"network {n}", scale=1e-3, record=((f"n_{n}", "length"),)) for n in _NETS),
     # -- actuators and dsc-nn-cf: the optional block (OPTIONAL below), after the weights and only in
     # the runs that use it (a second-order channel, or kind dsc-nn-cf): states always present would
     # count in the adaptive step's RMS error norm and change every other run's steps.
     Entry("EXT", "", "the optional block: second-order actuator rates, dsc-nn-cf's xi1..xi3 (start at 0)",
           size=None, fill=lambda x: [0.0] * len(OPTIONAL) if x.extended else [],
-          label="optional", mode="actuators / compensation", scale=1e-3),
+          label="optional", mode="actuators / compensation", scale=1e-3, record=(("ext", "offset or 0"),)),
 )
 PLANT = ("V", "GAMMA", "H", "ALPHA", "Q", "BETA", "BETA_DOT")  # the vehicle's own states, first
 
@@ -128,7 +128,8 @@ OPTIONAL = (
 )
 
 # The controller parameter vector c: scalars, then blocks of fixed size, then blocks whose size
-# is known per run (their offsets are integers in the law's record, sim/records.py Sizes).
+# is known per run (their offsets are integers in the law's record: each block's ``record`` names
+# its fields of sim/records.py Sizes, the NamedTuple built from them, c's blocks' first).
 # A new parameter: one Entry among the scalars, its fill reading the scenario; read it as c[L.NAME].
 CTRL = (
     Entry("K1", "1/s", "DSC gain k1", fill=_pick(dsc=lambda x: x.ctl.altitude.k1)),
@@ -196,10 +197,12 @@ CTRL = (
           fill=lambda x: x.lqr_k if x.linear else None),
     Entry("C_X_TRIM", "", "the nominal trim state (the plant's 7)", size=7, fill=lambda x: x.trn.state()),
     # Per axis [n_table, t_1..t_n, v_1..v_n, n_sine, (t_start, t_end, amplitude, omega, phase) x n_sine].
-    Entry("PROF_H", "", "altitude command profile", size=None, fill=lambda x: x.prof_h),
-    Entry("PROF_V", "", "velocity command profile", size=None, fill=lambda x: x.prof_v),
+    Entry("PROF_H", "", "altitude command profile", size=None, fill=lambda x: x.prof_h,
+          record=(("prof_h", "offset"),)),
+    Entry("PROF_V", "", "velocity command profile", size=None, fill=lambda x: x.prof_v,
+          record=(("prof_v", "offset"),)),
     Entry("NOISE", "", "sensor noise samples, N_MEAS per sample, each held 1/NOISE_RATE s", size=None,
-          fill=lambda x: x.noise),
+          fill=lambda x: x.noise, record=(("noise_off", "offset"), ("noise_n", f"length/{len(_MEAS)}"))),
 )
 
 # The recorded columns, in the Parquet file's order, and the auxiliary signals that the
@@ -351,6 +354,32 @@ VEHICLE = (
     # a(h) = SOS0 + SOS1 h + SOS2 h^2
     *(Entry(f"SOS{k}", "ft/s" if k == 0 else f"ft^{1 - k}/s", f"speed of sound, h^{k} term",
             fill=_v("atmosphere.speed_of_sound_ft_s", None, k)) for k in range(3)),
+)
+
+# The controller kinds: the scenario's controller.kind, the module of its law under hsavctl/control
+# (control/laws.py), what it is. A kind's code KIND_<NAME> (control/layout.py) is its position:
+# add a kind at the end (the scenario's model of it: config/controllers.py).
+KINDS = (
+    Kind("open-loop", "open_loop", "trim elevator and throttle plus scheduled changes"),
+    Kind("dsc-nn", "dsc_nn", "the paper's dynamic surface controller with four RBF networks, PI velocity loop"),
+    Kind("dsc-nominal", "dsc_nominal", "the same DSC with the nominal model's f1, g1, f3, g3 in place of the networks"),
+    Kind("linear", "linear_law", "LQR with integral action, designed at trim"),
+    Kind("backstepping", "backstepping", "the three DSC steps without filters, virtual controls differentiated "
+         "analytically"),
+    Kind("dsc-nn-cf", "dsc_nn_cf", "dsc-nn with command-filtered saturation compensation"),
+)
+
+# The status codes that the compiled core returns (RunStats.status; constants in control/layout.py,
+# returned by sim/integrators.py), the reason a result gives, and whether the run diverged or failed.
+STATUS = (
+    Status("OK", 0, "", "ok"),
+    Status("NONFINITE", 1, "the state became non-finite", "diverged"),
+    Status("ALPHA_OUT", 2, "the angle of attack left the envelope", "diverged"),
+    Status("ALTITUDE_OUT", 3, "the altitude left the envelope", "diverged"),
+    Status("VELOCITY_OUT", 4, "the velocity left the envelope", "diverged"),
+    Status("STEP_FLOOR", 5, "the step size fell below its floor of 1e-12 s (the tolerance cannot be met)", "failed"),
+    Status("STEP_BUDGET", 6, "the step budget simulation.max_steps ran out", "failed"),
+    Status("STOPPED", 7, "the wall-time budget simulation.max_wall_time_s ran out", "failed"),  # the stop flag
 )
 
 MEASURED = _MEAS

@@ -1,5 +1,6 @@
 """The machinery behind hsavctl/declarations.py: an entry of a vector, a signal (a recorded column
-or an auxiliary slot), and the offsets and index constants derived from an ordered table of them.
+or an auxiliary slot), a controller kind, a status code, and the offsets, index constants and codes
+derived from an ordered table of them.
 
 Standard library only: the layout modules (vehicle/layout.py, control/layout.py) build their
 module-level integers from the tables at import, and numba reads those as compile-time constants.
@@ -23,7 +24,11 @@ class Entry:
     allowed, ``typical_sizes``). ``group`` names a run of scalar entries that the compiled code
     indexes as ``<group>0 + k``. A state's ``label`` (its name with its unit), ``mode`` (the part of
     the loop it belongs to) and ``scale`` (a typical magnitude) name it in the closed loop's
-    linearisation (analysis/closed_loop.py); a block's label gets ``_<k>`` per element."""
+    linearisation (analysis/closed_loop.py); a block's label gets ``_<k>`` per element.
+    ``record``: for a block of per-run size, the fields of the law's record ``Sizes``
+    (sim/records.py) that carry its place to the compiled code, as (field, what) with what one of
+    ``offset`` (its first index), ``offset or 0`` (0 when the run has no such block), ``length``,
+    ``length/N`` (its length divided by N: rows of N)."""
 
     name: str
     unit: str
@@ -35,6 +40,7 @@ class Entry:
     label: str | None = None
     mode: str | None = None
     scale: float | None = None
+    record: tuple[tuple[str, str], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -92,6 +98,23 @@ class Layout:
             o += sizes[e.name]
         return out
 
+    def record_values(self, sizes: dict[str, int]) -> dict[str, int]:
+        """The ``Sizes`` fields (:attr:`Entry.record`) of the per-run blocks, given their sizes."""
+        offsets, out = self.variable_offsets(sizes), {}
+        for e in self.variable:
+            for field, what in e.record:
+                if what == "offset":
+                    out[field] = offsets[e.name]
+                elif what == "offset or 0":
+                    out[field] = offsets[e.name] if sizes[e.name] else 0
+                elif what == "length":
+                    out[field] = sizes[e.name]
+                elif what.startswith("length/"):
+                    out[field] = sizes[e.name] // int(what.partition("/")[2])
+                else:
+                    raise ValueError(f"{e.name}: unknown record value {what!r} of field {field}")
+        return out
+
     def recorded(self, signals) -> tuple[int, ...]:
         """The indices of the entries that ``signals`` record, in the table's order."""
         wanted = {s.state for s in signals if s.state is not None and s.column is not None}
@@ -123,4 +146,50 @@ def aux_constants(signals) -> dict[str, int]:
     out = {name: i for i, name in enumerate(names)}
     out.update(group_starts([(s.group, out[s.aux], 1) for s in slots if s.group]))
     out["N_AUX"] = len(slots)
+    return out
+
+
+@dataclass(frozen=True)
+class Kind:
+    """A controller kind: the scenario's ``controller.kind``, the module under hsavctl/control that
+    holds its law (its ``Data`` record and compiled ``controls``, control/laws.py), and what it is.
+    Its code, the constant ``KIND_<NAME>`` (``-`` read as ``_``), is its position in the table."""
+
+    name: str
+    module: str
+    description: str
+
+
+def kind_constants(kinds) -> dict[str, int]:
+    """``KIND_<NAME>`` -> code (the position in ``kinds``) of every controller kind."""
+    out = {"KIND_" + k.name.upper().replace("-", "_"): code for code, k in enumerate(kinds)}
+    if len(out) != len(kinds):
+        raise ValueError("repeated controller kinds")
+    return out
+
+
+OUTCOMES = ("ok", "diverged", "failed")
+
+
+@dataclass(frozen=True)
+class Status:
+    """A status code that the compiled core returns: its constant's name, the code, the reason a
+    result gives for it (``""`` for ``ok``), and the run's ``outcome``: ``ok``, ``diverged`` (the
+    state left the envelope or became non-finite) or ``failed`` (the run did not finish)."""
+
+    name: str
+    code: int
+    reason: str
+    outcome: str
+
+
+def status_constants(statuses) -> dict[str, int]:
+    """Name -> code of every status, each name and each code once, every outcome known."""
+    out = {s.name: s.code for s in statuses}
+    codes = [s.code for s in statuses]
+    if len(out) != len(statuses) or len(set(codes)) != len(codes):
+        raise ValueError("repeated status names or codes")
+    bad = [s.name for s in statuses if s.outcome not in OUTCOMES]
+    if bad:
+        raise ValueError(f"statuses of unknown outcome (one of {OUTCOMES}): {bad}")
     return out

@@ -1,4 +1,4 @@
-"""``hsavctl inspect``: what a run folder holds: scenario, status, metrics and files."""
+"""``hsavctl inspect``: what a run folder holds: scenario, status, metrics (with their units) and files."""
 
 from __future__ import annotations
 
@@ -59,11 +59,22 @@ def _header(summary: dict[str, Any], run_dir: Path) -> list[tuple[str, str]]:
     return rows
 
 
-def _metrics(summary: dict[str, Any]) -> list[tuple[str, str]]:
+def _metrics(summary: dict[str, Any]) -> list[tuple[str, str, str]]:
+    """``(name, value, unit)`` of each metric; the unit is summary.json's ``metric_units`` (the
+    registry's when the run was written), else the registry's (hsavctl/sim/metrics.py), ``-`` for a
+    plain number or a metric neither knows."""
+    from hsavctl.sim.metrics import metric_unit, unit_text
+
     metrics = summary.get("metrics")
     if not isinstance(metrics, dict):
         return []
-    return [(str(k), _fmt(v)) for k, v in metrics.items()]
+    units = summary.get("metric_units")
+    units = units if isinstance(units, dict) else {}
+    out = []
+    for k, v in metrics.items():
+        unit = units.get(k) if isinstance(units.get(k), str) else metric_unit(str(k))
+        out.append((str(k), _fmt(v), unit_text(unit)))
+    return out
 
 
 def render_plain(run_dir: Path, summary: dict[str, Any], files: list[tuple[str, int]]) -> str:
@@ -76,8 +87,8 @@ def render_plain(run_dir: Path, summary: dict[str, Any], files: list[tuple[str, 
     lines.append("")
     lines.append("metrics:" if metrics else "metrics: none")
     if metrics:
-        width = max(len(k) for k, _ in metrics)
-        lines += [f"  {k:<{width}}  {v}" for k, v in metrics]
+        width, value_width = max(len(k) for k, _, _ in metrics), max(len(v) for _, v, _ in metrics)
+        lines += [f"  {k:<{width}}  {v:>{value_width}}  {unit}" for k, v, unit in metrics]
     lines.append("")
     lines.append("files:")
     if files:
@@ -98,18 +109,18 @@ def _print_rich(run_dir: Path, summary: dict[str, Any], files: list[tuple[str, i
     for k, v in _header(summary, run_dir):
         head.add_row(Text(k), Text(v))
     console.print(head)
-    def two_columns(title: str, left: str, right: str, rows) -> None:
+    def columns(title: str, names: tuple[str, ...], rows) -> None:
         table = Table(title=title, title_justify="left")
-        table.add_column(left)
-        table.add_column(right, justify="right")
-        for k, v in rows:
-            table.add_row(Text(k), Text(v))
+        for i, name in enumerate(names):
+            table.add_column(name, justify="right" if i == 1 else "left")
+        for row in rows:
+            table.add_row(*(Text(cell) for cell in row))
         console.print(table)
 
     metrics = _metrics(summary)
     if metrics:
-        two_columns("metrics", "metric", "value", metrics)
-    two_columns("files", "file", "size", [(name, human_size(size)) for name, size in files])
+        columns("metrics", ("metric", "value", "unit"), metrics)
+    columns("files", ("file", "size"), [(name, human_size(size)) for name, size in files])
 
 
 def inspect(run_dir: Path = typer.Argument(..., help="A run folder written by `hsavctl run`.")) -> None:

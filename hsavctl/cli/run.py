@@ -49,11 +49,17 @@ def run(
             line += f" ({summary['reason']})"
         typer.echo(line)
         if m:
-            typer.echo(f"  altitude_final_error_ft={m['altitude_final_error_ft']:.3f} "
-                       f"velocity_final_error_ft_s={m['velocity_final_error_ft_s']:.3f} "
-                       f"elevator_max_abs_deg={m['elevator_max_abs_deg']:.3f} "
-                       f"throttle_max={m['throttle_max']:.4f} wall_time_s={m['wall_time_s']:.3f}")
+            typer.echo("  " + headline_line(m))
     raise typer.Exit(code)
+
+
+def headline_line(metrics: dict) -> str:
+    """The headline metrics of the registry (hsavctl/sim/metrics.py; each name ends in its unit) as
+    ``name=value``, then the wall time of the simulation; a metric the run lacks is left out."""
+    from hsavctl.sim.metrics import headline_metrics
+
+    names = [*headline_metrics(), "wall_time_s"]
+    return " ".join(f"{n}={metrics[n]:.4g}" for n in names if isinstance(metrics.get(n), (int, float)))
 
 
 def register(app: typer.Typer) -> None:

@@ -9,8 +9,9 @@ and its signals into ``aux``. :func:`controls` picks the law by the type of ``la
 compiles the core once per type, so a run compiles its own law only, and each kind is cached
 on its own.
 
-Adding a law: a module with ``Data`` and ``controls``, a ``KIND_*`` code in control/layout.py,
-its line in ``LAWS`` below and its ``Data`` built in ``hsavctl.sim.driver.build_problem``.
+Adding a law: a module with ``Data`` and ``controls``, its line in ``KINDS`` of
+hsavctl/declarations.py (its code and its line in ``LAWS`` follow), and its scenario model
+(docs/architecture.md, "Adding a controller kind").
 """
 
 from __future__ import annotations
@@ -22,14 +23,7 @@ from numba.extending import overload
 
 from hsavctl.control import layout as L
 
-LAWS = {
-    L.KIND_OPEN_LOOP: "hsavctl.control.open_loop",
-    L.KIND_DSC_NN: "hsavctl.control.dsc_nn",
-    L.KIND_DSC_NOMINAL: "hsavctl.control.dsc_nominal",  # shares dsc_nn's record and law
-    L.KIND_LINEAR: "hsavctl.control.linear_law",
-    L.KIND_BACKSTEPPING: "hsavctl.control.backstepping",
-    L.KIND_DSC_NN_CF: "hsavctl.control.dsc_nn_cf",
-}
+LAWS = L.LAW_MODULES  # code -> module, from declarations.KINDS
 
 
 def law_module(kind: int):

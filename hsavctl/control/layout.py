@@ -1,11 +1,14 @@
 """Named indices of the closed-loop state beyond the plant, the controller parameter vector c, the
 auxiliary (algebraic) signals, the scratch space, the input vector and the divergence envelope,
-read by numba as constants. Every one is derived at import from its table in hsavctl/declarations.py: edit the
-table, not this module (docs/architecture.md)."""
+the controller kinds' codes and the core's status codes, read by numba as constants. Every one is
+derived at import from its table in hsavctl/declarations.py: edit the table, not this module
+(docs/architecture.md)."""
 
 from hsavctl import declarations as _D
 from hsavctl.declare import Layout as _Layout
 from hsavctl.declare import aux_constants as _aux_constants
+from hsavctl.declare import kind_constants as _kind_constants
+from hsavctl.declare import status_constants as _status_constants
 from hsavctl.vehicle.layout import N_PARAMS, N_PLANT
 
 STATE = _Layout(_D.STATE)
@@ -44,13 +47,11 @@ ENVELOPE = _Layout(_D.ENVELOPE)
 globals().update(ENVELOPE.constants())
 N_ENVELOPE = ENVELOPE.end
 
-# Controller kinds.
-KIND_OPEN_LOOP = 0
-KIND_DSC_NN = 1
-KIND_DSC_NOMINAL = 2  # the same DSC with the nominal model's f1, g1, f3, g3 in place of the networks
-KIND_LINEAR = 3  # LQR with integral action, designed at trim
-KIND_BACKSTEPPING = 4  # the three DSC steps without filters, virtual controls differentiated analytically
-KIND_DSC_NN_CF = 5  # dsc-nn with command-filtered saturation compensation (control/dsc_nn_cf.py)
+# Controller kinds (declarations.KINDS): KIND_OPEN_LOOP ... KIND_DSC_NN_CF, each its position in the
+# table; CODE_OF_KIND (controller.kind -> code) and LAW_MODULES (code -> its law's module, control/laws.py).
+globals().update(_kind_constants(_D.KINDS))
+CODE_OF_KIND = {k.name: code for code, k in enumerate(_D.KINDS)}
+LAW_MODULES = {code: f"hsavctl.control.{k.module}" for code, k in enumerate(_D.KINDS)}
 
 # Actuator model codes (c[ELEV_MODEL], c[THR_MODEL]; declarations.ACTUATOR_MODELS).
 ACT_IDEAL = _D.ACTUATOR_MODELS["ideal"]
@@ -62,12 +63,6 @@ OPTIONAL = _Layout(_D.OPTIONAL)
 globals().update(OPTIONAL.constants())
 N_EXT = OPTIONAL.end
 
-# Divergence codes returned by the core (RunStats.status).
-OK = 0
-NONFINITE = 1
-ALPHA_OUT = 2
-ALTITUDE_OUT = 3
-VELOCITY_OUT = 4
-STEP_FLOOR = 5  # the adaptive step fell below 1e-12 s
-STEP_BUDGET = 6  # the step budget (Settings.max_steps) ran out
-STOPPED = 7  # the stop flag was set by another thread (wall-time budget, SIGINT, SIGTERM)
+# Status codes returned by the core (RunStats.status; declarations.STATUS): OK, NONFINITE, ALPHA_OUT,
+# ALTITUDE_OUT, VELOCITY_OUT (diverged), STEP_FLOOR, STEP_BUDGET, STOPPED (failed).
+globals().update(_status_constants(_D.STATUS))

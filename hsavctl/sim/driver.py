@@ -16,14 +16,13 @@ from hsavctl.config.schema import (BacksteppingController, DscNnCfController, Ds
 from hsavctl.control import layout as L
 from hsavctl.control import laws
 from hsavctl.control.weights import NetworkSet, build_networks
-from hsavctl.declarations import NETWORKS
+from hsavctl.declarations import NETWORKS, STATUS
 from hsavctl.sim import core
 from hsavctl.sim.records import Arrays, Events, RunStats, Settings, Sizes
 from hsavctl.vehicle.params import Vehicle, pack
 from hsavctl.vehicle.trim import Trim, trim
 
-KINDS = {"open-loop": L.KIND_OPEN_LOOP, "dsc-nn": L.KIND_DSC_NN, "dsc-nominal": L.KIND_DSC_NOMINAL,
-         "linear": L.KIND_LINEAR, "backstepping": L.KIND_BACKSTEPPING, "dsc-nn-cf": L.KIND_DSC_NN_CF}
+KINDS = L.CODE_OF_KIND  # controller.kind -> code (declarations.KINDS)
 
 INTEGRATORS = {"rk4": core.INTEGRATOR_RK4, "dopri5": core.INTEGRATOR_DOPRI5, "tsit5": core.INTEGRATOR_TSIT5}
 
@@ -38,17 +37,9 @@ def typical_sizes(n: int) -> np.ndarray:
     return sz
 
 
-STATUS_REASON = {
-    L.OK: "",
-    L.NONFINITE: "the state became non-finite",
-    L.ALPHA_OUT: "the angle of attack left the envelope",
-    L.ALTITUDE_OUT: "the altitude left the envelope",
-    L.VELOCITY_OUT: "the velocity left the envelope",
-    L.STEP_FLOOR: "the step size fell below its floor of 1e-12 s (the tolerance cannot be met)",
-    L.STEP_BUDGET: "the step budget simulation.max_steps ran out",
-    L.STOPPED: "the wall-time budget simulation.max_wall_time_s ran out",
-}
-FAILED_CODES = (L.STEP_FLOOR, L.STEP_BUDGET, L.STOPPED)  # the run did not finish: failed, not diverged
+STATUS_REASON = {st.code: st.reason for st in STATUS}  # declarations.STATUS
+STATUS_OUTCOME = {st.code: st.outcome for st in STATUS}  # "ok", "diverged" or "failed"
+FAILED_CODES = tuple(st.code for st in STATUS if st.outcome == "failed")  # the run did not finish
 _POLL_S = 0.05  # how often the waiting thread checks the wall-time budget and takes signals
 
 
@@ -207,13 +198,9 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
         from hsavctl.control.linear import lqr_gain
 
         x.lqr_k = lqr_gain(ctl, nominal, tr_nominal).ravel()
-    c = _pack(L.CTRL, x)
-    y0 = _pack(L.STATE, x)
-    offsets = L.CTRL.variable_offsets({"PROF_H": prof_h.size, "PROF_V": prof_v.size, "NOISE": noise.size})
-    ext = L.STATE.variable_offsets({**{f"W_{n.upper()}": x.weights[n].size for n in NETWORKS}, "EXT": 0})["EXT"]
-    sizes = Sizes(prof_h=offsets["PROF_H"], prof_v=offsets["PROF_V"], noise_off=offsets["NOISE"],
-                  noise_n=noise.size // L.N_MEAS, **{f"n_{n}": x.weights[n].size for n in NETWORKS},
-                  ext=ext if x.extended else 0)
+    c, c_blocks = _pack(L.CTRL, x)
+    y0, y_blocks = _pack(L.STATE, x)
+    sizes = Sizes(**L.CTRL.record_values(c_blocks), **L.STATE.record_values(y_blocks))  # declarations' record=
     centres = (tuple(_transposed(nets.centres[n]) for n in NETWORKS) if nn
                else tuple(np.zeros((d, 1)) for d in (2, 2, 3, 2)))
 
@@ -230,13 +217,14 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     breaks = breaks[(breaks > 0.0) & (breaks < scenario.simulation.duration_s)]
 
     sim = scenario.simulation
-    env = _pack(L.ENVELOPE, x)
+    env, _ = _pack(L.ENVELOPE, x)
 
     out_dt = 1.0 / sim.output_rate_hz
     n_rows = int(round(sim.duration_s * sim.output_rate_hz)) + 1
     kind = KINDS[ctl.kind]
     data = laws.law_module(kind).Data
-    law = data(sizes, *centres) if kind in (L.KIND_DSC_NN, L.KIND_DSC_NOMINAL, L.KIND_DSC_NN_CF) else data(sizes, kind)
+    offered = {"sizes": sizes, "kind": kind, **dict(zip(_CENTRES, centres))}  # what a law's record may take
+    law = data(**{f: offered[f] for f in data._fields})
     return CoreProblem(
         kind=kind, y0=y0, plant=plant, nominal=nominal, ctrl=c, centres=centres, law=law,
         events=Events(h_t, h_v, v_t, v_v, e_t, e_v, t_t, t_v), breaks=breaks, envelope=env,
@@ -246,9 +234,13 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
         networks=nets)
 
 
-def _pack(layout, x) -> np.ndarray:
+_CENTRES = tuple(f"c_{n}" for n in NETWORKS)  # a law record's fields of the networks' centres
+
+
+def _pack(layout, x) -> tuple[np.ndarray, dict[str, int]]:
     """A vector laid out by ``layout`` (control/layout.py, from declarations), each entry's value
-    from its ``fill`` with the build context ``x``; the per-run blocks follow the fixed part."""
+    from its ``fill`` with the build context ``x``; the per-run blocks follow the fixed part.
+    Returns the vector and the sizes of its per-run blocks, by name."""
     blocks = [np.zeros(0) if e.fill is None else np.asarray(e.fill(x), dtype=np.float64) for e in layout.variable]
     v = np.zeros(layout.end + sum(b.size for b in blocks))
     for e in layout.fixed:
@@ -260,7 +252,7 @@ def _pack(layout, x) -> np.ndarray:
     for b in blocks:
         v[o:o + b.size] = b
         o += b.size
-    return v
+    return v, {e.name: b.size for e, b in zip(layout.variable, blocks)}
 
 
 def run_problem(prob: CoreProblem, *, max_steps: int = 0,
@@ -312,7 +304,7 @@ def simulate_scenario(scenario: Scenario, vehicle: Vehicle) -> SimulationResult:
 
     sim = scenario.simulation
     rows, code, stats, wall = run_problem(prob, max_steps=max_steps(sim), max_wall_time_s=sim.max_wall_time_s)
-    status = "ok" if code == L.OK else "failed" if code in FAILED_CODES else "diverged"
+    status = STATUS_OUTCOME[code]
     reason = STATUS_REASON[code]
     if code != L.OK:
         reason = f"{reason} at t = {stats.stop_time_s:.3f} s"

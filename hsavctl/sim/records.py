@@ -1,5 +1,6 @@
 """The compiled core's named records (numba NamedTuples): what ``simulate`` takes and returns,
-and the integer sizes and offsets of the per-run blocks that the law's record carries."""
+and the integer sizes and offsets of the per-run blocks that the law's record carries (``Sizes``,
+built at import from the blocks' ``record`` in hsavctl/declarations.py)."""
 
 from __future__ import annotations
 
@@ -7,19 +8,25 @@ from typing import NamedTuple
 
 import numpy as np
 
+from hsavctl import declarations as _D
 
-class Sizes(NamedTuple):
-    """Integer sizes and offsets of the per-run blocks of c and y (every law's record has one)."""
 
-    prof_h: int  # offset in c of the altitude command profile block (declarations.CTRL PROF_H)
-    prof_v: int  # offset in c of the velocity command profile block
-    noise_off: int  # offset in c of the sensor noise samples (N_MEAS per sample)
-    noise_n: int  # number of noise samples (0: no noise)
-    n_gf1: int  # node counts of the networks: their weight blocks follow N_FIXED in y, in this order
-    n_g1: int
-    n_gf3: int
-    n_g3: int
-    ext: int  # offset in y of the optional state block (declarations.OPTIONAL); 0: the run has none
+def _sizes_record() -> type:
+    """``Sizes``: the integer sizes and offsets of the per-run blocks of c and y (every law's record
+    has one), a NamedTuple of the fields that the blocks of declarations.CTRL, then of
+    declarations.STATE, name in their ``record`` (built by hsavctl.sim.driver.build_problem)."""
+    fields = [(f, what, e) for table in (_D.CTRL, _D.STATE) for e in table if e.size is None for f, what in e.record]
+    blocks = [e.name for table in (_D.CTRL, _D.STATE) for e in table if e.size is None and not e.record]
+    if blocks:
+        raise ValueError(f"per-run blocks without a field of the law's record (Entry.record): {blocks}")
+    cls = NamedTuple("Sizes", [(f, int) for f, _, _ in fields])
+    cls.__module__, cls.__qualname__ = __name__, "Sizes"  # pickled by name (numba's cache index)
+    cls.__doc__ = ("Integer sizes and offsets of the per-run blocks of c and y (every law's record has one):\n\n"
+                   + "\n".join(f"* ``{f}``: {what} of {e.name} ({e.description})" for f, what, e in fields))
+    return cls
+
+
+Sizes = _sizes_record()
 
 
 class Events(NamedTuple):
