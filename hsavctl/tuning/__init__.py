@@ -2,6 +2,7 @@
 
 * :mod:`~hsavctl.tuning.schema` -- the tune file's pydantic models;
 * :mod:`~hsavctl.tuning.plan` -- loading and checking a tune file, the normalised coordinates;
+* :mod:`~hsavctl.tuning.memory` -- the memory a tune needs, refused at load time when it cannot fit;
 * :mod:`~hsavctl.tuning.generation` -- one generation as one sweep batch, and the cost;
 * :mod:`~hsavctl.tuning.search` -- the CMA-ES ask/tell loop, its persisted state, history.parquet;
 * :mod:`~hsavctl.tuning.finish` -- best.yaml and the validation sweeps;

@@ -23,6 +23,7 @@ from hsavctl.config.schema import Scenario
 from hsavctl.sim.metrics import unknown_metric
 from hsavctl.sweep.expand import _fail, _setting, load_base, probe_values
 from hsavctl.sweep.schema import Sweep
+from hsavctl.tuning.memory import tune_memory_problem
 from hsavctl.tuning.schema import Tune
 
 __all__ = ["TunePlan", "load_tune", "to_unit", "from_unit", "RUN_OUTPUTS"]
@@ -114,7 +115,8 @@ def load_tune(path: Path | str) -> TunePlan:
 
     Checks, in order: the file against :class:`~hsavctl.tuning.schema.Tune`; the base scenario;
     the overrides; every tuned parameter at both bounds and its base value inside them; every
-    vehicle distribution at its bounds (or mean); the metric names of the objective.
+    vehicle distribution at its bounds (or mean); the metric names of the objective; the memory
+    the tune needs (:mod:`hsavctl.tuning.memory`).
 
     Raises:
         ScenarioError: ``<tune file>:<line>: <key>: <what is wrong>``.
@@ -123,9 +125,9 @@ def load_tune(path: Path | str) -> TunePlan:
     display = str(path)
     data, lines = load_yaml_mapping(path, empty_hint=TUNE_EMPTY_HINT)
     tune = validate_model(Tune, data, path=display, line_map=lines)
-    base_path, base_data, base, vehicle = load_base(path, tune.base, tune.overrides, display=display,
-                                                    lines=lines)
-    base = base.model_dump(mode="json")
+    base_path, base_data, base_scenario, vehicle = load_base(path, tune.base, tune.overrides, display=display,
+                                                             lines=lines)
+    base = base_scenario.model_dump(mode="json")
 
     start: dict[str, float] = {}
     for name, gain in tune.parameters.items():
@@ -151,6 +153,9 @@ def load_tune(path: Path | str) -> TunePlan:
         probe_values(base_data, key, name, p.uniform if p.kind == "uniform" else [p.normal.mean],
                      display=display, lines=lines, base_dir=base_path.parent)
     _check_metrics(tune, display, lines)
+    problem = tune_memory_problem(tune, base_scenario)  # before the first generation is built
+    if problem is not None:
+        _fail(display, lines, *problem)
     text = path.read_text(encoding="utf-8-sig")
     return TunePlan(tune=tune, path=path, text=text, base_path=base_path, base_data=base_data,
                     start=start, vehicle=vehicle)
