@@ -1,12 +1,13 @@
 """Every vector of the compiled core, declared once: the closed-loop state, the controller
 parameters c, the auxiliary signals with the recorded columns, the scratch space, the inputs and the
-divergence envelope.
+divergence envelope; and the controller kinds and the status codes the core returns.
 
 From these tables come the index constants (vehicle/layout.py, control/layout.py build them at
 import), ``typical_sizes`` and the packing of the state and of c (sim/driver.py), the output
 rows (sim/recorder.py), the Parquet columns with their units (sim/columns.py) and the extra
-Rerun series (io/recording.py). Adding a recorded signal is one line in ``SIGNALS``
-(docs/architecture.md). Each ``fill`` reads the build context ``x`` of
+Rerun series (io/recording.py), the law's record ``Sizes`` (sim/records.py), the kinds' codes with
+the laws' modules and the status codes with their reasons. Adding a recorded signal is one line in
+``SIGNALS``, a controller kind one in ``KINDS``, a status code one in ``STATUS`` (docs/architecture.md). Each ``fill`` reads the build context ``x`` of
 ``hsavctl.sim.driver.build_problem`` (scenario parts, the plant's trim ``tr``, the nominal trim
 ``trn``, the networks); unit strings use ``1`` for dimensionless.
 
