@@ -7,7 +7,8 @@ import), ``typical_sizes`` and the packing of the state and of c (sim/driver.py)
 rows (sim/recorder.py), the Parquet columns with their units (sim/columns.py) and the extra
 Rerun series (io/recording.py), the law's record ``Sizes`` (sim/records.py), the kinds' codes with
 the laws' modules and the status codes with their reasons. Adding a recorded signal is one line in
-``SIGNALS``, a controller kind one in ``KINDS``, a status code one in ``STATUS`` (docs/architecture.md). Each ``fill`` reads the build context ``x`` of
+``SIGNALS``, a controller kind one in ``KINDS``, a status code one in ``STATUS``
+(docs/architecture.md). Each ``fill`` reads the build context ``x`` of
 ``hsavctl.sim.driver.build_problem`` (scenario parts, the plant's trim ``tr``, the nominal trim
 ``trn``, the networks); unit strings use ``1`` for dimensionless.
 

@@ -27,7 +27,8 @@ def test_the_printed_line_is_the_headline_metrics_then_the_wall_time():
     line = headline_line(metrics)
     assert line.split() == [f"{n}={metrics[n]:.4g}" for n in (*headline_metrics(), "wall_time_s")]
     assert "throttle_max=nan" in line
-    assert headline_line({"altitude_overshoot_pct": 2.5, "altitude_settling_time_s": None}) == "altitude_overshoot_pct=2.5"
+    partial = {"altitude_overshoot_pct": 2.5, "altitude_settling_time_s": None}  # a metric the run lacks: left out
+    assert headline_line(partial) == "altitude_overshoot_pct=2.5"
 
 
 def test_run_prints_the_headline_metrics_and_inspect_lists_every_metric_with_its_unit(hsavctl, tmp_path):

@@ -89,7 +89,8 @@ def test_the_estimate_covers_a_generation_and_the_history_rows(tmp_path):
         batch = tracemalloc.get_traced_memory()[0] - before
         before = tracemalloc.get_traced_memory()[0]
         rows = [{"generation": g, "candidate": c, **{k: v * (1 + g * 1e-9) for k, v in gains.items()},
-                 "cost": 1.5 + g + c, "pass_rate": 0.5 / (g + 1), "passed": g, "runs": 40, "failure_upper": 0.1 / (c + 1),
+                 "cost": 1.5 + g + c, "pass_rate": 0.5 / (g + 1), "passed": g, "runs": 40,
+                 "failure_upper": 0.1 / (c + 1),
                  **{f"mean_{k}": 2.5 / (g + 1) for k in plan.tune.objective.metrics}, **state,
                  "cma_evaluations": 3 * g + c, "vehicles_seed": 2**62 + g}
                 for g in range(200) for c, gains in enumerate(candidates)]
