@@ -1,4 +1,4 @@
-"""One interface for every controller law, dispatched at compile time.
+"""One interface for every controller law, chosen in Python and compiled in (sim/rhs.py ``rhs_of``).
 
 Each law module (control/dsc_nn.py, dsc_nominal.py, dsc_nn_cf.py, backstepping.py, linear_law.py, open_loop.py)
 has a record ``Data`` (a NamedTuple of what the law needs beyond the parameter vector c, with a
