@@ -8,12 +8,13 @@ Sobol set (docs/design-choices.md: centres on the diagonal cannot represent func
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
+
+from hsavctl.control.sobol import scrambled_sobol
 
 
 LOG2E = 1.4426950408889634
@@ -98,15 +99,11 @@ def basis_matrix(centres: np.ndarray, eta: float, s: np.ndarray) -> np.ndarray:
 
 
 def sobol_centres(n_nodes: int, dim: int, seed: int) -> np.ndarray:
-    """``n_nodes`` scrambled-Sobol centres in [-1, 1]^dim, reproducible from ``seed``."""
-    from scipy.stats import qmc  # scipy.stats costs ~0.6 s to import: only on a cache miss
-
-    sampler = qmc.Sobol(d=dim, scramble=True, seed=seed)
+    """``n_nodes`` scrambled-Sobol centres in [-1, 1]^dim, reproducible from ``seed``: the first
+    ``n_nodes`` of the next power of two of points (hsavctl.control.sobol, equal to scipy's
+    ``qmc.Sobol(d=dim, scramble=True, seed=seed).random_base2(m)``)."""
     m = max(0, math.ceil(math.log2(max(n_nodes, 1))))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        pts = sampler.random_base2(m)[:n_nodes]
-    return 2.0 * pts - 1.0
+    return 2.0 * scrambled_sobol(2**m, dim, seed)[:n_nodes] - 1.0
 
 
 def grid_centres(n_nodes: int, dim: int) -> np.ndarray:

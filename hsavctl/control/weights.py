@@ -17,6 +17,7 @@ import numpy as np
 
 from hsavctl.config.schema import Networks
 from hsavctl.control.rbf import diagonal_centres, grid_centres, least_squares_weights, sobol_centres
+from hsavctl.control.sobol import scrambled_sobol
 from hsavctl.vehicle.model import strict_feedback_terms
 from hsavctl.vehicle.trim import Trim
 
@@ -38,7 +39,7 @@ def build_networks(cfg: Networks, nominal_p: np.ndarray, tr: Trim) -> NetworkSet
 
     A pure function of its arguments and of the code that computes it, memoised in memory and on
     disk (``_cache_dir()``, keyed by the arguments and by ``fit_code_hash()``), because the
-    least-squares fit and scipy.stats' import cost more than a whole simulation.
+    least-squares fit costs more than a whole simulation.
     """
     key = _cache_key(cfg, nominal_p, tr)
     hit = _MEMO.get(key)
@@ -104,15 +105,14 @@ def _module_file(package_dir: Path, parts: list[str]) -> Path | None:
 @functools.cache
 def fit_code_hash(package_dir: Path = _PACKAGE_DIR) -> str:
     """A hash of everything the fit depends on besides its arguments: hsavctl's version, the source
-    of every module in ``fit_sources()``, and the versions of Python, numpy, scipy (the Sobol fit
-    points) and numba (the compiled model) that compute it."""
+    of every module in ``fit_sources()``, and the versions of Python, numpy (the random stream of
+    the Sobol scrambling, the linear algebra) and numba (the compiled model) that compute it."""
     import numba
-    import scipy
 
     from hsavctl import __version__
 
     h = hashlib.sha256(f"hsavctl {__version__}; python {sys.version_info[:2]}; numpy {np.__version__}; "
-                       f"scipy {scipy.__version__}; numba {numba.__version__}".encode())
+                       f"numba {numba.__version__}".encode())
     for path in fit_sources(package_dir):
         h.update(path.relative_to(package_dir).as_posix().encode() + b"\0")
         h.update(path.read_bytes() + b"\0")
@@ -176,9 +176,7 @@ def _build_networks(cfg: Networks, nominal_p: np.ndarray, tr: Trim) -> NetworkSe
         return NetworkSet(centres, weights, {n: 0.0 for n in NETWORK_NAMES}, centre, half)
 
     # Fit points: a scrambled Sobol set over the box, fixed seed (the fit is part of the design).
-    from scipy.stats import qmc  # ~0.6 s to import; only on a cache miss
-
-    pts = 2.0 * qmc.Sobol(d=3, scramble=True, seed=7).random(cfg.fit_points) - 1.0
+    pts = 2.0 * scrambled_sobol(cfg.fit_points, 3, seed=7) - 1.0
     x = centre + pts * half
     out = np.empty(4)
     # The trim point itself (scaled coordinates 0): the fit is made exact there.
