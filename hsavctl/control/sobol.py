@@ -32,8 +32,9 @@ import numpy as np
 BITS = 30  # scipy's default: at most 2**30 points, each coordinate a multiple of 2**-30
 MAX_POINTS = 2**BITS
 
-# Joe & Kuo's new-joe-kuo-6.21201 (https://web.maths.unsw.edu.au/~fkuo/sobol/), dimensions 2 to
-# MAX_DIM: (degree s of the primitive polynomial, its coefficients a as an integer, m_1 .. m_s).
+# Joe & Kuo's new-joe-kuo-6.21201 (https://web.maths.unsw.edu.au/~fkuo/sobol/), its dimensions 2 to
+# MAX_DIM (indices 1 to MAX_DIM - 1 here; index 0 needs no numbers): (degree s of the primitive
+# polynomial, its inner coefficients a as an integer, initial values m_1 .. m_s).
 _JOE_KUO = (
     (1, 0, (1,)),
     (2, 1, (1, 3)),
