@@ -1,7 +1,7 @@
 """Golden values of the compiled core: every shipped scenario, the CI smoke sweep's members and a
 few variants that reach the other integrators, sensors, actuators and the open loop.
 
-``python tests/core_golden.py`` records them into tests/data/core_golden.json (done once, on the
+``python tests/core_golden.py --record`` records them into tests/data/core_golden.json (done once, on the
 code before a restructuring of the core); ``python tests/core_golden.py --check [NAME...]`` lists
 the runs that differ now; tests/test_core_golden.py compares each run against them.
 Each run keeps a SHA-256 of every column's bytes (bit-for-bit) and every 200th row of each column
@@ -107,7 +107,14 @@ def check(names=None) -> list[str]:
     return differ
 
 
+USAGE = """usage: python tests/core_golden.py --check [NAME...]    list the runs that differ now
+       python tests/core_golden.py --update NAME...   re-record the named runs (a deliberate change)
+       python tests/core_golden.py --record           record every run anew (before a restructuring)"""
+
+
 def main() -> None:
+    if sys.argv[1:2] not in (["--check"], ["--update"], ["--record"]) or (sys.argv[1] == "--record" and sys.argv[2:]):
+        sys.exit(USAGE)  # anything else (--help, a typo) records nothing
     import hsavctl  # noqa: F401  (sets numba's cache folder: before numba is imported)
     import numba
 
