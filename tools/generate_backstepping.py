@@ -95,6 +95,8 @@ lines = [
     "",
     "from numba import njit",
     "",
+    "from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)",
+    "",
     f"N_TERMS = {len(replacements)}  # common subexpressions: the size of the analytic derivatives",
     "",
     "",

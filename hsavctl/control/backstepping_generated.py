@@ -5,6 +5,8 @@ from math import asin, cos, exp, sin, sqrt  # noqa: F401
 
 from numba import njit
 
+from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
+
 N_TERMS = 254  # common subexpressions: the size of the analytic derivatives
 
 

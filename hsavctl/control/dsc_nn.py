@@ -9,6 +9,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
 from hsavctl.control import layout as L
 from hsavctl.control.common import guidance, pi_throttle, report_surfaces
 from hsavctl.control.rbf import rbf_eval_update

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
 from hsavctl.control import actuators
 from hsavctl.control import layout as L
 from hsavctl.control.common import guidance, report_surfaces, saturate

@@ -8,6 +8,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
 from hsavctl.control import layout as L
 from hsavctl.numba_cache import INTERNAL
 from hsavctl.sim.records import Sizes

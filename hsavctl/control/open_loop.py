@@ -7,6 +7,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
 from hsavctl.control import layout as L
 from hsavctl.sim.records import Sizes
 from hsavctl.vehicle.layout import V

@@ -14,6 +14,7 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
+from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
 from hsavctl.control.sobol import scrambled_sobol
 
 

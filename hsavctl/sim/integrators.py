@@ -11,6 +11,7 @@ import math
 import numpy as np
 from numba import njit
 
+from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
 from hsavctl.control import layout as L
 from hsavctl.control.layout import E_ALPHA_MAX, E_H_MAX, E_H_MIN, E_V_MAX, E_V_MIN, N_ENVELOPE  # noqa: F401
 from hsavctl.numba_cache import INTERNAL, specialise

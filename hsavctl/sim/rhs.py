@@ -12,6 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
+from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
 from hsavctl.control import actuators, laws
 from hsavctl.control import layout as L
 from hsavctl.control.layout import N_INPUT, U_ELEV_DELTA, U_H_CMD, U_NOISE_IDX, U_THR_DELTA, U_V_CMD  # noqa: F401

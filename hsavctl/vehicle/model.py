@@ -11,6 +11,7 @@ import math
 import numpy as np
 from numba import njit
 
+from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
 from hsavctl.vehicle.layout import (
     ALPHA,
     AREA,
