@@ -2,10 +2,11 @@
 into an empty cache) as on every later one (the core loaded from numba's cache).
 
 numba links a copy of every compiled callee into each caller's code and optimises it again there;
-at run time a call goes to the copy that the process loaded first (docs/architecture.md,
-reproducibility of the last bits). A function whose copies round differently gives different
-numbers on the first run, on a cached run, and on a cached run after a call into the closed loop's
-right-hand side (the closed-loop linearisation). Backstepping's generated law was one.
+the copies of a function compiled with reassociation can round differently. Left as weak symbols,
+a call went to the copy the process loaded first, so a first run, a cached run and a cached run
+after a call into the closed loop's right-hand side (the closed-loop linearisation) differed:
+backstepping's generated law was such a function. hsavctl/numba_link.py makes each library run its
+own copies (docs/architecture.md, "Reproducibility of the last bits").
 tests/test_core_golden.py checks from a warm cache and so does not see it."""
 
 from __future__ import annotations
