@@ -4,10 +4,9 @@ and variants reaching each integrator, controller kind, sensors, actuators and t
 
 On the CPU the values were recorded on, every column must agree bit for bit, and the step
 counts and saturation times exactly, when the core is loaded from numba's cache (the state the
-values were recorded in). Before and after the restructuring, code compiled in the same process
-can round differently from cached code for some kinds (LLVM inlines across modules differently),
-so the exact check runs in a process of its own, and again once the first has filled the cache
-(docs/architecture.md). numba compiles for the host CPU, so on another CPU the
+values were recorded in) and when it is compiled in the process: the check runs in a process of
+its own with an empty cache, and again in one that loads what the first compiled
+(docs/architecture.md, "Reproducibility of the last bits"). numba compiles for the host CPU, so on another CPU the
 columns are compared at every 200th row to 1e-7 of each column's range instead."""
 
 from __future__ import annotations
@@ -41,11 +40,10 @@ def test_every_run_matches_bit_for_bit(tmp_path):
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
     env["HSAVCTL_CACHE_DIR"] = str(tmp_path / "cache")
     cmd = [sys.executable, str(G.REPO / "tests" / "core_golden.py"), "--check"]
-    out = subprocess.run(cmd, capture_output=True, text=True, timeout=1200, env=env)
-    if out.returncode != 0:  # compiled in that process: check again from the cache it filled
+    for state in ("compiled in the process", "loaded from the cache the first filled"):
         out = subprocess.run(cmd, capture_output=True, text=True, timeout=1200, env=env)
-    differ = set(out.stdout.split("differ:")[-1].split()) - {"none"}
-    assert out.returncode == 0 and differ == set(), out.stdout + out.stderr
+        differ = set(out.stdout.split("differ:")[-1].split()) - {"none"}
+        assert out.returncode == 0 and differ == set(), f"{state}: " + out.stdout + out.stderr
 
 
 @pytest.mark.skipif(SAME_CPU, reason="checked bit for bit above")
