@@ -1,5 +1,5 @@
 """The closed-loop right-hand side: command profiles and filters, the sensors (delay and noise),
-the controller law (dispatched on its record, control/laws.py), the actuators and the plant.
+the controller law (bound per law in Python, control/laws.py), the actuators and the plant.
 
 Works on flat float64 arrays laid out by :mod:`hsavctl.vehicle.layout` and
 :mod:`hsavctl.control.layout`; nothing allocates.
@@ -12,11 +12,12 @@ import math
 import numpy as np
 from numba import njit
 
+from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
 from hsavctl.control import actuators, laws
 from hsavctl.control import layout as L
 from hsavctl.control.layout import N_INPUT, U_ELEV_DELTA, U_H_CMD, U_NOISE_IDX, U_THR_DELTA, U_V_CMD  # noqa: F401
 from hsavctl.declarations import MEASURED
-from hsavctl.numba_cache import INTERNAL
+from hsavctl.numba_cache import INTERNAL, specialise
 from hsavctl.vehicle import layout as P
 from hsavctl.vehicle.model import plant_derivatives
 
@@ -66,11 +67,14 @@ def profile_value(c: np.ndarray, o: int, t: float) -> float:
     return v
 
 
-@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
-def closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.ndarray, c: np.ndarray,
-                    dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> None:
+def _closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.ndarray, c: np.ndarray,
+                     dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> None:
     """dy = f(t, y) for the whole closed loop; the algebraic signals go to ``aux``, ``s`` is the
     scratch space (declarations.SCRATCH); ``law.sizes`` (sim/records.py) locates the per-run blocks.
+    ``law_controls`` is the ``controls`` of the law whose record ``law`` is, and ``PROFILES``,
+    ``SENSORS``, ``ACTUATORS`` whether the run has command profiles, sensor delay or noise, and
+    actuator dynamics: compile-time constants bound by :func:`rhs_of` (:func:`parts`), so that a
+    run compiles the parts it has.
 
     Compiled with reassociation, as are the command filter, the profiles and the DSC (each
     compiled on its own with these flags, set explicitly so that they do not depend on which
@@ -81,8 +85,11 @@ def closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.nd
     dy[L.Z3] = 0.0
     dy[L.V_INT] = 0.0
     dy[L.H_INT] = 0.0
-    h_cmd = u[U_H_CMD] + profile_value(c, law.sizes.prof_h, t)
-    v_cmd = u[U_V_CMD] + profile_value(c, law.sizes.prof_v, t)
+    h_cmd = u[U_H_CMD]
+    v_cmd = u[U_V_CMD]
+    if PROFILES:  # noqa: F821 (bound per run, as the two below)
+        h_cmd += profile_value(c, law.sizes.prof_h, t)
+        v_cmd += profile_value(c, law.sizes.prof_v, t)
     command_filter(y, L.H_REF, h_cmd, c[L.FILTER_WN], c[L.FILTER_ZETA], dy)
     command_filter(y, L.V_REF, v_cmd, c[L.FILTER_WN], c[L.FILTER_ZETA], dy)
     aux[L.A_H_CMD] = h_cmd
@@ -94,7 +101,7 @@ def closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.nd
     n_noise = law.sizes.noise_n
     for ch in range(L.N_MEAS):
         dy[L.DELAY0 + ch] = 0.0
-    sensed = delay > 0.0 or n_noise > 0
+    sensed = SENSORS and (delay > 0.0 or n_noise > 0)  # noqa: F821
     if sensed:
         k = int(u[U_NOISE_IDX])
         for ch in range(L.N_MEAS):
@@ -118,11 +125,69 @@ def closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.nd
     if ext > 0:
         for i in range(ext, ext + L.N_EXT):
             dy[i] = 0.0
-    elev_cmd, thr_cmd = laws.controls(law, y, u, c, h_cmd, v_cmd, dy, aux, s)
+    elev_cmd, thr_cmd = law_controls(law, y, u, c, h_cmd, v_cmd, dy, aux, s)  # noqa: F821 (bound per law)
 
     if sensed:
         for ch in range(L.N_MEAS):
             y[MEAS_STATE[ch]] = s[L.S_TRUE + ch]
 
-    elev, thr = actuators.apply(y, c, ext, elev_cmd, thr_cmd, dy, aux)  # the actuators (control/actuators.py)
+    if ACTUATORS:  # noqa: F821 (the actuators: control/actuators.py)
+        elev, thr = actuators.apply(y, c, ext, elev_cmd, thr_cmd, dy, aux)
+    else:
+        elev, thr = actuators.ideal(c, elev_cmd, thr_cmd, dy, aux)
     plant_derivatives(y, elev, thr, p, dy)
+
+
+_RHS: dict = {}
+PARTS = ("profiles", "sensors", "actuators")  # the optional parts of the right-hand side
+
+
+def parts(law, c: np.ndarray) -> tuple[bool, bool, bool]:
+    """Which optional parts the run whose law record is ``law`` and parameters ``c`` has (PARTS):
+    a command profile, sensor delay or noise, a dynamic actuator model."""
+    def profiled(o: int) -> bool:
+        return int(c[o]) > 0 or int(c[o + 1 + 2 * int(c[o])]) > 0  # table points, sinusoids
+
+    sz = law.sizes
+    return (profiled(sz.prof_h) or profiled(sz.prof_v), bool(c[L.DELAY_S] > 0.0 or sz.noise_n > 0),
+            bool(c[L.ELEV_MODEL] != L.ACT_IDEAL or c[L.THR_MODEL] != L.ACT_IDEAL))
+
+
+def variant(law, c: np.ndarray) -> str:
+    """The name of the right-hand side :func:`rhs_of` compiles for this run: the law's module and
+    the optional parts the run has, e.g. ``dsc_nn`` or ``backstepping_sensors_actuators``."""
+    on = parts(law, c)
+    return "_".join([laws.module_of(law).__name__.rsplit(".", 1)[-1]] + [p for p, f in zip(PARTS, on) if f])
+
+
+def rhs_of(law, c: np.ndarray):
+    """The compiled right-hand side of the run whose law record is ``law`` and parameters ``c``:
+    :func:`_closed_loop_rhs` with that law's ``controls`` (control/laws.py) and the run's
+    :func:`parts` bound in Python, so that numba compiles (and caches) the law a run uses, called
+    directly, and the optional parts it has (one compiled variant for each combination used)."""
+    name = variant(law, c)
+    if name not in _RHS:
+        module = laws.module_of(law)
+        flags = {p.upper(): flag for p, flag in zip(PARTS, parts(law, c))}
+        _RHS[name] = njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy", **INTERNAL)(
+            specialise(_closed_loop_rhs, name, law_controls=module.controls, **flags))
+    return _RHS[name]
+
+
+def _call_rhs(law, t, y, u, p, c, dy, aux, s):
+    rhs(law, t, y, u, p, c, dy, aux, s)  # noqa: F821 (bound by closed_loop_rhs)
+
+
+_FROM_PYTHON: dict = {}
+
+
+def closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.ndarray, c: np.ndarray,
+                    dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> None:
+    """dy = f(t, y) for the whole closed loop, from Python (linearisation, tests): :func:`rhs_of`
+    through an entry point compiled the first time Python calls it (the compiled right-hand side
+    has none: a first run does not compile one for the core)."""
+    name = variant(law, c)
+    if name not in _FROM_PYTHON:
+        _FROM_PYTHON[name] = njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")(
+            specialise(_call_rhs, name, rhs=rhs_of(law, c)))
+    _FROM_PYTHON[name](law, t, y, u, p, c, dy, aux, s)
