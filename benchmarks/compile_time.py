@@ -11,7 +11,8 @@ child's rusage) and wall time are printed; CPU time is the steadier figure on a 
 With ``--then``, each scenario given runs next in the same cache, one after the other: the first
 run of another controller kind shows what that kind alone costs to compile. A last run of the
 first scenario shows the warm cache. With peers, the checkouts alternate within each repetition
-(and the order flips every repetition), so that drift of the machine falls on all of them alike.
+(and the order flips every repetition), so that drift of the machine falls on all of them alike;
+the ratio to each peer is printed for the medians and within each repetition.
 """
 
 from __future__ import annotations
@@ -109,7 +110,12 @@ def main(argv: list[str] | None = None) -> int:
         base = statistics.median(r[0][0] for r in results[REPO])
         for c in checkouts[1:]:
             peer = statistics.median(r[0][0] for r in results[c])
-            print(f"\n{labels[0]}: this checkout / {c} = {base / peer:.2f} (median CPU)")
+            # The machine's speed drifts between repetitions (a shared host): the ratio within each
+            # repetition, whose runs were back to back, is the steadier figure.
+            paired = [a[0][0] / b[0][0] for a, b in zip(results[REPO], results[c])]
+            each = " / ".join(f"{x:.2f}" for x in paired)
+            print(f"\n{labels[0]}: this checkout / {c} = {base / peer:.2f} (median CPU); "
+                  f"within each repetition {each} (median {statistics.median(paired):.2f})")
     return 0
 
 
