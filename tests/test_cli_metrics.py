@@ -48,10 +48,12 @@ def test_run_prints_the_headline_metrics_and_inspect_lists_every_metric_with_its
     assert res.returncode == 0, res.stderr
     lines = res.stdout.splitlines()
     start = lines.index("metrics:") + 1
-    listed = {}
+    listed, values = {}, {}
     for line in lines[start:start + len(metrics)]:
         name, value, unit = line.split()
         listed[name] = unit
+        values[name] = value
     assert listed == {n: unit_text(METRICS[n].unit) for n in metrics}
+    assert values["altitude_settling_time_s"] == "nan"  # null in summary.json: NaN, as open_run reads it
     assert listed["altitude_overshoot_pct"] == "%" and listed["velocity_max_abs_error_ft_s"] == "ft/s"
     assert listed["throttle_max"] == "-"

@@ -73,7 +73,7 @@ def _metrics(summary: dict[str, Any]) -> list[tuple[str, str, str]]:
     out = []
     for k, v in metrics.items():
         unit = units.get(k) if isinstance(units.get(k), str) else metric_unit(str(k))
-        out.append((str(k), _fmt(v), unit_text(unit)))
+        out.append((str(k), _fmt(math.nan if v is None else v), unit_text(unit)))  # null: NaN, as open_run reads it
     return out
 
 
