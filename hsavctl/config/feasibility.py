@@ -44,7 +44,8 @@ def estimate_run_bytes(scenario) -> int:
     return int(rows * _COLUMN_BYTES + samples * _NOISE_BYTES)
 
 
-def _gib(n: float) -> str:
+def gib(n: float) -> str:
+    """``n`` bytes as GiB with one decimal, as the memory refusals say it."""
     return f"{n / 2**30:.1f} GiB"
 
 
@@ -63,6 +64,6 @@ def check_feasible(scenario) -> None:
                                  f"{nyquist_rad_s:g} rad/s)")
     need, budget = estimate_run_bytes(scenario), memory_budget_bytes()
     if need > budget:
-        raise ValueError(f"the run needs about {_gib(need)} of memory (output rows, sensor-noise samples), more than "
-                         f"the {_gib(budget)} it may use; lower simulation.duration_s, simulation.output_rate_hz "
+        raise ValueError(f"the run needs about {gib(need)} of memory (output rows, sensor-noise samples), more than "
+                         f"the {gib(budget)} it may use; lower simulation.duration_s, simulation.output_rate_hz "
                          "or sensors.sample_rate_hz")

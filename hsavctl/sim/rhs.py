@@ -153,11 +153,17 @@ def parts(law, c: np.ndarray) -> tuple[bool, bool, bool]:
             bool(c[L.ELEV_MODEL] != L.ACT_IDEAL or c[L.THR_MODEL] != L.ACT_IDEAL))
 
 
+def _variant(law, c: np.ndarray):
+    """(name, law module, switches) of the run's right-hand side: see :func:`variant`."""
+    module = laws.module_of(law)
+    on = parts(law, c)
+    return "_".join([module.__name__.rsplit(".", 1)[-1]] + [p for p, f in zip(PARTS, on) if f]), module, on
+
+
 def variant(law, c: np.ndarray) -> str:
     """The name of the right-hand side :func:`rhs_of` compiles for this run: the law's module and
     the optional parts the run has, e.g. ``dsc_nn`` or ``backstepping_sensors_actuators``."""
-    on = parts(law, c)
-    return "_".join([laws.module_of(law).__name__.rsplit(".", 1)[-1]] + [p for p, f in zip(PARTS, on) if f])
+    return _variant(law, c)[0]
 
 
 def rhs_of(law, c: np.ndarray):
@@ -165,10 +171,9 @@ def rhs_of(law, c: np.ndarray):
     :func:`_closed_loop_rhs` with that law's ``controls`` (control/laws.py) and the run's
     :func:`parts` bound in Python, so that numba compiles (and caches) the law a run uses, called
     directly, and the optional parts it has (one compiled variant for each combination used)."""
-    name = variant(law, c)
+    name, module, on = _variant(law, c)
     if name not in _RHS:
-        module = laws.module_of(law)
-        flags = {p.upper(): flag for p, flag in zip(PARTS, parts(law, c))}
+        flags = {p.upper(): flag for p, flag in zip(PARTS, on)}
         _RHS[name] = njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy", **INTERNAL)(
             specialise(_closed_loop_rhs, name, law_controls=module.controls, **flags))
     return _RHS[name]

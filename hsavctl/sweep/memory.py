@@ -21,7 +21,7 @@ from __future__ import annotations
 import json
 import math
 
-from hsavctl.config.feasibility import estimate_run_bytes, memory_budget_bytes
+from hsavctl.config.feasibility import estimate_run_bytes, gib, memory_budget_bytes
 from hsavctl.sweep.schema import SAMPLED_METHODS, Sweep
 
 __all__ = ["expansion_size", "estimate_sweep_bytes", "sweep_memory_problem", "workers_memory_problem"]
@@ -30,7 +30,7 @@ _EXPAND_BYTES, _PARAMETER_BYTES = 350, 100
 _SCENARIO_COPIES = 6 + 3  # the plan's Scenario and the worker's task, per byte of the scenario's JSON
 _SUMMARY_BYTES, _ROW_BYTES = 9_000, 1_000
 _DASK_BYTES = 10_000  # plus one copy of the scenario's JSON (the pickled task)
-_MARGIN = 1.25  # the measurement's spread across Python versions and allocators
+MARGIN = 1.25  # the measurement's spread across Python versions and allocators
 
 
 def expansion_size(sweep: Sweep) -> int:
@@ -52,11 +52,7 @@ def estimate_sweep_bytes(sweep: Sweep, scenario, *, whole: bool = True, dask: bo
     if whole:
         size = len(json.dumps(scenario.model_dump(mode="json")))
         per_run += _SCENARIO_COPIES * size + _SUMMARY_BYTES + _ROW_BYTES + ((_DASK_BYTES + size) if dask else 0)
-    return int(math.ceil(_MARGIN * per_run * (expansion_size(sweep) if runs is None else runs)))
-
-
-def _gib(n: float) -> str:
-    return f"{n / 2**30:.1f} GiB"
+    return int(math.ceil(MARGIN * per_run * (expansion_size(sweep) if runs is None else runs)))
 
 
 def _largest_key(sweep: Sweep) -> tuple[str, str]:
@@ -79,8 +75,8 @@ def sweep_memory_problem(sweep: Sweep, scenario, *, whole: bool = True, dask: bo
     what = ("its expansion" if not whole else "the runs' scenarios, tasks, summaries and summary rows"
             + (", Dask's task graph" if dask else ""))
     count = expansion_size(sweep) if runs is None else runs
-    return key, (f"the sweep's {count:,} runs need about {_gib(need)} of memory ({what}), "
-                 f"more than the {_gib(budget)} it may use (half the physical memory); {hint}")
+    return key, (f"the sweep's {count:,} runs need about {gib(need)} of memory ({what}), "
+                 f"more than the {gib(budget)} it may use (half the physical memory); {hint}")
 
 
 def workers_memory_problem(runs, workers: int) -> str | None:
@@ -91,6 +87,6 @@ def workers_memory_problem(runs, workers: int) -> str | None:
     need, budget = min(workers, len(runs)) * largest, memory_budget_bytes()
     if need <= budget:
         return None
-    return (f"--workers {workers}: {min(workers, len(runs))} runs at once need about {_gib(need)} of memory "
-            f"({_gib(largest)} each), more than the {_gib(budget)} the sweep may use (half the physical memory); "
+    return (f"--workers {workers}: {min(workers, len(runs))} runs at once need about {gib(need)} of memory "
+            f"({gib(largest)} each), more than the {gib(budget)} the sweep may use (half the physical memory); "
             "use fewer workers")

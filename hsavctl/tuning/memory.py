@@ -21,15 +21,14 @@ from __future__ import annotations
 
 import math
 
-from hsavctl.config.feasibility import memory_budget_bytes
-from hsavctl.sweep.memory import estimate_sweep_bytes
+from hsavctl.config.feasibility import gib, memory_budget_bytes
+from hsavctl.sweep.memory import MARGIN, estimate_sweep_bytes
 from hsavctl.sweep.schema import Parameter, Sweep
 
 __all__ = ["estimate_tune_bytes", "tune_memory_problem"]
 
 _LOOKUP_BYTES = 1_200  # per run of a generation: its run id, and its summary row read back
 _ROW_BYTES, _COLUMN_BYTES = 250, 70  # per history row, and per column of it
-_MARGIN = 1.25  # as the sweep's: the measurement's spread across Python versions and allocators
 
 
 def _history_columns(tune) -> int:
@@ -53,16 +52,12 @@ def estimate_tune_bytes(tune, scenario) -> dict[str, int]:
     opt, per = tune.optimizer, tune.vehicles.per_generation
     runs = opt.population * per
     generation = (estimate_sweep_bytes(_sweep(tune, per), scenario, runs=runs)
-                  + math.ceil(_MARGIN * _LOOKUP_BYTES * runs))
+                  + math.ceil(MARGIN * _LOOKUP_BYTES * runs))
     row = _ROW_BYTES + _COLUMN_BYTES * _history_columns(tune)
-    history = math.ceil(_MARGIN * row * opt.population * opt.generations)
+    history = math.ceil(MARGIN * row * opt.population * opt.generations)
     vehicles = tune.validation.vehicles
     validation = estimate_sweep_bytes(_sweep(tune, vehicles), scenario, runs=vehicles) if vehicles else 0
     return {"generation": generation, "history": history, "validation": validation}
-
-
-def _gib(n: float) -> str:
-    return f"{n / 2**30:.1f} GiB"
 
 
 def tune_memory_problem(tune, scenario) -> tuple[str, str] | None:
@@ -81,9 +76,9 @@ def tune_memory_problem(tune, scenario) -> tuple[str, str] | None:
     largest = max(parts, key=parts.get)
     key = max(factors[largest], key=lambda kv: kv[1])[0]
     what = (f"a generation's {opt.population * per:,} runs (optimizer.population x vehicles.per_generation) "
-            f"{_gib(parts['generation'])}, the history's {opt.population * opt.generations:,} candidates "
-            f"(optimizer.population x optimizer.generations) {_gib(parts['history'])}, a validation sweep's "
-            f"{vehicles:,} runs {_gib(parts['validation'])}")
+            f"{gib(parts['generation'])}, the history's {opt.population * opt.generations:,} candidates "
+            f"(optimizer.population x optimizer.generations) {gib(parts['history'])}, a validation sweep's "
+            f"{vehicles:,} runs {gib(parts['validation'])}")
     hint = " or ".join(f"{k} ({v:,})" for k, v in sorted(factors[largest], key=lambda kv: -kv[1]))
-    return key, (f"the tune needs about {_gib(need)} of memory at once, more than the {_gib(budget)} it may use "
+    return key, (f"the tune needs about {gib(need)} of memory at once, more than the {gib(budget)} it may use "
                  f"(half the physical memory): {what}; lower {hint}")
