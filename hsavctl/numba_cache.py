@@ -23,6 +23,8 @@ PACKAGE = Path(__file__).parent
 # njit options of the compiled functions that only compiled code calls: numba then builds no
 # Python or C entry point for them (part of a first run's compile time; their code is the same).
 INTERNAL = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
+# ... and of those that Python calls too: no C entry point (nothing takes their address).
+PYTHON_ENTRY = {"no_cfunc_wrapper": True}
 
 
 def cache_root() -> str:

@@ -16,6 +16,14 @@ and before its machine code is made: the IR that callers link (the library's sha
 the same as before, so the code numba generates is unchanged, and every library runs the copies
 it was optimised with, as a library loaded from the cache always did. Imported by every module
 of hsavctl that compiles (tests/test_numba_link.py checks that), before anything compiles.
+
+A library of hsavctl's that only compiled code calls (compiled with ``INTERNAL``,
+hsavctl/numba_cache.py: no Python or C entry point) is *link-only*: its callers link its shared
+module, and nothing runs its own machine code, so none is made. numba would make it when the
+library is finalised, each library's with a copy of every callee below it: for Fig. 1's first run
+about 0.3 s of CPU, 3 % of it (Intel Xeon, AVX-512). A link-only library is cached as its shared
+module's bitcode, the part of numba's own cache entry (object code and that bitcode) that a caller
+compiled later reads, so callers link the same IR as before and compute the same numbers.
 """
 
 from __future__ import annotations
@@ -23,9 +31,23 @@ from __future__ import annotations
 from llvmlite import binding as ll
 from numba.core import codegen
 
-from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
+from hsavctl import numba_options  # noqa: F401  (numba's option comparisons, faster)
 
 _installed = False
+
+LINK_ONLY = "hsavctl-link-only"  # the cache's serialisation kind of a link-only library
+
+
+def _own_functions(module) -> list[str]:
+    """The functions a library compiled itself: numba gives them external linkage and the copies
+    it links of its callees ``linkonce_odr``."""
+    return [fn.name for fn in module.functions if not fn.is_declaration and fn.linkage == ll.Linkage.external]
+
+
+def _is_link_only(names: list[str]) -> bool:
+    """hsavctl's own compiled functions and no entry point (``_ZN7cpython`` wrapper for Python,
+    ``cfunc.`` for C): nothing outside compiled code can call them."""
+    return bool(names) and all(name.startswith("_ZN7hsavctl") for name in names)
 
 
 def _localise_linked_copies(library) -> None:
@@ -43,20 +65,64 @@ def _localise_linked_copies(library) -> None:
 
 
 def install() -> None:
-    """Patch ``CPUCodeLibrary._finalize_final_module`` (idempotent): a library being finalised
-    after its optimisation (not one loaded from the cache, whose shared module is given) has its
-    linked copies made local first."""
+    """Patch numba's code libraries (idempotent). ``_finalize_final_module``: a library being
+    finalised after its optimisation (not one loaded from the cache, whose shared module is given)
+    has its linked copies made local first, and a link-only one is not handed to the JIT;
+    ``serialize_using_object_code`` / ``_unserialize``: a link-only library is cached as its
+    shared module's bitcode; ``JITCPUCodegen.set_env``: only for an environment in the JIT."""
     global _installed
     if _installed:
         return
     original = codegen.CPUCodeLibrary._finalize_final_module
 
     def _finalize_final_module(self):
+        if self._link_only or (
+                self._shared_module is None and _is_link_only(_own_functions(self._final_module))):
+            self._link_only = True
+            if self._shared_module is None:
+                _localise_linked_copies(self)
+            # numba's finalisation, less adding the module to the JIT (which makes machine code)
+            self._finalize_dynamic_globals()
+            self._verify_declare_only_symbols()
+            self._finalized = True
+            return None
         if self._shared_module is None and any(True for _ in self._final_module.functions):
             _localise_linked_copies(self)
         return original(self)
 
+    serialize = codegen.CPUCodeLibrary.serialize_using_object_code
+
+    def serialize_using_object_code(self):
+        if self._link_only:
+            self._ensure_finalized()
+            return (self.name, LINK_ONLY, self._get_module_for_linking().as_bitcode())
+        return serialize(self)
+
+    unserialize = codegen.CPUCodeLibrary._unserialize.__func__
+
+    def _unserialize(cls, codegen_, state):
+        name, kind, data = state
+        if kind != LINK_ONLY:
+            return unserialize(cls, codegen_, state)
+        self = codegen_.create_library(name)
+        self._shared_module = ll.parse_bitcode(data)
+        self._final_module = self._shared_module
+        self._link_only = True
+        self._finalize_final_module()
+        return self
+
+    set_env = codegen.JITCPUCodegen.set_env
+
+    def _set_env(self, env_name, env):
+        # A link-only library's environment is not in the JIT: its callers' copies hold it.
+        if self._engine.is_symbol_defined(env_name):
+            set_env(self, env_name, env)
+
+    codegen.CPUCodeLibrary._link_only = False  # set on a library found link-only
     codegen.CPUCodeLibrary._finalize_final_module = _finalize_final_module
+    codegen.CPUCodeLibrary.serialize_using_object_code = serialize_using_object_code
+    codegen.CPUCodeLibrary._unserialize = classmethod(_unserialize)
+    codegen.JITCPUCodegen.set_env = _set_env
     _installed = True
 
 

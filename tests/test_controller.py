@@ -28,6 +28,10 @@ def test_vectorisable_exp_is_accurate_to_a_few_ulp():
     got = np.empty_like(x)
     _exp_many(x, got)
     np.testing.assert_allclose(got, np.exp(x), rtol=4e-16, atol=0)
+    below = np.array([-700.0, -701.0, -1e6, np.nan])  # clamped at exp(-700), as max(x, -700.0); NaN stays NaN
+    out = np.empty_like(below)
+    _exp_many(below, out)
+    assert out[0] == out[1] == out[2] == exp_nonpositive(-700.0) and np.isnan(out[3])
 
 
 def test_rbf_eval_update_matches_the_gaussian_definition_and_the_update_law():

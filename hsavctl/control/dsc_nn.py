@@ -32,7 +32,7 @@ def network_inputs(y: np.ndarray, c: np.ndarray, s: np.ndarray):
     return x1, x2, x3
 
 
-@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy", **INTERNAL)
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy", inline="always", **INTERNAL)
 def dsc_elevator(networks: bool, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray, c_g1: np.ndarray,
                  c_gf3: np.ndarray, c_g3: np.ndarray, dy: np.ndarray, aux: np.ndarray,
                  s: np.ndarray) -> float:

@@ -16,6 +16,7 @@ from numba.extending import intrinsic
 
 from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
 from hsavctl.control.sobol import scrambled_sobol
+from hsavctl.numba_cache import PYTHON_ENTRY
 
 
 LOG2E = 1.4426950408889634
@@ -42,7 +43,7 @@ def exp_nonpositive(x: float) -> float:
     Horner's chain of 12, because the small networks (5 to 41 nodes: one to six vectors) are
     bound by the chain's latency, not by throughput. The 1 is added last. Relative error below
     4e-16 (tests/test_controller.py). Values below exp(-700) are returned as exp(-700)."""
-    x = max(x, -700.0)
+    x = -700.0 if x < -700.0 else x  # max(x, -700.0), as numba lowers it (NaN stays NaN); its own max compiles apart
     kf = math.floor(x * LOG2E + 0.5)
     r = (x - kf * LN2_HI) - kf * LN2_LO
     r2 = r * r
@@ -58,7 +59,7 @@ def exp_nonpositive(x: float) -> float:
     return p * _bits_as_float64((np.int64(kf) + 1023) << 52)
 
 
-@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy", **PYTHON_ENTRY)
 def rbf_eval_update(weights: np.ndarray, centres_t: np.ndarray, inv_eta2: float, s: np.ndarray,
                     gain: float, sigma: float, coef: float, dw: np.ndarray) -> float:
     """Return W^T xi(s) and write the update law dW = gain (coef xi(s) - sigma W) into ``dw`` in

@@ -14,7 +14,7 @@ from numba import njit
 from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
 from hsavctl.control import layout as L
 from hsavctl.control.layout import E_ALPHA_MAX, E_H_MAX, E_H_MIN, E_V_MAX, E_V_MIN, N_ENVELOPE  # noqa: F401
-from hsavctl.numba_cache import INTERNAL, specialise
+from hsavctl.numba_cache import INTERNAL, PYTHON_ENTRY, specialise
 from hsavctl.sim.recorder import N_COLS, ROW_BLOCK, _flush, _record  # noqa: F401
 from hsavctl.sim.records import Arrays, Events, RunStats, Settings
 from hsavctl.sim.rhs import (N_INPUT, U_ELEV_DELTA, U_H_CMD, U_NOISE_IDX, U_THR_DELTA, U_V_CMD,  # noqa: F401
@@ -84,7 +84,8 @@ def _set_inputs(u: np.ndarray, c: np.ndarray, n: int, t: float, ev: Events) -> N
     u[U_ELEV_DELTA] = _event_value(ev.el_t, ev.el_v, t, 0.0)
     u[U_THR_DELTA] = _event_value(ev.th_t, ev.th_v, t, 0.0)
     if n > 0:
-        u[U_NOISE_IDX] = min(n - 1, int(math.floor(t * c[L.NOISE_RATE] + 1e-9)))
+        i = int(math.floor(t * c[L.NOISE_RATE] + 1e-9))
+        u[U_NOISE_IDX] = i if i < n - 1 else n - 1  # min(n - 1, i)
 
 
 @njit(cache=True, fastmath={"contract"}, error_model="numpy", **INTERNAL)
@@ -161,7 +162,7 @@ def _compiled_core(integrator: int, dense: bool, law_name: str, rhs):
         nb = breaks.shape[0]
         # The adaptive pair's coefficients as scalars (RK4 uses none of them), read at run time:
         # as constants, LLVM would fold them into the error norm's reassociated sum and round differently.
-        tab = _RK54_TABLEAUX[max(settings.integrator - 1, 0)]
+        tab = _RK54_TABLEAUX[settings.integrator - 1 if settings.integrator > 1 else 0]
         a21 = tab[1, 0]
         a31, a32 = tab[2, 0], tab[2, 1]
         a41, a42, a43 = tab[3, 0], tab[3, 1], tab[3, 2]
@@ -196,7 +197,7 @@ def _compiled_core(integrator: int, dense: bool, law_name: str, rhs):
         bi = 0
         k = 1  # the next output row
         fresh = True  # adaptive pair: k1 and aux hold f(y) and aux(y) for the current y and inputs
-        h_first = min(step_s, 1e-4)  # adaptive: small first step after t = 0 and every event
+        h_first = 1e-4 if 1e-4 < step_s else step_s  # adaptive: small first step after t = 0 and every event
         h_next = h_first
         while status == L.OK and k < n_out:
             while bi < nb and breaks[bi] <= t + 1e-9:
@@ -251,7 +252,7 @@ def _compiled_core(integrator: int, dense: bool, law_name: str, rhs):
                 sat_flag_e = aux[L.A_ELEV_SAT]
                 sat_flag_t = aux[L.A_THR_SAT]
                 while t < seg_end - 1e-12:
-                    h = min(h_next, step_s)
+                    h = step_s if step_s < h_next else h_next
                     last = False
                     if t + h >= seg_end - 1e-12:
                         h = seg_end - t
@@ -320,15 +321,17 @@ def _compiled_core(integrator: int, dense: bool, law_name: str, rhs):
                         sat_flag_t = aux[L.A_THR_SAT]
                         fresh = True  # k1 = f(y) and aux = aux(y) (the k7 stage)
                         fac = 0.9 * err ** -0.2 if err > 1e-10 else 5.0
-                        fac = min(5.0, max(0.2, fac))
+                        fac = fac if fac > 0.2 else 0.2
+                        fac = fac if fac < 5.0 else 5.0
                         if not last or h >= h_next:
-                            h_next = min(step_s, h * fac)
+                            h_next = h * fac if h * fac < step_s else step_s
                         if status != L.OK:
                             break
                     else:
                         fresh = False
                         rejected += 1
-                        h_next = h * max(0.2, 0.9 * err ** -0.2)
+                        shrink = 0.9 * err ** -0.2
+                        h_next = h * (shrink if shrink > 0.2 else 0.2)
                         if h_next < 1e-12:
                             status = L.STEP_FLOOR
                             break
@@ -356,5 +359,5 @@ def _compiled_core(integrator: int, dense: bool, law_name: str, rhs):
         _flush(blk, out, rows - rows % ROW_BLOCK, rows % ROW_BLOCK)  # the last, partial block
         return RunStats(rows, t, steps, sat_e, sat_t, rejected, nfev, status)
 
-    return njit(cache=True, nogil=True, fastmath={"contract"}, error_model="numpy")(
+    return njit(cache=True, nogil=True, fastmath={"contract"}, error_model="numpy", **PYTHON_ENTRY)(
         specialise(simulate_core, law_name, closed_loop_rhs=rhs))

@@ -17,7 +17,7 @@ from hsavctl.control import actuators, laws
 from hsavctl.control import layout as L
 from hsavctl.control.layout import N_INPUT, U_ELEV_DELTA, U_H_CMD, U_NOISE_IDX, U_THR_DELTA, U_V_CMD  # noqa: F401
 from hsavctl.declarations import MEASURED
-from hsavctl.numba_cache import INTERNAL, specialise
+from hsavctl.numba_cache import INTERNAL, PYTHON_ENTRY, specialise
 from hsavctl.vehicle import layout as P
 from hsavctl.vehicle.model import plant_derivatives
 
@@ -193,6 +193,7 @@ def closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.nd
     has none: a first run does not compile one for the core)."""
     name = variant(law, c)
     if name not in _FROM_PYTHON:
-        _FROM_PYTHON[name] = njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")(
+        _FROM_PYTHON[name] = njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy",
+                                  **PYTHON_ENTRY)(
             specialise(_call_rhs, name, rhs=rhs_of(law, c)))
     _FROM_PYTHON[name](law, t, y, u, p, c, dy, aux, s)

@@ -12,6 +12,7 @@ import numpy as np
 from numba import njit
 
 from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
+from hsavctl.numba_cache import PYTHON_ENTRY
 from hsavctl.vehicle.layout import (
     ALPHA,
     AREA,
@@ -87,7 +88,7 @@ def thrust_coefficient(beta: float, p: np.ndarray) -> float:
 # those of the function that first compiles it, and the cache keeps that version (its key ignores
 # the flags). Set, the model has strict IEEE arithmetic whichever of trim, the network fit or the
 # core compiles it first (docs/architecture.md, reproducibility of the last bits).
-@njit(cache=_CACHE, fastmath=False, error_model="numpy")
+@njit(cache=_CACHE, fastmath=False, error_model="numpy", **PYTHON_ENTRY)
 def plant_derivatives(x: np.ndarray, elevator_rad: float, throttle_cmd: float, p: np.ndarray,
                       dx: np.ndarray) -> None:
     """Write the plant state derivative into ``dx`` (the paper's vehicle model, all seven states).
@@ -136,7 +137,7 @@ def plant_derivatives(x: np.ndarray, elevator_rad: float, throttle_cmd: float, p
     dx[BETA_DOT] = -2.0 * zeta * wn * x[BETA_DOT] - wn * wn * beta + wn * wn * throttle_cmd
 
 
-@njit(cache=_CACHE, fastmath=False, error_model="numpy")  # set: see plant_derivatives
+@njit(cache=_CACHE, fastmath=False, error_model="numpy", **PYTHON_ENTRY)  # set: see plant_derivatives
 def strict_feedback_terms(x1: float, x2: float, x3: float, vel: float, alt: float, beta: float,
                           p: np.ndarray, out: np.ndarray) -> None:
     """f1, g1, f3, g3 of the strict/pure-feedback form (the paper's strict-feedback form), into ``out[0:4]``.
