@@ -43,7 +43,9 @@ def dsc_elevator(networks: bool, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray
 
     Each network is evaluated together with its update law (eqs. 18, 19, 31, 32) in one pass over
     its nodes: the coefficient each law multiplies the basis by (S1, -S1 yr', S3, -S3 z3') is
-    known before that network is needed, in the order gf1, g1 (step 1), then gf3, g3 (step 3)."""
+    known before that network is needed, in the order gf1, g1 (step 1), then gf3, g3 (step 3).
+    Inlined (numba IR) into the right-hand side, its one caller, which has its flags: one library
+    fewer to compile on a first run, the same numbers."""
     x1, x2, x3 = network_inputs(y, c, s)
 
     yr, yr_dot = guidance(y, c, aux)

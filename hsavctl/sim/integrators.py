@@ -2,7 +2,12 @@
 the embedded 5(4) pairs (Dormand-Prince, Tsitouras) with error control and, for Tsitouras, dense
 output. Piecewise-constant inputs (command steps, open-loop schedules) change only at step
 boundaries: a step that would straddle an event time is split there. Nothing allocates inside
-the step loop."""
+the step loop.
+
+The smaller or larger of two numbers is written as the comparison that numba's ``min`` and ``max``
+lower to (``b if b < a else a`` is ``min(a, b)``): each builtin compiles apart for each signature
+on a first run. The error norm keeps ``max``: with the comparison, LLVM vectorises its
+reassociated sum otherwise and the golden values change."""
 
 from __future__ import annotations
 
