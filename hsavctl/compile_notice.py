@@ -1,6 +1,6 @@
 """Say on stderr, once per process, that numba is compiling the simulation core.
 
-The first run with a new hsavctl (or an empty cache) compiles for 10-25 s; later runs load the
+The first run with a new hsavctl (or an empty cache) compiles for 5-20 s; later runs load the
 compiled code from the cache in well under a second and say nothing. numba broadcasts a
 ``numba:compile`` event for every real compilation and none for a load from its cache, so a
 listener on that event prints exactly when compiling happens.
@@ -12,7 +12,7 @@ import sys
 import threading
 
 MESSAGE = ("hsavctl: compiling the simulation core (first run with this version or cache; "
-           "takes 10-25 s, later runs load it from the cache)")
+           "takes 5-20 s, later runs load it from the cache)")
 
 _lock = threading.Lock()
 _installed = False
