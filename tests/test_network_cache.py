@@ -75,18 +75,20 @@ def test_a_changed_trim_point_or_network_configuration_fits_afresh(counted_fits,
 
 def test_fit_sources_are_the_modules_the_fit_imports():
     """The statically found sources equal the hsavctl modules a fresh interpreter loads to run the fit."""
-    # What the package itself imports (hsavctl/__init__.py: the numba cache folder) is hashed by
-    # version, not followed, so it is left out of both sides.
+    # What the package itself imports (hsavctl/__init__.py: the numba cache folder) is loaded before
+    # the fit, so it is left out of the comparison (the fit's sources may name it: its jit options).
     script = ("import sys, hsavctl\n"
               "own = set(sys.modules)\n"
               "import hsavctl.control.weights\n"
-              "print('\\n'.join(sorted(m for m in sys.modules if m.startswith('hsavctl.') and m not in own)))")
+              "print(' '.join(sorted(m for m in sys.modules if m.startswith('hsavctl.') and m not in own)))\n"
+              "print(' '.join(sorted(m for m in own if m.startswith('hsavctl.'))))")
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120,
                           check=True)
-    loaded = set(done.stdout.split())
+    loaded_line, own_line = done.stdout.splitlines()
+    loaded, own = set(loaded_line.split()), set(own_line.split())
     found = {".".join(("hsavctl",) + p.relative_to(PACKAGE).with_suffix("").parts).removesuffix(".__init__")
              for p in W.fit_sources()}
-    assert found == loaded
+    assert found - own == loaded
     assert {"hsavctl.vehicle.model", "hsavctl.vehicle.trim", "hsavctl.vehicle.layout", "hsavctl.control.rbf",
             "hsavctl.control.weights", "hsavctl.config.schema"} <= found
 
