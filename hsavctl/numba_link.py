@@ -37,6 +37,13 @@ _installed = False
 
 LINK_ONLY = "hsavctl-link-only"  # the cache's serialisation kind of a link-only library
 
+# What link-only libraries use of numba's internals (numba 0.59 to 0.68 have all of it). A numba
+# without one of them finalises every library as it always did: only a first run's speed differs.
+LINK_ONLY_SUPPORTED = all(hasattr(cls, name) for cls, names in (
+    (codegen.CPUCodeLibrary, ("_finalize_dynamic_globals", "_verify_declare_only_symbols", "_get_module_for_linking",
+                              "serialize_using_object_code", "_unserialize")),
+    (codegen.JITCPUCodegen, ("set_env",))) for name in names)
+
 
 def _own_functions(module) -> list[str]:
     """The functions a library compiled itself: numba gives them external linkage and the copies
@@ -76,8 +83,8 @@ def install() -> None:
     original = codegen.CPUCodeLibrary._finalize_final_module
 
     def _finalize_final_module(self):
-        if self._link_only or (
-                self._shared_module is None and _is_link_only(_own_functions(self._final_module))):
+        if self._link_only or (LINK_ONLY_SUPPORTED and self._shared_module is None
+                               and _is_link_only(_own_functions(self._final_module))):
             self._link_only = True
             if self._shared_module is None:
                 _localise_linked_copies(self)
@@ -90,7 +97,7 @@ def install() -> None:
             _localise_linked_copies(self)
         return original(self)
 
-    serialize = codegen.CPUCodeLibrary.serialize_using_object_code
+    serialize = getattr(codegen.CPUCodeLibrary, "serialize_using_object_code", None)
 
     def serialize_using_object_code(self):
         if self._link_only:
@@ -98,7 +105,7 @@ def install() -> None:
             return (self.name, LINK_ONLY, self._get_module_for_linking().as_bitcode())
         return serialize(self)
 
-    unserialize = codegen.CPUCodeLibrary._unserialize.__func__
+    unserialize = getattr(getattr(codegen.CPUCodeLibrary, "_unserialize", None), "__func__", None)
 
     def _unserialize(cls, codegen_, state):
         name, kind, data = state
@@ -111,7 +118,7 @@ def install() -> None:
         self._finalize_final_module()
         return self
 
-    set_env = codegen.JITCPUCodegen.set_env
+    set_env = getattr(codegen.JITCPUCodegen, "set_env", None)
 
     def _set_env(self, env_name, env):
         # A link-only library's environment is not in the JIT: its callers' copies hold it.
@@ -120,9 +127,10 @@ def install() -> None:
 
     codegen.CPUCodeLibrary._link_only = False  # set on a library found link-only
     codegen.CPUCodeLibrary._finalize_final_module = _finalize_final_module
-    codegen.CPUCodeLibrary.serialize_using_object_code = serialize_using_object_code
-    codegen.CPUCodeLibrary._unserialize = classmethod(_unserialize)
-    codegen.JITCPUCodegen.set_env = _set_env
+    if LINK_ONLY_SUPPORTED:
+        codegen.CPUCodeLibrary.serialize_using_object_code = serialize_using_object_code
+        codegen.CPUCodeLibrary._unserialize = classmethod(_unserialize)
+        codegen.JITCPUCodegen.set_env = _set_env
     _installed = True
 
 

@@ -33,9 +33,9 @@ def options_equal(a: targetconfig.TargetConfig, b: targetconfig.TargetConfig) ->
 def install() -> None:
     """Replace ``TargetConfig.__eq__`` and ``__hash__`` (idempotent)."""
     global _installed
-    if _installed:
-        return
     cls = targetconfig.TargetConfig
+    if _installed or "_values" not in getattr(cls, "__slots__", ()) or not hasattr(cls, "options"):
+        return  # (another numba, whose options are kept otherwise: its own comparison stays)
     eq, hash_ = cls.__eq__, cls.__hash__
     hashes: dict[type, int] = {}
 

@@ -71,6 +71,7 @@ def test_a_function_only_compiled_code_calls_has_no_machine_code_and_caches_its_
     y[H] = 2.0
     assert check(y, env) == L.ALTITUDE_OUT
 
+    assert numba_link.LINK_ONLY_SUPPORTED  # this numba has what link-only libraries use
     cres = integrators._check.overloads[integrators._check.signatures[0]]
     lib = cres.library
     assert lib._link_only  # INTERNAL: no entry point for Python or C
