@@ -57,16 +57,20 @@ def _is_link_only(names: list[str]) -> bool:
     return bool(names) and all(name.startswith("_ZN7hsavctl") for name in names)
 
 
-def _localise_linked_copies(library) -> None:
-    """Make the shared module for callers as numba does, then turn this module's linked copies
-    (``linkonce_odr``, not its own exported functions) into local definitions."""
-    if library._shared_module is None:
-        mod = library._final_module.clone()
-        for fn in mod.functions:
-            if not fn.is_declaration and fn.linkage == ll.Linkage.external:
-                fn.linkage = "linkonce_odr"
-        library._shared_module = mod
-    for fn in library._final_module.functions:
+def _shared_module_of(module):
+    """The module callers link, as numba makes it (``_get_module_for_linking``, which cannot run
+    while the library is being finalised): a copy whose own functions are ``linkonce_odr``."""
+    mod = module.clone()
+    for fn in mod.functions:
+        if not fn.is_declaration and fn.linkage == ll.Linkage.external:
+            fn.linkage = "linkonce_odr"
+    return mod
+
+
+def _localise_linked_copies(module) -> None:
+    """Turn the module's linked copies (``linkonce_odr``, not its own exported functions) into
+    local definitions."""
+    for fn in module.functions:
         if not fn.is_declaration and fn.linkage == ll.Linkage.linkonce_odr:
             fn.linkage = "internal"
 
@@ -83,18 +87,18 @@ def install() -> None:
     original = codegen.CPUCodeLibrary._finalize_final_module
 
     def _finalize_final_module(self):
-        if self._link_only or (LINK_ONLY_SUPPORTED and self._shared_module is None
-                               and _is_link_only(_own_functions(self._final_module))):
-            self._link_only = True
-            if self._shared_module is None:
-                _localise_linked_copies(self)
+        compiled_here = self._shared_module is None and any(True for _ in self._final_module.functions)
+        if compiled_here:
+            self._link_only = LINK_ONLY_SUPPORTED and _is_link_only(_own_functions(self._final_module))
+            self._shared_module = _shared_module_of(self._final_module)
+        if self._link_only:
             # numba's finalisation, less adding the module to the JIT (which makes machine code)
             self._finalize_dynamic_globals()
             self._verify_declare_only_symbols()
             self._finalized = True
             return None
-        if self._shared_module is None and any(True for _ in self._final_module.functions):
-            _localise_linked_copies(self)
+        if compiled_here:
+            _localise_linked_copies(self._final_module)
         return original(self)
 
     serialize = getattr(codegen.CPUCodeLibrary, "serialize_using_object_code", None)

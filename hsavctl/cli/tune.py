@@ -13,7 +13,7 @@ from hsavctl.cli.common import handle_errors
 
 def _print_plan(plan) -> None:
     from hsavctl.cli.inspect import human_size
-    from hsavctl.tuning.memory import estimate_tune_bytes
+    from hsavctl.tuning.memory import estimate_tune_bytes, peak_bytes
     from hsavctl.tuning.search import _new_es
 
     t = plan.tune
@@ -26,7 +26,7 @@ def _print_plan(plan) -> None:
     typer.echo(f"runs: {per_gen} per generation, {total} in the search (at most), "
                f"+ 2 x {t.validation.vehicles} validation runs (seed {t.validation.seed})")
     parts = estimate_tune_bytes(t, plan.scenario(plan.start))
-    peak = parts["history"] + max(parts["generation"], parts["validation"])
+    peak = peak_bytes(parts)
     typer.echo(f"memory: about {human_size(peak)} at once (a generation {human_size(parts['generation'])}, the history "
                f"{human_size(parts['history'])}, a validation sweep {human_size(parts['validation'])})")
     typer.echo("parameter  low  high  log  start")

@@ -25,7 +25,7 @@ from hsavctl.config.feasibility import gib, memory_budget_bytes
 from hsavctl.sweep.memory import MARGIN, estimate_sweep_bytes
 from hsavctl.sweep.schema import Parameter, Sweep
 
-__all__ = ["estimate_tune_bytes", "tune_memory_problem"]
+__all__ = ["estimate_tune_bytes", "peak_bytes", "tune_memory_problem"]
 
 _LOOKUP_BYTES = 1_200  # per run of a generation: its run id, and its summary row read back
 _ROW_BYTES, _COLUMN_BYTES = 250, 70  # per history row, and per column of it
@@ -60,11 +60,17 @@ def estimate_tune_bytes(tune, scenario) -> dict[str, int]:
     return {"generation": generation, "history": history, "validation": validation}
 
 
+def peak_bytes(parts: dict[str, int]) -> int:
+    """What the tune holds at once, of the parts :func:`estimate_tune_bytes` gives: the history plus
+    the larger of a generation and a validation sweep."""
+    return parts["history"] + max(parts["generation"], parts["validation"])
+
+
 def tune_memory_problem(tune, scenario) -> tuple[str, str] | None:
     """``(key, message)`` when the tune cannot fit in memory (:func:`estimate_tune_bytes`), else None;
     the key is the largest factor of the largest part."""
     parts, budget = estimate_tune_bytes(tune, scenario), memory_budget_bytes()
-    need = parts["history"] + max(parts["generation"], parts["validation"])
+    need = peak_bytes(parts)
     if need <= budget:
         return None
     opt, per, vehicles = tune.optimizer, tune.vehicles.per_generation, tune.validation.vehicles
