@@ -362,8 +362,8 @@ def profile(prob, reps: int = 5) -> list[tuple[str, float]]:
     command; the cost does not depend on the values (the exp is branch-free)."""
     from numba import njit
 
-
     from hsavctl.control import dsc_nn
+    from hsavctl.jit import options
     from hsavctl.control import layout as L
     from hsavctl.control.rbf import rbf_eval_update
     from hsavctl.sim import core, driver
@@ -396,7 +396,7 @@ def profile(prob, reps: int = 5) -> list[tuple[str, float]]:
 
     # rbf_eval_update is compiled on its own with reassociation (its own flags); the loop around it
     # has the flags of its caller in the core (dsc_elevator), so that it is measured as called there.
-    @njit(fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
+    @njit(**options("fma", called_from="python", cache=False))
     def loop_network(n, w, centres, inv, s, dw):
         acc = 0.0
         for i in range(n):
@@ -404,7 +404,7 @@ def profile(prob, reps: int = 5) -> list[tuple[str, float]]:
             acc += rbf_eval_update(w, centres, inv, s, 1.0, 0.05, 1e-3, dw)
         return acc
 
-    @njit(fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")  # closed_loop_rhs's flags
+    @njit(**options("fma", called_from="python", cache=False))  # closed_loop_rhs's flags
     def loop_dsc(n, y, c, a, b, cc, d, dy, aux, s):
         acc = 0.0
         for i in range(n):

@@ -5,7 +5,7 @@ numba caches each compiled function beside its own source file and invalidates i
 that file changes, not when a function it calls (in another module) does. The compiled core
 spans several modules, so the cache lives in a folder named after a hash of all of them: any
 change to any compiled source starts a fresh cache. The files are found, not listed: every
-module of the package that imports numba is hashed, with the package's modules that those
+module of the package that imports numba (or hsavctl/jit.py) is hashed, with the package's modules that those
 import at their top level (transitively: the declaration tables behind the layout constants,
 hsavctl/declarations.py), so a new compiled module is covered without an edit here. Imports nothing but the standard library (it runs before numba loads).
 """
@@ -19,13 +19,6 @@ from pathlib import Path
 from types import FunctionType
 
 PACKAGE = Path(__file__).parent
-
-# njit options of the compiled functions that only compiled code calls: numba then builds no
-# Python or C entry point for them (part of a first run's compile time; their code is the same).
-INTERNAL = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
-# ... and of those that Python calls too: no C entry point (nothing takes their address).
-PYTHON_ENTRY = {"no_cfunc_wrapper": True}
-
 
 def cache_root() -> str:
     """hsavctl's cache folder: $HSAVCTL_CACHE_DIR, else $XDG_CACHE_HOME/hsavctl, else ~/.cache/hsavctl."""
@@ -45,7 +38,7 @@ def compiled_sources() -> list[Path]:
             texts[path.relative_to(PACKAGE).as_posix()] = path.read_text(encoding="utf-8")
         except OSError:
             continue
-    compiled = [rel for rel, text in texts.items() if "import numba" in text or "from numba" in text]
+    compiled = [rel for rel, text in texts.items() if any(s in text for s in _COMPILES)]
     found, todo = set(compiled), list(compiled)
     while todo:
         for dep in _imported(texts[todo.pop()], texts):
@@ -55,6 +48,7 @@ def compiled_sources() -> list[Path]:
     return [PACKAGE / rel for rel in sorted(found)]
 
 
+_COMPILES = ("import numba", "from numba", "from hsavctl.jit import")  # a module that compiles
 _FROM = re.compile(r"^from hsavctl((?:\.\w+)*) import (\([^)]*\)|[^\n]*)", re.M)
 _IMPORT = re.compile(r"^import hsavctl((?:\.\w+)+)", re.M)
 

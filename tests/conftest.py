@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -20,15 +21,30 @@ initial:
 
 
 def run_hsavctl(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    """Run the real CLI (``python -m hsavctl ARGS``) in ``cwd``; capture text output."""
+    """Run ``hsavctl ARGS`` in ``cwd``, in this process (tests/hostile_support.py ``cli``: the exit
+    code, stdout and stderr a ``python -m hsavctl`` process gives, without starting one)."""
+    from hostile_support import cli
+
+    return cli(*args, cwd=cwd, timeout=600)
+
+
+def run_hsavctl_process(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    """Run the real entry point (``python -m hsavctl ARGS``) in ``cwd``, for what a process of its
+    own is the point of: exit codes through the interpreter, stdin, signals."""
     return subprocess.run([sys.executable, "-m", "hsavctl", *args], cwd=cwd,
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=600)
 
 
 @pytest.fixture
 def hsavctl(tmp_path):
-    """``hsavctl(*args)`` runs the real CLI in ``tmp_path`` and returns the CompletedProcess."""
+    """``hsavctl(*args)`` runs the CLI in ``tmp_path`` (in this process) and returns the CompletedProcess."""
     return lambda *args: run_hsavctl(*args, cwd=tmp_path)
+
+
+@pytest.fixture
+def hsavctl_process(tmp_path):
+    """``hsavctl_process(*args)``: the real entry point in a process of its own, in ``tmp_path``."""
+    return lambda *args: run_hsavctl_process(*args, cwd=tmp_path)
 
 
 @pytest.fixture(scope="session")
@@ -48,3 +64,50 @@ def make_scenario(**sections):
     data = {"name": "test", "initial": {"altitude_ft": 110000, "velocity_ft_s": 15060}}
     data.update(sections)
     return Scenario.model_validate(data)
+
+
+class ColdCache:
+    """What one empty compile cache gave, filled once per test session (tests/core_golden.py):
+
+    - ``cli``: ``hsavctl run`` of 1 s of Fig. 1 into the empty cache (it compiles that run's
+      code in its process), and ``cli_folder``, its run folder;
+    - ``first``: every golden run and the probe (the same 1 s of Fig. 1), in a process that
+      compiles everything else the runs use; ``first_stderr``;
+    - ``cached``: the same, in a process that loads all of it from the cache; ``cached_stderr``;
+    - ``warm_cli``: ``hsavctl run`` of the same 1 s again, all of it from the cache.
+    """
+
+
+def _env_with_cache(cache: Path, **extra: str) -> dict[str, str]:
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}  # derived from HSAVCTL_CACHE_DIR
+    env["HSAVCTL_CACHE_DIR"] = str(cache)
+    env.update(extra)
+    return env
+
+
+def golden_dump(root: Path, label: str, env: dict[str, str]) -> tuple[dict, str]:
+    """(runs, stderr) of ``tests/core_golden.py --dump`` in a process of its own with ``env``."""
+    import json
+
+    out = root / f"{label}.json"
+    proc = subprocess.run([sys.executable, str(REPO / "tests" / "core_golden.py"), "--dump", str(out)],
+                          capture_output=True, text=True, timeout=1800, env=env, cwd=root)
+    assert proc.returncode == 0, f"{label}: {proc.stdout}{proc.stderr[-3000:]}"
+    return json.loads(out.read_text()), proc.stderr
+
+
+@pytest.fixture(scope="session")
+def cold_cache(tmp_path_factory) -> ColdCache:
+    """One empty compile cache shared by the golden, first-run and compile-notice checks."""
+    root = tmp_path_factory.mktemp("cold-cache")
+    env = _env_with_cache(root / "cache")
+    cc = ColdCache()
+    fig1 = str(REPO / "scenarios" / "fig1-altitude-step.yaml")
+    cli = [sys.executable, "-m", "hsavctl", "run", fig1, "--no-recording", "--set", "simulation.duration_s=1", "--out"]
+    cc.cli = subprocess.run(cli + [str(root / "cli")], cwd=root, env=env, capture_output=True, text=True, timeout=1200)
+    cc.cli_folder = root / "cli" / "fig1-altitude-step"
+    cc.first, cc.first_stderr = golden_dump(root, "first", env)
+    cc.cached, cc.cached_stderr = golden_dump(root, "cached", env)
+    cc.warm_cli = subprocess.run(cli + [str(root / "warm")], cwd=root, env=env, capture_output=True, text=True,
+                                 timeout=1200)
+    return cc

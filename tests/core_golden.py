@@ -44,11 +44,24 @@ VARIANTS = {
 VARIANT_BASE = {"fig1-linear-rk4": "fig1-linear.yaml", "fig1-backstepping-dopri5": "fig1-backstepping.yaml"}
 
 
-def host_cpu() -> str:
-    """The CPU numba compiles for (name and features): bit-for-bit holds on the same one."""
+def target() -> dict:
+    """What the bits depend on: the CPU numba compiles for (its name and a hash of its features,
+    after NUMBA_CPU_NAME and NUMBA_CPU_FEATURES) and the numba and llvmlite versions. Bit for bit
+    holds where all of them match the recording's."""
+    import llvmlite
     import llvmlite.binding as llvm
+    import numba
+    from numba.core import config
 
-    return f"{llvm.get_host_cpu_name()} {hashlib.sha256(llvm.get_host_cpu_features().flatten().encode()).hexdigest()[:12]}"
+    name = config.CPU_NAME or llvm.get_host_cpu_name()
+    features = config.CPU_FEATURES if config.CPU_FEATURES is not None else llvm.get_host_cpu_features().flatten()
+    return {"cpu": name, "cpu_features_sha256": hashlib.sha256(features.encode()).hexdigest()[:12],
+            "numba": numba.__version__, "llvmlite": llvmlite.__version__}
+
+
+# A run outside the golden set: 1 s of Fig. 1, as tests/conftest.py's cold-cache fixture first flies
+# it through `hsavctl run` (compiled in that process); every dump flies it too.
+PROBE = ("probe-fig1-1s", "fig1-altitude-step.yaml", ["simulation.duration_s=1"])
 
 
 def cases():
@@ -92,6 +105,27 @@ def compute() -> dict:
     return {name: record(simulate_scenario(scen, veh)) for name, scen, veh in cases()}
 
 
+def dump(path: str) -> None:
+    """Every golden run and the probe, as this process computes them, with the target, to ``path``
+    (JSON); the compile notice is on, so stderr says whether this process compiled."""
+    from hsavctl import compile_notice
+    from hsavctl.config.loader import load_scenario_and_vehicle
+    from hsavctl.sim.driver import simulate_scenario
+
+    from hsavctl.sim.driver import build_problem
+    from hsavctl.sim.rhs import variant
+
+    compile_notice.install()
+    runs = compute()
+    name, base, overrides = PROBE
+    runs[name] = record(simulate_scenario(*load_scenario_and_vehicle(REPO / "scenarios" / base, overrides)))
+    variants = {}  # the right-hand side each run compiles and its integrator
+    for case, scen, veh in cases():
+        prob = build_problem(scen, veh)
+        variants[case] = [variant(prob.law, prob.ctrl), scen.simulation.integrator]
+    Path(path).write_text(json.dumps({"target": target(), "runs": runs, "variants": variants}, allow_nan=True))
+
+
 def check(names=None) -> list[str]:
     """The golden runs (all, or ``names`` in that order) whose columns or counts differ now."""
     from hsavctl.sim.driver import simulate_scenario
@@ -102,21 +136,28 @@ def check(names=None) -> list[str]:
     for name in names or list(cs):
         got = record(simulate_scenario(*cs[name]))
         if {k: v for k, v in got.items() if k != "columns"} != {k: v for k, v in want[name].items() if k != "columns"} \
+                or list(got["columns"]) != list(want[name]["columns"]) \
                 or any(got["columns"][c]["sha256"] != w["sha256"] for c, w in want[name]["columns"].items()):
             differ.append(name)
     return differ
 
 
 USAGE = """usage: python tests/core_golden.py --check [NAME...]    list the runs that differ now
+       python tests/core_golden.py --dump FILE         write every run as computed now (tests)
        python tests/core_golden.py --update NAME...   re-record the named runs (a deliberate change)
        python tests/core_golden.py --record           record every run anew (before a restructuring)"""
 
 
 def main() -> None:
-    if sys.argv[1:2] not in (["--check"], ["--update"], ["--record"]) or (sys.argv[1] == "--record" and sys.argv[2:]):
+    args = sys.argv[1:]
+    if args[:1] not in (["--check"], ["--update"], ["--record"], ["--dump"]) or (args[0] == "--record" and args[1:]) \
+            or (args[0] == "--dump" and len(args) != 2):
         sys.exit(USAGE)  # anything else (--help, a typo) records nothing
     import hsavctl  # noqa: F401  (sets numba's cache folder: before numba is imported)
-    import numba
+
+    if args[0] == "--dump":
+        dump(args[1])
+        return
 
     if sys.argv[1:2] == ["--check"]:
         differ = check(sys.argv[2:])
@@ -133,8 +174,7 @@ def main() -> None:
         return
     runs = compute()
     GOLDEN.parent.mkdir(parents=True, exist_ok=True)
-    data = {"cpu": host_cpu(), "python": platform.python_version(), "numpy": np.__version__,
-            "numba": numba.__version__, "runs": runs}
+    data = {"target": target(), "python": platform.python_version(), "numpy": np.__version__, "runs": runs}
     GOLDEN.write_text(json.dumps(data, indent=0, allow_nan=True) + "\n")
     print(f"{len(runs)} runs -> {GOLDEN}", file=sys.stderr)
 

@@ -107,7 +107,10 @@ def test_throttle_channel_has_the_same_models(winged_cone):
     rate = c["throttle_cmd_rate_1_s"]
     assert np.abs(rate).max() <= 0.5 * (1 + 1e-12)
     assert np.abs(rate).max() == pytest.approx(0.5)
-    assert thr.max() == 0.5 and thr[-1] == 0.5  # held at throttle_max
+    # Driven against its stop by a command beyond it, the channel holds the limit itself (exact by
+    # construction: the delivered value is throttle_max, not a state near it) from the moment it reaches it.
+    at = np.flatnonzero(thr == 0.5)
+    assert at.size and np.all(thr[at[0]:] == 0.5) and thr.max() == 0.5
     assert c["throttle_cmd_raw"][-1] == pytest.approx(thr[0] + 1.0)
     # Without a rate limit, the analytic step response (a small step, inside the limits).
     c = _open_loop(winged_cone, {"throttle_model": "second-order"}, throttle=[(0.1, 0.01)], duration_s=0.4)

@@ -142,16 +142,6 @@ def test_commands_and_options_have_help():
 # ---------------------------------------------------------------- hsavctl run on bad input
 
 
-@functools.cache
-def _run_registered() -> bool:
-    return "run" in run_hsavctl("--help", cwd=REPO).stdout.split()
-
-
-def _skip_without_run():
-    if not _run_registered():
-        pytest.skip("hsavctl run is not registered yet")
-
-
 # run shares the loader with validate; one case per layer of it keeps the suite fast.
 RUN_CASES = [c for c in BAD_INPUT if c[0] in {
     "no-such-file", "empty-file", "yaml-syntax", "python-object-tag", "duplicate-key",
@@ -160,7 +150,6 @@ RUN_CASES = [c for c in BAD_INPUT if c[0] in {
 
 @pytest.mark.parametrize("text, message", [c[1:] for c in RUN_CASES], ids=[c[0] for c in RUN_CASES])
 def test_run_rejects_bad_input_and_writes_nothing(hsavctl, tmp_path, text, message):
-    _skip_without_run()
     _write(tmp_path, text)
     result = hsavctl("run", "bad.yaml", "--out", "out")
     assert result.returncode == 2
@@ -169,9 +158,17 @@ def test_run_rejects_bad_input_and_writes_nothing(hsavctl, tmp_path, text, messa
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").rglob("*"))
 
 
+def test_the_real_entry_point_exits_2_with_the_same_message(hsavctl_process, tmp_path):
+    _, text, message = next(c for c in RUN_CASES if c[0] == "unknown-key")
+    _write(tmp_path, text)
+    result = hsavctl_process("run", "bad.yaml", "--out", "out")
+    assert (result.returncode, result.stdout) == (2, "")
+    assert result.stderr == _expected(message, tmp_path)
+    assert not (tmp_path / "out").exists()
+
+
 @pytest.mark.parametrize("sets, message", [c[1:] for c in BAD_OVERRIDES], ids=[c[0] for c in BAD_OVERRIDES])
 def test_run_rejects_bad_overrides_and_writes_nothing(hsavctl, tmp_path, sets, message):
-    _skip_without_run()
     _write(tmp_path, MINIMAL_SCENARIO)
     result = hsavctl("run", "bad.yaml", "--out", "out", *(a for s in sets for a in ("--set", s)))
     assert result.returncode == 2

@@ -7,9 +7,9 @@ import pyarrow.parquet as pq
 from conftest import REPO
 
 
-def test_run_writes_a_complete_directory_and_reruns_to_the_same_numbers(hsavctl, tmp_path):
+def test_run_writes_a_complete_directory_and_reruns_to_the_same_numbers(hsavctl, hsavctl_process, tmp_path):
     fig1 = str(REPO / "scenarios/fig1-altitude-step.yaml")
-    r = hsavctl("run", fig1, "--out", "out", "--set", "simulation.duration_s=5")
+    r = hsavctl_process("run", fig1, "--out", "out", "--set", "simulation.duration_s=5")
     assert r.returncode == 0, r.stderr
     run = tmp_path / "out/fig1-altitude-step"
     names = sorted(p.name for p in run.iterdir())
@@ -35,12 +35,12 @@ def test_run_writes_a_complete_directory_and_reruns_to_the_same_numbers(hsavctl,
     assert not [p for p in (tmp_path / "out").iterdir() if p.name.startswith(".")]  # no partial folders
 
 
-def test_a_diverged_run_exits_1_and_keeps_its_data(hsavctl, tmp_path):
+def test_a_diverged_run_exits_1_and_keeps_its_data(hsavctl_process, tmp_path):
     (tmp_path / "div.yaml").write_text(
         "name: div\ninitial: {altitude_ft: 110000, velocity_ft_s: 15060}\n"
         "controller: {kind: open-loop, elevator: [{time_s: 0, delta_deg: 10}]}\n"
         "simulation: {duration_s: 30, divergence: {max_abs_angle_of_attack_deg: 5}}\n")
-    r = hsavctl("run", "div.yaml", "--out", "out", "--no-recording")
+    r = hsavctl_process("run", "div.yaml", "--out", "out", "--no-recording")
     assert r.returncode == 1
     assert r.stdout.startswith("diverged: div -> out/div (the angle of attack left the envelope at t = ")
     summary = json.loads((tmp_path / "out/div/summary.json").read_text())

@@ -80,8 +80,9 @@ def test_the_ideal_actuators_without_dynamics_give_what_the_dynamic_models_give_
         if f is None:
             from numba import njit
 
+            from hsavctl.jit import options
             from hsavctl.numba_cache import specialise
-            f = njit(fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")(specialise(
+            f = njit(**options("fma", called_from="python", cache=False))(specialise(
                 rhs._closed_loop_rhs, f"probe_{flag}", law_controls=laws.module_of(prob.law).controls,
                 PROFILES=False, SENSORS=False, ACTUATORS=flag))
         dy, aux = np.zeros_like(y), np.zeros(L.N_AUX)

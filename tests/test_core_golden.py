@@ -1,65 +1,100 @@
-"""The compiled core gives the same numbers as the golden values recorded from the code before
-its restructuring (tests/core_golden.py): every shipped scenario, the CI smoke sweep's members
-and variants reaching each integrator, controller kind, sensors, actuators and the open loop.
+"""The compiled core gives the golden values (tests/core_golden.py): every shipped scenario, the CI
+smoke sweep's members and variants reaching each integrator, controller kind, sensors, actuators
+and the open loop.
 
-On the CPU the values were recorded on, every column must agree bit for bit, and the step
-counts and saturation times exactly, when the core is loaded from numba's cache (the state the
-values were recorded in) and when it is compiled in the process: the check runs in a process of
-its own with an empty cache, and again in one that loads what the first compiled
-(docs/architecture.md, "Reproducibility of the last bits"). numba compiles for the host CPU, so on another CPU the
-columns are compared at every 200th row to 1e-7 of each column's range instead."""
+Two tiers, and every machine runs both that apply to it:
+
+- **bits**: where the target the golden file was recorded for (the CPU numba compiles for, with
+  its features, and the numba and llvmlite versions) is this process's, every column agrees bit
+  for bit and the step counts and saturation times exactly;
+- **tolerance**: everywhere, every column agrees at every 200th row to 1e-7 of its range (1e-6 for
+  the sliding surfaces, which hover near 0), with the same status, reason and row count.
+  The tolerance tier runs once more in a process compiling for ``NUMBA_CPU_NAME=generic`` (no
+  vector extensions, no fused multiply-add), so that it is exercised whatever this CPU is.
+
+A column the run writes and the golden file lacks fails in both tiers: re-record
+(``python tests/core_golden.py --update NAME...``) and say why in the commit."""
 
 from __future__ import annotations
 
 import json
 import math
 import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
 import core_golden as G
+from conftest import _env_with_cache, golden_dump
 
 GOLDEN = json.loads(G.GOLDEN.read_text())
-SAME_CPU = GOLDEN["cpu"] == G.host_cpu()
+pytestmark = pytest.mark.compile
 
 
-def test_the_golden_file_covers_every_case():
+def test_the_golden_file_covers_every_case_and_says_what_its_bits_depend_on():
     names = [name for name, _, _ in G.cases()]
     assert sorted(names) == sorted(GOLDEN["runs"])
     assert len(names) >= 20
+    assert set(GOLDEN["target"]) == {"cpu", "cpu_features_sha256", "numba", "llvmlite"}
 
 
-@pytest.mark.skipif(not SAME_CPU, reason="bit for bit holds on the CPU the golden values were recorded on")
-def test_every_run_matches_bit_for_bit(tmp_path):
-    # A cache of its own, filled in the order of the golden cases: which kind is compiled first
-    # into an empty cache can change the last bits of the dsc-nn and dsc-nominal runs
-    # (docs/architecture.md), and the golden values were recorded with dsc-nn compiled first.
-    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
-    env["HSAVCTL_CACHE_DIR"] = str(tmp_path / "cache")
-    cmd = [sys.executable, str(G.REPO / "tests" / "core_golden.py"), "--check"]
-    for state in ("compiled in the process", "loaded from the cache the first filled"):
-        out = subprocess.run(cmd, capture_output=True, text=True, timeout=1200, env=env)
-        differ = set(out.stdout.split("differ:")[-1].split()) - {"none"}
-        assert out.returncode == 0 and differ == set(), f"{state}: " + out.stdout + out.stderr
+def _same_columns(got: dict, want: dict, name: str) -> None:
+    extra = [c for c in got["columns"] if c not in want["columns"]]
+    missing = [c for c in want["columns"] if c not in got["columns"]]
+    assert not extra and not missing, (
+        f"{name}: the run writes columns the golden file lacks {extra} or lacks columns it has {missing}: "
+        "re-record (python tests/core_golden.py --update NAME) and say why in the commit")
 
 
-@pytest.mark.skipif(SAME_CPU, reason="checked bit for bit above")
-@pytest.mark.parametrize("name", sorted(GOLDEN["runs"]))
-def test_run_matches_to_round_off(name):
-    from hsavctl.sim.driver import simulate_scenario
-
-    want = GOLDEN["runs"][name]
-    scen, veh = {n: (s, v) for n, s, v in G.cases()}[name]
-    got = G.record(simulate_scenario(scen, veh))
-    assert list(got["columns"]) == list(want["columns"])
-    assert (got["status"], got["reason"], got["rows"]) == (want["status"], want["reason"], want["rows"])
+def within_tolerance(got: dict, want: dict, name: str) -> None:
+    """``got`` agrees with ``want`` (records of tests/core_golden.py) to the tolerance tier."""
+    _same_columns(got, want, name)
+    assert (got["status"], got["reason"], got["rows"]) == (want["status"], want["reason"], want["rows"]), name
     for c, w in want["columns"].items():
-        a = np.array(got["columns"][c]["samples"])
-        b = np.array(w["samples"])
+        a = np.array(got["columns"][c]["samples"], dtype=float)
+        b = np.array(w["samples"], dtype=float)
         span = np.nanmax(np.abs(b)) if np.isfinite(b).any() else 1.0
-        tol = 1e-6 if c.startswith(("s1_", "s2_", "s3_")) else 1e-7  # surfaces hover near 0
-        np.testing.assert_allclose(a, b, rtol=0, atol=tol * max(span, 1e-9), equal_nan=True, err_msg=c)
-    assert math.isclose(got["stop_time_s"], want["stop_time_s"], abs_tol=1e-6)
+        tol = 1e-6 if c.startswith(("s1_", "s2_", "s3_")) else 1e-7
+        np.testing.assert_allclose(a, b, rtol=0, atol=tol * max(span, 1e-9), equal_nan=True, err_msg=f"{name}: {c}")
+    assert math.isclose(got["stop_time_s"], want["stop_time_s"], abs_tol=1e-6), name
+
+
+def test_every_run_matches_bit_for_bit_where_the_target_is_the_recordings(cold_cache):
+    here = cold_cache.first["target"]
+    if here != GOLDEN["target"]:
+        pytest.skip(f"bits hold for {GOLDEN['target']}; this process compiles for {here} (tolerance tier below)")
+    differ = []
+    for name, want in GOLDEN["runs"].items():
+        got = cold_cache.first["runs"][name]
+        _same_columns(got, want, name)
+        if {k: v for k, v in got.items() if k != "columns"} != {k: v for k, v in want.items() if k != "columns"} \
+                or any(got["columns"][c]["sha256"] != w["sha256"] for c, w in want["columns"].items()):
+            differ.append(name)
+    assert differ == []
+
+
+@pytest.mark.parametrize("name", sorted(GOLDEN["runs"]))
+def test_every_run_matches_to_round_off(cold_cache, name):
+    within_tolerance(cold_cache.first["runs"][name], GOLDEN["runs"][name], name)
+
+
+@pytest.fixture(scope="module")
+def generic_runs(cold_cache, tmp_path_factory) -> dict:
+    """The golden runs compiled for NUMBA_CPU_NAME=generic (this session's own runs if it already is)."""
+    if os.environ.get("NUMBA_CPU_NAME", "").lower() == "generic":
+        return cold_cache.first
+    root = tmp_path_factory.mktemp("generic")
+    runs, _ = golden_dump(root, "generic", _env_with_cache(root / "cache", NUMBA_CPU_NAME="generic"))
+    assert runs["target"]["cpu"] == "generic"
+    return runs
+
+
+@pytest.mark.slow
+def test_every_run_matches_to_round_off_compiled_for_a_generic_cpu(generic_runs):
+    failures = []
+    for name, want in GOLDEN["runs"].items():
+        try:
+            within_tolerance(generic_runs["runs"][name], want, name)
+        except AssertionError as exc:
+            failures.append(str(exc).splitlines()[0] if str(exc) else name)
+    assert failures == []

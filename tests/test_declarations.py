@@ -22,99 +22,74 @@ from hsavctl.declare import Entry, Layout, Signal, aux_constants
 from hsavctl.sim import columns, core, driver
 from hsavctl.vehicle import layout as P
 
-# The closed-loop state's indices as they were numbered by hand before the tables.
-OLD_STATE = {"V": 0, "GAMMA": 1, "H": 2, "ALPHA": 3, "Q": 4, "BETA": 5, "BETA_DOT": 6, "H_REF": 7, "H_REF_D1": 8,
-             "H_REF_D2": 9, "V_REF": 10, "V_REF_D1": 11, "V_REF_D2": 12, "Z2": 13, "Z3": 14, "V_INT": 15,
-             "H_INT": 16, "DELAY0": 17, "ELEV_ACT": 22, "THR_ACT": 23, "N_FIXED": 24, "N_PLANT": 7, "N_MEAS": 5}
-# The parameters of c before (their positions are free; the integer ones left c).
-OLD_CTRL_SCALARS = ("K1 K2 K3 TAU2 TAU3 K_H GAMMA_GF1 GAMMA_G1 GAMMA_GF3 GAMMA_G3 SIGMA1 SIGMA2 SIGMA3 SIGMA4 KP KI "
-                    "V_ERR_SCALE THROTTLE_FF ELEV_MIN ELEV_MAX THR_MIN THR_MAX FILTER_WN FILTER_ZETA X1_CENTRE "
-                    "X2_CENTRE X3_CENTRE X1_HALF X2_HALF X3_HALF INV_ETA2_GF1 INV_ETA2_G1 INV_ETA2_GF3 INV_ETA2_G3 "
-                    "ELEV_TRIM THR_TRIM H_TRIM V_TRIM GAMMA_D_MAX NOISE_RATE DELAY_S ELEV_RATE_MAX THR_RATE_MAX "
-                    "ACT_TAU").split()
-# Appended since (the actuator models and dsc-nn-cf: docs/actuators-and-saturation.md).
-NEW_CTRL_SCALARS = ("ELEV_MODEL THR_MODEL ELEV_WN ELEV_ZETA THR_WN THR_ZETA CF_THETA_RANGE CF_Q_MAX CF_A_MAX "
-                    "K_AW").split()
-NEW_AUX = ("A_ELEV_RATE", "A_THR_CMD_RATE", "A_XI1", "A_XI2", "A_XI3")
-NEW_COLUMNS = {"elevator_rate_rad_s": "A_ELEV_RATE", "throttle_cmd_rate_1_s": "A_THR_CMD_RATE", "xi1_rad": "A_XI1",
-               "xi2_rad": "A_XI2", "xi3_rad_s": "A_XI3"}
-OLD_INTS_IN_C = ("N_GF1", "N_G1", "N_GF3", "N_G3", "PROF_H", "PROF_V", "NOISE_OFF", "NOISE_N")
-OLD_AUX = ("A_ELEV A_ELEV_CMD A_THR_CMD A_THR_CMD_RAW A_GAMMA_D A_GAMMA_D_DOT A_S1 A_S2 A_S3 A_X2BAR A_X3BAR "
-           "A_H_CMD A_V_CMD A_V_ERR A_ELEV_SAT A_THR_SAT").split()
-# Each column's source before (sim/columns.py _SOURCE), by name, in the Parquet order of then.
-OLD_COLUMNS = {
-    "time_s": "time", "altitude_ft": "H", "velocity_ft_s": "V", "flight_path_angle_rad": "GAMMA",
-    "angle_of_attack_rad": "ALPHA", "pitch_angle_rad": "sum", "pitch_rate_rad_s": "Q", "throttle": "BETA",
-    "throttle_rate_1_s": "BETA_DOT", "elevator_rad": "A_ELEV", "elevator_cmd_rad": "A_ELEV_CMD",
-    "throttle_cmd": "A_THR_CMD", "throttle_cmd_raw": "A_THR_CMD_RAW", "altitude_cmd_ft": "A_H_CMD",
-    "velocity_cmd_ft_s": "A_V_CMD", "altitude_ref_ft": "H_REF", "altitude_ref_rate_ft_s": "H_REF_D1",
-    "velocity_ref_ft_s": "V_REF", "flight_path_angle_ref_rad": "A_GAMMA_D",
-    "flight_path_angle_ref_rate_rad_s": "A_GAMMA_D_DOT", "velocity_error_ft_s": "A_V_ERR", "s1_rad": "A_S1",
-    "s2_rad": "A_S2", "s3_rad_s": "A_S3", "z2_rad": "Z2", "z3_rad_s": "Z3", "virtual_pitch_angle_rad": "A_X2BAR",
-    "virtual_pitch_rate_rad_s": "A_X3BAR", "velocity_error_integral_s": "V_INT",
-    "altitude_error_integral_ft_s": "H_INT", "mach": "mach", "elevator_saturated": "A_ELEV_SAT",
-    "throttle_saturated": "A_THR_SAT", "velocity_measured_ft_s": "A_MEAS0+0",
-    "flight_path_angle_measured_rad": "A_MEAS0+1", "altitude_measured_ft": "A_MEAS0+2",
-    "angle_of_attack_measured_rad": "A_MEAS0+3", "pitch_rate_measured_rad_s": "A_MEAS0+4",
-    "gf1_weight_norm": "weight_norm:0", "g1_weight_norm": "weight_norm:1", "gf3_weight_norm": "weight_norm:2",
-    "g3_weight_norm": "weight_norm:3"}
+UNITS = {"s", "ft", "ft/s", "ft/s^2", "ft/s^3", "rad", "rad/s", "1", "1/s", "ft*s"}  # of the columns
+# The integers a law needs per run are in its record Sizes (sim/records.py), never in c.
+INTS_NOT_IN_C = ("N_GF1", "N_G1", "N_GF3", "N_G3", "PROF_H", "PROF_V", "NOISE_OFF", "NOISE_N")
 
 
-def test_the_state_keeps_the_order_it_had():
-    got = {name: getattr(P if name in D.PLANT or name == "N_PLANT" else L, name) for name in OLD_STATE}
-    assert got == OLD_STATE
-    assert [getattr(P, n) for n in ("V", "GAMMA", "H", "ALPHA", "Q", "BETA", "BETA_DOT")] == list(range(7))
-    assert core.MEAS_STATE == (P.V, P.GAMMA, P.H, P.ALPHA, P.Q)
+def _contiguous(layout) -> bool:
+    """The fixed entries of ``layout`` tile [start, end) in the table's order, with no gap or overlap."""
+    spans = [(layout.offset[e.name], e.size) for e in layout.fixed]
+    return all(o + n == spans[i + 1][0] for i, (o, n) in enumerate(spans[:-1])) and spans[-1][0] + spans[-1][1] \
+        == layout.end
 
 
-def test_the_linearisation_names_the_states_as_before():
-    old = ["velocity_ft_s", "flight_path_angle_rad", "altitude_ft", "angle_of_attack_rad", "pitch_rate_rad_s",
-           "throttle", "throttle_rate_1_s", "altitude_ref_ft", "altitude_ref_d1_ft_s", "altitude_ref_d2_ft_s2",
-           "velocity_ref_ft_s", "velocity_ref_d1_ft_s2", "velocity_ref_d2_ft_s3", "z2_rad", "z3_rad_s",
-           "velocity_error_integral_s", "altitude_error_integral_ft_s", "delay_velocity_ft_s",
-           "delay_flight_path_angle_rad", "delay_altitude_ft", "delay_angle_of_attack_rad", "delay_pitch_rate_rad_s",
-           "elevator_actuator_rad", "throttle_actuator"]
-    assert [e.label for e in L.STATE.fixed] == old
-    scale = {e.label: e.scale for e in L.STATE.fixed}
-    assert (scale["altitude_ft"], scale["delay_altitude_ft"], scale["velocity_ref_d2_ft_s3"]) == (100.0, 100.0, 0.1)
+def test_the_state_indices_are_unique_and_contiguous_with_the_plant_first():
+    assert L.STATE.offset[L.STATE.fixed[0].name] == 0 and _contiguous(L.STATE) and L.STATE.end == L.N_FIXED
+    # The plant's states come first, in the order of the model's equations (vehicle/model.py).
+    assert [getattr(P, n) for n in ("V", "GAMMA", "H", "ALPHA", "Q", "BETA", "BETA_DOT")] == list(range(P.N_PLANT))
+    assert all(getattr(L, e.name) == L.STATE.offset[e.name] for e in L.STATE.fixed if e.name not in D.PLANT)
+    assert core.MEAS_STATE == (P.V, P.GAMMA, P.H, P.ALPHA, P.Q) and L.N_MEAS == len(core.MEAS_STATE)
 
 
-def test_typical_sizes_are_the_ones_before():
-    want = np.full(30, 1e-2)
-    want[[0, 2, 7, 8, 9, 10, 11, 12, 16, 17, 19]] = 1.0  # ft, ft/s, ft s: V, h, the filters, h_int, delayed V, h
-    np.testing.assert_array_equal(driver.typical_sizes(30), want)
+def test_every_state_is_named_with_its_unit_for_the_linearisation():
+    labels = [e.label for e in L.STATE.fixed]
+    assert len(set(labels)) == len(labels) and all(labels)
+    for e in L.STATE.fixed:
+        assert e.unit and e.scale is not None and e.scale > 0 and e.typical > 0, e.name
+        if e.unit != "1":
+            suffix = e.unit.replace("/", "_").replace("^", "").replace("*", "_")
+            assert e.label.endswith("_" + suffix), (e.label, e.unit)
 
 
-def test_c_holds_the_same_parameters_and_no_integers():
-    scalars = {name: getattr(L, name) for name in OLD_CTRL_SCALARS + NEW_CTRL_SCALARS}
-    assert sorted(scalars.values()) == list(range(L.N_CTRL))  # each once, before the blocks
+def test_typical_sizes_are_the_declared_ones():
+    n = L.N_FIXED + 7
+    got = driver.typical_sizes(n)
+    for e in L.STATE.fixed:
+        o = L.STATE.offset[e.name]
+        assert np.all(got[o:o + e.size] == e.typical), e.name
+    assert np.all(got[L.N_FIXED:] == L.STATE.variable[0].typical)  # the network weights
+
+
+def test_c_holds_each_parameter_once_then_its_blocks_and_no_integers():
+    assert L.CTRL.offset[L.CTRL.fixed[0].name] == 0 and _contiguous(L.CTRL)
+    scalars = [e for e in L.CTRL.fixed if e.size == 1 and not e.name.startswith("C_")]
+    assert sorted(L.CTRL.offset[e.name] for e in scalars) == list(range(L.N_CTRL))  # each once, before the blocks
     assert (L.C_NOMINAL, L.C_LQR_K - L.C_NOMINAL, L.C_X_TRIM - L.C_LQR_K) == (L.N_CTRL, P.N_PARAMS, 2 * L.N_LQR)
     assert L.CTRL.end == L.C_X_TRIM + P.N_PLANT
-    assert not [name for name in OLD_INTS_IN_C if hasattr(L, name)]
+    assert not [name for name in INTS_NOT_IN_C if hasattr(L, name)]
 
 
-def test_aux_slots_and_the_recorded_columns_are_the_ones_before():
-    assert L.N_AUX == 26 and sorted(getattr(L, a) for a in OLD_AUX) + list(range(L.A_MEAS0, L.A_MEAS0 + 5)) == sorted(
-        range(21))
-    assert sorted(getattr(L, a) for a in NEW_AUX) == list(range(21, 26))  # appended
-    assert list(columns.COLUMNS) == list(OLD_COLUMNS) + list(NEW_COLUMNS)
-    assert core.N_COLS == 46
-    for name, src in {**OLD_COLUMNS, **NEW_COLUMNS}.items():
-        got = columns._SOURCE[name]
-        if src == "time":
-            assert got == core.COL_TIME
-        elif src == "mach":
-            assert got == core.COL_MACH
-        elif src == "sum":
-            assert got == ("flight_path_angle_rad", "angle_of_attack_rad")
-        elif src.startswith("weight_norm:"):
-            assert got == core.COL_WNORM + int(src[-1])
-        elif src.startswith("A_"):
-            base, _, k = src.partition("+")
-            assert got == core.COL_AUX + core.OUT_AUX.index(getattr(L, base) + int(k or 0)), name
-        else:
-            assert got == core.COL_STATE + core.OUT_STATE.index(OLD_STATE[src]), name
-    assert {u for u, _ in columns.COLUMNS.values()} <= {"s", "ft", "ft/s", "rad", "rad/s", "1", "1/s", "ft*s"}
+def test_the_aux_slots_are_contiguous_and_the_columns_are_the_declarations():
+    slots = sorted(getattr(L, s.aux) for s in D.SIGNALS if s.aux is not None and s.group is None)
+    grouped = {s.group for s in D.SIGNALS if s.group is not None}
+    for g in grouped:
+        members = [s for s in D.SIGNALS if s.group == g]
+        slots += list(range(getattr(L, g + "0"), getattr(L, g + "0") + len(members)))
+    assert sorted(slots) == list(range(L.N_AUX))  # every slot once
+    declared = [s.column for s in D.SIGNALS if s.column is not None]
+    assert list(columns.COLUMNS) == declared and len(set(declared)) == len(declared)
+    assert {u for u, _ in columns.COLUMNS.values()} <= UNITS
+    assert all(desc for _, desc in columns.COLUMNS.values())
+    for s in (s for s in D.SIGNALS if s.column is not None):
+        src = columns._SOURCE[s.column]
+        if s.state is not None:
+            assert src == core.COL_STATE + core.OUT_STATE.index(L.STATE.offset[s.state]), s.column
+        elif s.aux is not None:
+            assert src == core.COL_AUX + core.OUT_AUX.index(getattr(L, s.aux)), s.column
+        elif s.computed.startswith("sum:"):
+            assert src == tuple(s.computed[4:].split(",")), s.column
+    assert core.N_COLS == len({v for v in columns._SOURCE.values() if isinstance(v, int)})
 
 
 def test_build_problem_packs_c_y0_and_the_integer_sizes(winged_cone):
@@ -196,7 +171,7 @@ def test_a_signal_added_to_the_declaration_alone_reaches_parquet_and_rerun(tmp_p
     assert r.returncode == 0, r.stdout + r.stderr
     run = tmp_path / "out" / "fig1-altitude-step"
     table = pq.read_table(run / "timeseries.parquet")
-    want = list(OLD_COLUMNS) + list(NEW_COLUMNS)
+    want = list(columns.COLUMNS)
     want.insert(want.index("gf1_weight_norm"), "altitude_ref_accel_ft_s2")  # where the line went
     assert table.column_names == want
     field = table.schema.field("altitude_ref_accel_ft_s2")

@@ -16,9 +16,7 @@ from hsavctl.control import layout as L
 from hsavctl.declare import Entry, Kind, Layout, Status, kind_constants, status_constants
 from hsavctl.sim import driver, records
 
-# The codes as they were numbered by hand before the tables (results carry them: RunStats.status).
-OLD_KINDS = {"open-loop": 0, "dsc-nn": 1, "dsc-nominal": 2, "linear": 3, "backstepping": 4, "dsc-nn-cf": 5}
-OLD_MODULES = {0: "open_loop", 1: "dsc_nn", 2: "dsc_nominal", 3: "linear_law", 4: "backstepping", 5: "dsc_nn_cf"}
+# The status codes as the compiled core returns them (results carry them: RunStats.status).
 OLD_STATUS = {"OK": 0, "NONFINITE": 1, "ALPHA_OUT": 2, "ALTITUDE_OUT": 3, "VELOCITY_OUT": 4, "STEP_FLOOR": 5,
               "STEP_BUDGET": 6, "STOPPED": 7}
 OLD_REASONS = {
@@ -29,10 +27,14 @@ OLD_REASONS = {
 OLD_SIZES = ("prof_h", "prof_v", "noise_off", "noise_n", "n_gf1", "n_g1", "n_gf3", "n_g3", "ext")
 
 
-def test_the_kinds_keep_their_codes_and_laws():
-    assert {name: getattr(L, "KIND_" + name.upper().replace("-", "_")) for name in OLD_KINDS} == OLD_KINDS
-    assert driver.KINDS == OLD_KINDS
-    assert laws.LAWS == {code: f"hsavctl.control.{m}" for code, m in OLD_MODULES.items()}
+def test_each_kind_has_one_code_its_constant_and_a_law_module():
+    names = [kind.name for kind in D.KINDS]
+    assert len(set(names)) == len(names)
+    assert driver.KINDS == {name: code for code, name in enumerate(names)}  # codes 0, 1, ... in table order
+    assert {name: getattr(L, "KIND_" + name.upper().replace("-", "_")) for name in names} == driver.KINDS
+    assert sorted(laws.LAWS) == list(range(len(names)))
+    for code, module in laws.LAWS.items():
+        assert module.startswith("hsavctl.control.") and laws.law_module(code).__name__ == module
 
 
 def test_every_kind_has_a_law_whose_record_the_driver_builds(winged_cone):

@@ -34,10 +34,4 @@ def _main(version: bool = typer.Option(False, "--version", callback=_version, is
 
 
 for _name in COMMAND_MODULES:
-    try:
-        _mod = importlib.import_module(f"hsavctl.cli.{_name}")
-    except ModuleNotFoundError as exc:  # a command not written yet
-        if exc.name != f"hsavctl.cli.{_name}":
-            raise
-        continue
-    _mod.register(app)
+    importlib.import_module(f"hsavctl.cli.{_name}").register(app)

@@ -9,14 +9,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
-from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
+from hsavctl.jit import compiled
 from hsavctl.control import layout as L
 from hsavctl.control.common import saturate
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@compiled(inline=True)
 def position(model: int, x: float, cmd: float, lo: float, hi: float) -> float:
     """What the plant sees: the command clipped to [lo, hi] (ideal), the position state x
     (first-order), or x clipped to [lo, hi] (second-order: held at a limit, x may pass it by an
@@ -28,7 +27,7 @@ def position(model: int, x: float, cmd: float, lo: float, hi: float) -> float:
     return saturate(x, lo, hi)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@compiled(inline=True)
 def channel(model: int, y: np.ndarray, i_pos: int, i_rate: int, cmd: float, lo: float, hi: float,
             rate_max: float, tau: float, wn: float, zeta: float, dy: np.ndarray) -> tuple[float, float]:
     """(position, rate) one actuator delivers for command ``cmd``; writes the derivative of its
@@ -39,7 +38,8 @@ def channel(model: int, y: np.ndarray, i_pos: int, i_rate: int, cmd: float, lo: 
     - ideal: position u_M, no state (rate reported 0);
     - first-order: x' = sat_R((u_M - x) / tau);
     - second-order: r_c = sat_R(wn / (2 zeta) (u_M - x)), r' = 2 zeta wn (r_c - r), x' = sat_R(r),
-      held at 0 while x is at a limit and r points outward. Inside the limits this is
+      held at 0 while x is at a limit and r, or the command, points outward: an actuator driven
+      against its stop stays there, and delivers the limit itself. Inside the limits this is
       wn^2 / (s^2 + 2 zeta wn s + wn^2).
     """
     target = saturate(cmd, lo, hi)
@@ -58,25 +58,25 @@ def channel(model: int, y: np.ndarray, i_pos: int, i_rate: int, cmd: float, lo: 
     rate_cmd = saturate(wn / (2.0 * zeta) * (target - x), -r_max, r_max)
     dy[i_rate] = 2.0 * zeta * wn * (rate_cmd - y[i_rate])
     rate = saturate(y[i_rate], -r_max, r_max)
-    if (x >= hi and rate > 0.0) or (x <= lo and rate < 0.0):
+    if (x >= hi and (rate > 0.0 or cmd >= hi)) or (x <= lo and (rate < 0.0 or cmd <= lo)):
         rate = 0.0  # held at the limit
     dy[i_pos] = rate
     return saturate(x, lo, hi), rate
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@compiled(inline=True)
 def elevator_position(y: np.ndarray, c: np.ndarray, cmd: float) -> float:
     """The deflection the elevator delivers for command ``cmd`` [rad] (what :func:`channel` returns)."""
     return position(int(c[L.ELEV_MODEL]), y[L.ELEV_ACT], cmd, c[L.ELEV_MIN], c[L.ELEV_MAX])
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@compiled(inline=True)
 def throttle_position(y: np.ndarray, c: np.ndarray, cmd: float) -> float:
     """The throttle command the throttle channel delivers for command ``cmd`` [-]."""
     return position(int(c[L.THR_MODEL]), y[L.THR_ACT], cmd, c[L.THR_MIN], c[L.THR_MAX])
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@compiled(inline=True)
 def apply(y: np.ndarray, c: np.ndarray, ext: int, elev_cmd: float, thr_cmd: float, dy: np.ndarray,
           aux: np.ndarray) -> tuple[float, float]:
     """Both channels: (elevator [rad], throttle command [-]) the plant sees; writes the actuator
@@ -89,7 +89,7 @@ def apply(y: np.ndarray, c: np.ndarray, ext: int, elev_cmd: float, thr_cmd: floa
     return _report(c, elev, elev_rate, elev_cmd, thr, thr_rate, thr_cmd, aux)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@compiled(inline=True)
 def ideal(c: np.ndarray, elev_cmd: float, thr_cmd: float, dy: np.ndarray, aux: np.ndarray) -> tuple[float, float]:
     """:func:`apply` where both channels are ideal (what :func:`channel` does for them), for a run
     without actuator dynamics: its right-hand side then compiles without the dynamic models."""
@@ -100,7 +100,7 @@ def ideal(c: np.ndarray, elev_cmd: float, thr_cmd: float, dy: np.ndarray, aux: n
     return _report(c, elev, 0.0, elev_cmd, thr, 0.0, thr_cmd, aux)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@compiled(inline=True)
 def _report(c: np.ndarray, elev: float, elev_rate: float, elev_cmd: float, thr: float, thr_rate: float,
             thr_cmd: float, aux: np.ndarray) -> tuple[float, float]:
     """The actuators' recorded signals; returns (elevator, throttle command) as delivered."""

@@ -8,11 +8,9 @@ from typing import NamedTuple
 import math
 
 import numpy as np
-from numba import njit
 
-from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
+from hsavctl.jit import compiled
 from hsavctl.control import layout as L
-from hsavctl.numba_cache import INTERNAL
 from hsavctl.sim.records import Sizes
 from hsavctl.control.backstepping_generated import backstepping_law
 from hsavctl.control.common import pi_throttle, report_surfaces
@@ -21,9 +19,7 @@ from hsavctl.vehicle.layout import ALPHA, BETA, BETA_DOT, GAMMA, H, N_PARAMS, Q,
 from hsavctl.vehicle.model import thrust_segment
 
 
-# The flags closed_loop_rhs has, set here and on backstepping_law so that they do not depend on which
-# function compiles them first (vehicle/model.py plant_derivatives).
-@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy", **INTERNAL)
+@compiled("fma")
 def backstepping_elevator(y: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float, aux: np.ndarray) -> float:
     """The backstepping baseline (tools/generate_backstepping.py): the nominal model's exact
     derivatives of the virtual controls in place of the DSC filters."""
@@ -51,7 +47,7 @@ class BacksteppingData(NamedTuple):
     kind: int
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@compiled(inline=True)
 def controls(law: BacksteppingData, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float, dy: np.ndarray,
              aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     """(elevator, throttle) commands of kind backstepping: the law above, the PI loop."""

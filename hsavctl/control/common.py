@@ -6,14 +6,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
-from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
+from hsavctl.jit import compiled
 from hsavctl.control import layout as L
 from hsavctl.vehicle.layout import GAMMA, H, V
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@compiled(inline=True)
 def saturate(u: float, lo: float, hi: float) -> float:
     if u < lo:
         return lo
@@ -22,7 +21,7 @@ def saturate(u: float, lo: float, hi: float) -> float:
     return u
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@compiled(inline=True)
 def guidance(y: np.ndarray, c: np.ndarray, aux: np.ndarray) -> tuple[float, float]:
     """gamma_d = arcsin(k_h (h_d - h) / V) (paper eq. 7, with the sign that converges) and its
     derivative from hdot = V sin(gamma) and the filtered h_d' (V' neglected; docs/design-choices.md)."""
@@ -43,7 +42,7 @@ def guidance(y: np.ndarray, c: np.ndarray, aux: np.ndarray) -> tuple[float, floa
     return gamma_d, gamma_d_dot
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@compiled(inline=True)
 def pi_throttle(y: np.ndarray, c: np.ndarray, dy: np.ndarray, aux: np.ndarray) -> float:
     """beta_c = beta_ff + k_p e + k_i int(e), e = (V_d - V) / scale (paper's PI law; the error's unit: docs/design-choices.md)."""
     err_ft_s = y[L.V_REF] - y[V]
@@ -53,7 +52,7 @@ def pi_throttle(y: np.ndarray, c: np.ndarray, dy: np.ndarray, aux: np.ndarray) -
     return c[L.THROTTLE_FF] + c[L.KP] * e + c[L.KI] * y[L.V_INT]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@compiled(inline=True)
 def report_surfaces(aux: np.ndarray, s1: float, s2: float, s3: float, x2_bar: float, x3_bar: float) -> None:
     """The surfaces S1..S3 and virtual controls of the three design steps, as signals."""
     aux[L.A_S1] = s1

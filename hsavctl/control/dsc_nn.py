@@ -7,19 +7,17 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
-from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
+from hsavctl.jit import compiled
 from hsavctl.control import layout as L
 from hsavctl.control.common import guidance, pi_throttle, report_surfaces
 from hsavctl.control.rbf import rbf_eval_update
-from hsavctl.numba_cache import INTERNAL
 from hsavctl.sim.records import Sizes
 from hsavctl.vehicle.layout import ALPHA, BETA, GAMMA, H, N_PARAMS, Q, V
 from hsavctl.vehicle.model import strict_feedback_terms
 
 
-@njit(cache=True, inline="always", fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
+@compiled("fma", inline=True)
 def network_inputs(y: np.ndarray, c: np.ndarray, s: np.ndarray):
     """The strict-feedback states x1 = gamma, x2 = theta = gamma + alpha, x3 = q (paper eq. 8), and
     the networks' scaled inputs (x - centre) / half_range written to the scratch slots S_NET_IN."""
@@ -32,7 +30,7 @@ def network_inputs(y: np.ndarray, c: np.ndarray, s: np.ndarray):
     return x1, x2, x3
 
 
-@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy", inline="always", **INTERNAL)
+@compiled("fma", inline=True, called_from="compiled")
 def dsc_elevator(networks: bool, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray, c_g1: np.ndarray,
                  c_gf3: np.ndarray, c_g3: np.ndarray, dy: np.ndarray, aux: np.ndarray,
                  s: np.ndarray) -> float:
@@ -109,7 +107,7 @@ class DscData(NamedTuple):
     c_g3: np.ndarray
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@compiled(inline=True)
 def controls(law: DscData, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float, dy: np.ndarray,
              aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     """(elevator, throttle) commands of kinds dsc-nn and dsc-nominal: the DSC, the PI loop."""

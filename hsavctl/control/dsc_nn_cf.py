@@ -11,9 +11,8 @@ Its states beyond dsc-nn's, xi1..xi3, sit in the optional block after the networ
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
-from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
+from hsavctl.jit import compiled
 from hsavctl.control import actuators
 from hsavctl.control import layout as L
 from hsavctl.control.common import guidance, report_surfaces, saturate
@@ -23,7 +22,7 @@ from hsavctl.vehicle.layout import BETA, H, N_PARAMS, V
 from hsavctl.vehicle.model import strict_feedback_terms
 
 
-@njit(cache=True, inline="always", fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
+@compiled("fma", inline=True)
 def cf_elevator(ext: int, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray, c_g1: np.ndarray, c_gf3: np.ndarray,
                 c_g3: np.ndarray, dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> float:
     """Elevator command delta_0 of dsc-nn-cf; writes z2', z3', the weights' and xi's derivatives.
@@ -87,7 +86,7 @@ def cf_elevator(ext: int, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray, c_g1:
     return elevator
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@compiled(inline=True)
 def pi_throttle_aw(y: np.ndarray, c: np.ndarray, dy: np.ndarray, aux: np.ndarray) -> float:
     """The PI law beta_0 = beta_ff + k_p e + k_i I with back-calculation anti-windup
     I' = e + k_aw (beta - beta_0) / k_i, beta what the throttle channel delivers (section 3.5)."""
@@ -109,7 +108,7 @@ class DscCfData(DscData):
     __slots__ = ()
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@compiled(inline=True)
 def controls(law: DscCfData, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float,
              dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     """(elevator, throttle) commands of kind dsc-nn-cf."""

@@ -6,16 +6,14 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
-from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
+from hsavctl.jit import compiled
 from hsavctl.control import layout as L
-from hsavctl.numba_cache import INTERNAL
 from hsavctl.sim.records import Sizes
 from hsavctl.vehicle.layout import H, N_PLANT, V
 
 
-@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy", **INTERNAL)  # closed_loop_rhs's
+@compiled("fma")  # closed_loop_rhs's
 def linear_controls(y: np.ndarray, c: np.ndarray, dy: np.ndarray, aux: np.ndarray) -> tuple[float, float]:
     """LQR with integral action: [delta_e, beta_c] = u_trim - K [x - x_ref; int(h - h_d); int(e_V)],
     x_ref the nominal trim with h and V replaced by the filtered references."""
@@ -49,7 +47,7 @@ class LinearData(NamedTuple):
     kind: int
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@compiled(inline=True)
 def controls(law: LinearData, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float, dy: np.ndarray,
              aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     """(elevator, throttle) commands of kind linear."""

@@ -5,9 +5,8 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
-from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
+from hsavctl.jit import compiled
 from hsavctl.control import layout as L
 from hsavctl.sim.records import Sizes
 from hsavctl.vehicle.layout import V
@@ -20,7 +19,7 @@ class OpenLoopData(NamedTuple):
     kind: int
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@compiled(inline=True)
 def controls(law: OpenLoopData, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float, dy: np.ndarray,
              aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     """(elevator, throttle): trim plus the schedule's current changes u[U_ELEV_DELTA], u[U_THR_DELTA]."""

@@ -11,12 +11,11 @@ import math
 
 import numpy as np
 from llvmlite import ir
-from numba import njit, types
+from numba import types
 from numba.extending import intrinsic
 
-from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
+from hsavctl.jit import compiled
 from hsavctl.control.sobol import scrambled_sobol
-from hsavctl.numba_cache import PYTHON_ENTRY
 
 
 LOG2E = 1.4426950408889634
@@ -35,7 +34,7 @@ def _bits_as_float64(typingctx, x):
     return sig, codegen
 
 
-@njit(inline="always", error_model="numpy")
+@compiled(inline=True, cache=False)
 def exp_nonpositive(x: float) -> float:
     """exp(x) for x <= 0, branch-free so that LLVM vectorises loops over it (libm's exp does not
     vectorise without SVML). Range reduction x = k ln2 + r, |r| <= ln2/2, and the degree-12
@@ -59,7 +58,7 @@ def exp_nonpositive(x: float) -> float:
     return p * _bits_as_float64((np.int64(kf) + 1023) << 52)
 
 
-@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy", **PYTHON_ENTRY)
+@compiled("vector", called_from="python")
 def rbf_eval_update(weights: np.ndarray, centres_t: np.ndarray, inv_eta2: float, s: np.ndarray,
                     gain: float, sigma: float, coef: float, dw: np.ndarray) -> float:
     """Return W^T xi(s) and write the update law dW = gain (coef xi(s) - sigma W) into ``dw`` in

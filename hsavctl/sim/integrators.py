@@ -16,10 +16,10 @@ import math
 import numpy as np
 from numba import njit
 
-from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
+from hsavctl.jit import compiled, options
 from hsavctl.control import layout as L
 from hsavctl.control.layout import E_ALPHA_MAX, E_H_MAX, E_H_MIN, E_V_MAX, E_V_MIN, N_ENVELOPE  # noqa: F401
-from hsavctl.numba_cache import INTERNAL, PYTHON_ENTRY, specialise
+from hsavctl.numba_cache import specialise
 from hsavctl.sim.recorder import N_COLS, ROW_BLOCK, _flush, _record  # noqa: F401
 from hsavctl.sim.records import Arrays, Events, RunStats, Settings
 from hsavctl.sim.rhs import (N_INPUT, U_ELEV_DELTA, U_H_CMD, U_NOISE_IDX, U_THR_DELTA, U_V_CMD,  # noqa: F401
@@ -28,7 +28,7 @@ from hsavctl.sim.tableaux import _RK54_TABLEAUX, _TSIT5_DENSE, INTEGRATOR_RK4, I
 from hsavctl.vehicle.layout import ALPHA, H, V
 
 
-@njit(cache=True, error_model="numpy", **INTERNAL)
+@compiled("strict")
 def _check(y: np.ndarray, env: np.ndarray) -> int:
     # Non-finite controller states reach the plant within a step, and NaN errors make the
     # adaptive step fail; checking the plant and fixed states is enough.
@@ -44,7 +44,7 @@ def _check(y: np.ndarray, env: np.ndarray) -> int:
     return L.OK
 
 
-@njit(cache=True, error_model="numpy", **INTERNAL)
+@compiled("strict")
 def _budget(stop: np.ndarray, max_steps: int, steps: int) -> int:
     """STOPPED when another thread set the flag ``stop[0]``, STEP_BUDGET past ``max_steps`` steps."""
     if stop[0] != 0:
@@ -54,7 +54,7 @@ def _budget(stop: np.ndarray, max_steps: int, steps: int) -> int:
     return L.OK
 
 
-@njit(cache=True, error_model="numpy", **INTERNAL)
+@compiled("strict")
 def _event_value(times: np.ndarray, values: np.ndarray, t: float, default: float) -> float:
     v = default
     for i in range(times.shape[0]):
@@ -65,7 +65,7 @@ def _event_value(times: np.ndarray, values: np.ndarray, t: float, default: float
     return v
 
 
-@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy", **INTERNAL)
+@compiled("vector")
 def _error_norm(h: float, y: np.ndarray, yn: np.ndarray, k1: np.ndarray, k2: np.ndarray, k3: np.ndarray,
                 k4: np.ndarray, k5: np.ndarray, k6: np.ndarray, k7: np.ndarray, e: np.ndarray, rtol: float,
                 atol: np.ndarray) -> float:
@@ -81,7 +81,7 @@ def _error_norm(h: float, y: np.ndarray, yn: np.ndarray, k1: np.ndarray, k2: np.
     return math.sqrt(err2 / n)
 
 
-@njit(cache=True, error_model="numpy", **INTERNAL)
+@compiled("strict")
 def _set_inputs(u: np.ndarray, c: np.ndarray, n: int, t: float, ev: Events) -> None:
     """The inputs at time t: trim plus the schedules' values; the noise sample of ``n``."""
     u[U_H_CMD] = c[L.H_TRIM] + _event_value(ev.h_t, ev.h_v, t, 0.0)
@@ -93,7 +93,7 @@ def _set_inputs(u: np.ndarray, c: np.ndarray, n: int, t: float, ev: Events) -> N
         u[U_NOISE_IDX] = i if i < n - 1 else n - 1  # min(n - 1, i)
 
 
-@njit(cache=True, fastmath={"contract"}, error_model="numpy", **INTERNAL)
+@compiled("fma")
 def _combine7(out: np.ndarray, y: np.ndarray, h: float, w: np.ndarray, k1: np.ndarray, k2: np.ndarray,
               k3: np.ndarray, k4: np.ndarray, k5: np.ndarray, k6: np.ndarray, k7: np.ndarray) -> None:
     """out = y + h sum_i w_i k_i."""
@@ -364,5 +364,5 @@ def _compiled_core(integrator: int, dense: bool, law_name: str, rhs):
         _flush(blk, out, rows - rows % ROW_BLOCK, rows % ROW_BLOCK)  # the last, partial block
         return RunStats(rows, t, steps, sat_e, sat_t, rejected, nfev, status)
 
-    return njit(cache=True, nogil=True, fastmath={"contract"}, error_model="numpy", **PYTHON_ENTRY)(
+    return njit(**options("fma", called_from="python", nogil=True))(
         specialise(simulate_core, law_name, closed_loop_rhs=rhs))

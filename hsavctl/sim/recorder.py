@@ -6,12 +6,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
-from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
+from hsavctl.jit import compiled
 from hsavctl.control import layout as L
 from hsavctl.declarations import SIGNALS
-from hsavctl.numba_cache import INTERNAL
 from hsavctl.sim.records import Sizes
 from hsavctl.vehicle.layout import H, V
 from hsavctl.vehicle.model import speed_of_sound
@@ -32,7 +30,7 @@ N_COLS = COL_MACH + 1
 ROW_BLOCK = 32  # rows gathered row by row before they go to the column-major output together
 
 
-@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy", **INTERNAL)
+@compiled("fma")
 def _record(blk: np.ndarray, out: np.ndarray, i: int, t: float, y: np.ndarray, aux: np.ndarray, sizes: Sizes,
             p: np.ndarray) -> None:
     """Output row ``i``, written into the row-major block ``blk`` (ROW_BLOCK x N_COLS), which is
@@ -61,7 +59,7 @@ def _record(blk: np.ndarray, out: np.ndarray, i: int, t: float, y: np.ndarray, a
         _flush(blk, out, first, i + 1 - first)  # m not a literal: one _flush for both callers
 
 
-@njit(cache=True, error_model="numpy", **INTERNAL)
+@compiled("strict")
 def _flush(blk: np.ndarray, out: np.ndarray, first: int, m: int) -> None:
     """Copy the block's first ``m`` rows into ``out`` as rows ``first`` ... ``first + m - 1``."""
     for col in range(N_COLS):

@@ -12,19 +12,19 @@ import math
 import numpy as np
 from numba import njit
 
-from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
+from hsavctl.jit import compiled, options
 from hsavctl.control import actuators, laws
 from hsavctl.control import layout as L
 from hsavctl.control.layout import N_INPUT, U_ELEV_DELTA, U_H_CMD, U_NOISE_IDX, U_THR_DELTA, U_V_CMD  # noqa: F401
 from hsavctl.declarations import MEASURED
-from hsavctl.numba_cache import INTERNAL, PYTHON_ENTRY, specialise
+from hsavctl.numba_cache import specialise
 from hsavctl.vehicle import layout as P
 from hsavctl.vehicle.model import plant_derivatives
 
 MEAS_STATE = tuple(getattr(P, name) for name in MEASURED)  # plant states the controller measures
 
 
-@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy", **INTERNAL)
+@compiled("fma")
 def command_filter(y: np.ndarray, i0: int, u: float, wn: float, zeta: float, dy: np.ndarray) -> None:
     """Third-order filter wn^3 / ((s + wn)(s^2 + 2 zeta wn s + wn^2)) on states y[i0:i0+3]."""
     a = (1.0 + 2.0 * zeta) * wn
@@ -33,7 +33,7 @@ def command_filter(y: np.ndarray, i0: int, u: float, wn: float, zeta: float, dy:
     dy[i0 + 2] = wn * wn * wn * (u - y[i0]) - a * wn * y[i0 + 1] - a * y[i0 + 2]
 
 
-@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy", **INTERNAL)
+@compiled("fma")
 def profile_value(c: np.ndarray, o: int, t: float) -> float:
     """The command profile block at c[o:] at time t: a piecewise-linear table (0 before its first
     point, held after its last) plus sinusoids amplitude sin(omega (t - t_start) + phase) on
@@ -174,7 +174,7 @@ def rhs_of(law, c: np.ndarray):
     name, module, on = _variant(law, c)
     if name not in _RHS:
         flags = {p.upper(): flag for p, flag in zip(PARTS, on)}
-        _RHS[name] = njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy", **INTERNAL)(
+        _RHS[name] = njit(**options("fma"))(
             specialise(_closed_loop_rhs, name, law_controls=module.controls, **flags))
     return _RHS[name]
 
@@ -193,7 +193,6 @@ def closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.nd
     has none: a first run does not compile one for the core)."""
     name = variant(law, c)
     if name not in _FROM_PYTHON:
-        _FROM_PYTHON[name] = njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy",
-                                  **PYTHON_ENTRY)(
+        _FROM_PYTHON[name] = njit(**options("fma", called_from="python"))(
             specialise(_call_rhs, name, rhs=rhs_of(law, c)))
     _FROM_PYTHON[name](law, t, y, u, p, c, dy, aux, s)

@@ -9,10 +9,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
-from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
-from hsavctl.numba_cache import PYTHON_ENTRY
+from hsavctl.jit import compiled
 from hsavctl.vehicle.layout import (
     ALPHA,
     AREA,
@@ -56,19 +54,19 @@ from hsavctl.vehicle.layout import (
 _CACHE = True
 
 
-@njit(cache=_CACHE, inline="always", error_model="numpy")
+@compiled(inline=True, cache=_CACHE)
 def density(h_ft: float, p: np.ndarray) -> float:
     """Exponential atmosphere rho(h) [slug/ft^3]."""
     return p[RHO0] * math.exp(-h_ft / p[SCALE_HEIGHT])
 
 
-@njit(cache=_CACHE, inline="always", error_model="numpy")
+@compiled(inline=True, cache=_CACHE)
 def speed_of_sound(h_ft: float, p: np.ndarray) -> float:
     """Speed of sound a(h) [ft/s] (Wang & Stengel's quadratic fit)."""
     return p[SOS0] + h_ft * (p[SOS1] + h_ft * p[SOS2])
 
 
-@njit(cache=_CACHE, inline="always", error_model="numpy")
+@compiled(inline=True, cache=_CACHE)
 def thrust_segment(beta: float, p: np.ndarray) -> tuple[float, float]:
     """(intercept, slope) of the C_T(beta) line that holds at ``beta``: one line below beta = 1, a
     flatter one above (the paper's vehicle model)."""
@@ -77,7 +75,7 @@ def thrust_segment(beta: float, p: np.ndarray) -> tuple[float, float]:
     return p[CT_HI0], p[CT_HI1]
 
 
-@njit(cache=_CACHE, inline="always", error_model="numpy")
+@compiled(inline=True, cache=_CACHE)
 def thrust_coefficient(beta: float, p: np.ndarray) -> float:
     """C_T(beta), piecewise linear (:func:`thrust_segment`)."""
     ct0, ct1 = thrust_segment(beta, p)
@@ -88,7 +86,7 @@ def thrust_coefficient(beta: float, p: np.ndarray) -> float:
 # those of the function that first compiles it, and the cache keeps that version (its key ignores
 # the flags). Set, the model has strict IEEE arithmetic whichever of trim, the network fit or the
 # core compiles it first (docs/architecture.md, reproducibility of the last bits).
-@njit(cache=_CACHE, fastmath=False, error_model="numpy", **PYTHON_ENTRY)
+@compiled("strict", called_from="python", cache=_CACHE)
 def plant_derivatives(x: np.ndarray, elevator_rad: float, throttle_cmd: float, p: np.ndarray,
                       dx: np.ndarray) -> None:
     """Write the plant state derivative into ``dx`` (the paper's vehicle model, all seven states).
@@ -137,7 +135,7 @@ def plant_derivatives(x: np.ndarray, elevator_rad: float, throttle_cmd: float, p
     dx[BETA_DOT] = -2.0 * zeta * wn * x[BETA_DOT] - wn * wn * beta + wn * wn * throttle_cmd
 
 
-@njit(cache=_CACHE, fastmath=False, error_model="numpy", **PYTHON_ENTRY)  # set: see plant_derivatives
+@compiled("strict", called_from="python", cache=_CACHE)  # set: see plant_derivatives
 def strict_feedback_terms(x1: float, x2: float, x3: float, vel: float, alt: float, beta: float,
                           p: np.ndarray, out: np.ndarray) -> None:
     """f1, g1, f3, g3 of the strict/pure-feedback form (the paper's strict-feedback form), into ``out[0:4]``.
