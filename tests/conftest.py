@@ -73,7 +73,8 @@ class ColdCache:
       code in its process), and ``cli_folder``, its run folder;
     - ``first``: every golden run and the probe (the same 1 s of Fig. 1), in a process that
       compiles everything else the runs use; ``first_stderr``;
-    - ``cached``: the same, in a process that loads all of it from the cache; ``cached_stderr``;
+    - ``cached``: the same, in a process that loads all of it from the cache, the closed loop's
+      right-hand side linearised from Python first (tests/core_golden.py LINEARIZED); ``cached_stderr``;
     - ``warm_cli``: ``hsavctl run`` of the same 1 s again, all of it from the cache.
     """
 
@@ -85,12 +86,12 @@ def _env_with_cache(cache: Path, **extra: str) -> dict[str, str]:
     return env
 
 
-def golden_dump(root: Path, label: str, env: dict[str, str]) -> tuple[dict, str]:
+def golden_dump(root: Path, label: str, env: dict[str, str], *flags: str) -> tuple[dict, str]:
     """(runs, stderr) of ``tests/core_golden.py --dump`` in a process of its own with ``env``."""
     import json
 
     out = root / f"{label}.json"
-    proc = subprocess.run([sys.executable, str(REPO / "tests" / "core_golden.py"), "--dump", str(out)],
+    proc = subprocess.run([sys.executable, str(REPO / "tests" / "core_golden.py"), "--dump", str(out), *flags],
                           capture_output=True, text=True, timeout=1800, env=env, cwd=root)
     assert proc.returncode == 0, f"{label}: {proc.stdout}{proc.stderr[-3000:]}"
     return json.loads(out.read_text()), proc.stderr
@@ -107,7 +108,7 @@ def cold_cache(tmp_path_factory) -> ColdCache:
     cc.cli = subprocess.run(cli + [str(root / "cli")], cwd=root, env=env, capture_output=True, text=True, timeout=1200)
     cc.cli_folder = root / "cli" / "fig1-altitude-step"
     cc.first, cc.first_stderr = golden_dump(root, "first", env)
-    cc.cached, cc.cached_stderr = golden_dump(root, "cached", env)
+    cc.cached, cc.cached_stderr = golden_dump(root, "cached", env, "--linearize-first")
     cc.warm_cli = subprocess.run(cli + [str(root / "warm")], cwd=root, env=env, capture_output=True, text=True,
                                  timeout=1200)
     return cc

@@ -1,17 +1,20 @@
 """Golden values of the compiled core: every shipped scenario, the CI smoke sweep's members and a
 few variants that reach the other integrators, sensors, actuators and the open loop.
 
-``python tests/core_golden.py --record`` records them into tests/data/core_golden.json (done once, on the
-code before a restructuring of the core); ``python tests/core_golden.py --check [NAME...]`` lists
-the runs that differ now; tests/test_core_golden.py compares each run against them.
-Each run keeps a SHA-256 of every column's bytes (bit-for-bit) and every 200th row of each column
-(for a machine whose CPU differs from the recording one, where numba may round differently).
+``python tests/core_golden.py --record`` records them into tests/data/core_golden.json, with the
+target they were computed for (:func:`target`); ``--update NAME...`` re-records the named runs after
+a deliberate change (say why in the commit); ``--check [NAME...]`` lists the runs that differ now;
+tests/test_core_golden.py compares each run against them. Each run keeps a SHA-256 of every
+column's bytes (bit for bit, on the recording's target) and every 200th row of each column with its
+round-off tolerance (elsewhere: :data:`TOL_FACTOR`, measured against a peer compiled for
+:data:`PEER_CPU` when recorded).
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import math
 import platform
 import sys
 from pathlib import Path
@@ -105,9 +108,23 @@ def compute() -> dict:
     return {name: record(simulate_scenario(scen, veh)) for name, scen, veh in cases()}
 
 
-def dump(path: str) -> None:
+# Runs whose closed-loop right-hand side is linearised from Python (analysis/closed_loop.py) by a dump:
+# after its runs, or with --linearize-first before them (loading that entry point from the cache first).
+LINEARIZED = ("fig1-altitude-step", "fig1-backstepping", "fig1-linear")
+
+
+def _linearize() -> None:
+    from hsavctl.analysis.closed_loop import linearize_closed_loop
+
+    cs = {name: (scen, veh) for name, scen, veh in cases()}
+    for name in LINEARIZED:
+        linearize_closed_loop(*cs[name])
+
+
+def dump(path: str, linearize_first: bool = False) -> None:
     """Every golden run and the probe, as this process computes them, with the target, to ``path``
-    (JSON); the compile notice is on, so stderr says whether this process compiled."""
+    (JSON); the compile notice is on, so stderr says whether this process compiled. The closed
+    loops of LINEARIZED are linearised after the runs, or before them."""
     from hsavctl import compile_notice
     from hsavctl.config.loader import load_scenario_and_vehicle
     from hsavctl.sim.driver import simulate_scenario
@@ -116,6 +133,8 @@ def dump(path: str) -> None:
     from hsavctl.sim.rhs import variant
 
     compile_notice.install()
+    if linearize_first:
+        _linearize()
     runs = compute()
     name, base, overrides = PROBE
     runs[name] = record(simulate_scenario(*load_scenario_and_vehicle(REPO / "scenarios" / base, overrides)))
@@ -123,6 +142,8 @@ def dump(path: str) -> None:
     for case, scen, veh in cases():
         prob = build_problem(scen, veh)
         variants[case] = [variant(prob.law, prob.ctrl), scen.simulation.integrator]
+    if not linearize_first:
+        _linearize()
     Path(path).write_text(json.dumps({"target": target(), "runs": runs, "variants": variants}, allow_nan=True))
 
 
@@ -143,7 +164,7 @@ def check(names=None) -> list[str]:
 
 
 USAGE = """usage: python tests/core_golden.py --check [NAME...]    list the runs that differ now
-       python tests/core_golden.py --dump FILE         write every run as computed now (tests)
+       python tests/core_golden.py --dump FILE [--linearize-first]   write every run as computed now (tests)
        python tests/core_golden.py --update NAME...   re-record the named runs (a deliberate change)
        python tests/core_golden.py --record           record every run anew (before a restructuring)"""
 
@@ -151,32 +172,80 @@ USAGE = """usage: python tests/core_golden.py --check [NAME...]    list the runs
 def main() -> None:
     args = sys.argv[1:]
     if args[:1] not in (["--check"], ["--update"], ["--record"], ["--dump"]) or (args[0] == "--record" and args[1:]) \
-            or (args[0] == "--dump" and len(args) != 2):
+            or (args[0] == "--dump" and args[2:] not in ([], ["--linearize-first"])):
         sys.exit(USAGE)  # anything else (--help, a typo) records nothing
     import hsavctl  # noqa: F401  (sets numba's cache folder: before numba is imported)
 
     if args[0] == "--dump":
-        dump(args[1])
+        dump(args[1], linearize_first=args[2:] == ["--linearize-first"])
         return
 
-    if sys.argv[1:2] == ["--check"]:
-        differ = check(sys.argv[2:])
+    if args[0] == "--check":
+        differ = check(args[1:])
         print("differ:", " ".join(differ) or "none")
         sys.exit(1 if differ else 0)
-    if sys.argv[1:2] == ["--update"]:  # re-record the named runs only, after a deliberate change
-        from hsavctl.sim.driver import simulate_scenario
+    data = json.loads(GOLDEN.read_text()) if args[0] == "--update" else {"runs": {}}
+    cs = {name: (scen, veh) for name, scen, veh in cases()}
+    names = args[1:] if args[0] == "--update" else list(cs)
+    from hsavctl.sim.driver import simulate_scenario
 
-        data = json.loads(GOLDEN.read_text())
-        cs = {name: (scen, veh) for name, scen, veh in cases()}
-        for name in sys.argv[2:]:
-            data["runs"][name] = record(simulate_scenario(*cs[name]))
-        GOLDEN.write_text(json.dumps(data, indent=0, allow_nan=True) + "\n")
-        return
-    runs = compute()
+    runs = {name: record(simulate_scenario(*cs[name])) for name in names}
+    peer = peer_runs()
+    for name, run in runs.items():
+        add_tolerances(name, run, peer[name])
+    data["runs"].update(runs)
+    data.update({"target": target(), "peer_target": PEER_CPU, "python": platform.python_version(),
+                 "numpy": np.__version__})
     GOLDEN.parent.mkdir(parents=True, exist_ok=True)
-    data = {"target": target(), "python": platform.python_version(), "numpy": np.__version__, "runs": runs}
     GOLDEN.write_text(json.dumps(data, indent=0, allow_nan=True) + "\n")
     print(f"{len(runs)} runs -> {GOLDEN}", file=sys.stderr)
+
+
+# The round-off tier's tolerance of a column, relative to its range (largest |value| of its samples):
+# TOL_FACTOR times how far the same run compiled for PEER_CPU (no vector extensions, no fused
+# multiply-add) was from this one when recorded, and at least the floor (1e-6 for the sliding
+# surfaces, which hover near 0; 1e-7 otherwise). A run whose saturations switch, or whose sensors
+# sample and hold, amplifies round-off more than a smooth one; the peer shows by how much.
+PEER_CPU = "generic"
+TOL_FACTOR = 10.0
+
+
+def relative_spread(a: list[float], b: list[float]) -> float:
+    """max |a - b| over the samples, relative to the range of ``a`` (NaN where both are NaN)."""
+    x, y = np.array(a, dtype=float), np.array(b, dtype=float)
+    span = float(np.nanmax(np.abs(x))) if np.isfinite(x).any() else 1.0
+    both = np.isfinite(x) & np.isfinite(y)
+    if not np.array_equal(np.isfinite(x), np.isfinite(y)):
+        return math.inf
+    return float(np.max(np.abs(x[both] - y[both]), initial=0.0)) / max(span, 1e-9)
+
+
+def tolerance_floor(column: str) -> float:
+    return 1e-6 if column.startswith(("s1_", "s2_", "s3_")) else 1e-7
+
+
+def add_tolerances(name: str, run: dict, peer: dict) -> None:
+    """Each column's round-off tolerance (``tol``) from the peer's run of the same case."""
+    if (run["status"], run["reason"], run["rows"]) != (peer["status"], peer["reason"], peer["rows"]):
+        raise SystemExit(f"{name}: its outcome depends on the CPU ({run['status']}, {run['rows']} rows here; "
+                         f"{peer['status']}, {peer['rows']} compiled for {PEER_CPU}): not a golden case")
+    for column, col in run["columns"].items():
+        spread = relative_spread(col["samples"], peer["columns"][column]["samples"])
+        col["tol"] = max(tolerance_floor(column), TOL_FACTOR * spread)
+
+
+def peer_runs() -> dict:
+    """Every run as a process compiling for PEER_CPU computes it (a cache of its own)."""
+    import os
+    import subprocess
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+        env.update(HSAVCTL_CACHE_DIR=os.path.join(tmp, "cache"), NUMBA_CPU_NAME=PEER_CPU)
+        out = os.path.join(tmp, "peer.json")
+        subprocess.run([sys.executable, __file__, "--dump", out], env=env, check=True)
+        return json.loads(Path(out).read_text())["runs"]
 
 
 if __name__ == "__main__":

@@ -7,10 +7,13 @@ Two tiers, and every machine runs both that apply to it:
 - **bits**: where the target the golden file was recorded for (the CPU numba compiles for, with
   its features, and the numba and llvmlite versions) is this process's, every column agrees bit
   for bit and the step counts and saturation times exactly;
-- **tolerance**: everywhere, every column agrees at every 200th row to 1e-7 of its range (1e-6 for
-  the sliding surfaces, which hover near 0), with the same status, reason and row count.
-  The tolerance tier runs once more in a process compiling for ``NUMBA_CPU_NAME=generic`` (no
-  vector extensions, no fused multiply-add), so that it is exercised whatever this CPU is.
+- **tolerance**: everywhere, every column agrees at every 200th row to its recorded tolerance, with
+  the same status, reason and row count. A column's tolerance, relative to its range, is ten times
+  how far the run compiled for ``NUMBA_CPU_NAME=generic`` (no vector extensions, no fused
+  multiply-add) was from the recording, and at least 1e-7 (1e-6 for the sliding surfaces, which
+  hover near 0): saturations that switch and sensors that sample and hold amplify round-off, and
+  the peer shows by how much (tests/core_golden.py ``add_tolerances``). The tier runs once more in a
+  process compiling for ``generic``, so that it is exercised whatever this CPU is.
 
 A column the run writes and the golden file lacks fails in both tiers: re-record
 (``python tests/core_golden.py --update NAME...``) and say why in the commit."""
@@ -36,6 +39,8 @@ def test_the_golden_file_covers_every_case_and_says_what_its_bits_depend_on():
     assert sorted(names) == sorted(GOLDEN["runs"])
     assert len(names) >= 20
     assert set(GOLDEN["target"]) == {"cpu", "cpu_features_sha256", "numba", "llvmlite"}
+    for name, run in GOLDEN["runs"].items():
+        assert all(G.tolerance_floor(c) <= col["tol"] <= 1e-2 for c, col in run["columns"].items()), name
 
 
 def _same_columns(got: dict, want: dict, name: str) -> None:
@@ -54,8 +59,8 @@ def within_tolerance(got: dict, want: dict, name: str) -> None:
         a = np.array(got["columns"][c]["samples"], dtype=float)
         b = np.array(w["samples"], dtype=float)
         span = np.nanmax(np.abs(b)) if np.isfinite(b).any() else 1.0
-        tol = 1e-6 if c.startswith(("s1_", "s2_", "s3_")) else 1e-7
-        np.testing.assert_allclose(a, b, rtol=0, atol=tol * max(span, 1e-9), equal_nan=True, err_msg=f"{name}: {c}")
+        np.testing.assert_allclose(a, b, rtol=0, atol=w["tol"] * max(span, 1e-9), equal_nan=True,
+                                   err_msg=f"{name}: {c}")
     assert math.isclose(got["stop_time_s"], want["stop_time_s"], abs_tol=1e-6), name
 
 

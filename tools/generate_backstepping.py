@@ -98,7 +98,7 @@ lines = [
     f"N_TERMS = {len(replacements)}  # common subexpressions: the size of the analytic derivatives",
     "",
     "",
-    '@compiled("fma", called_from="any")',
+    '@compiled("strict", called_from="any")',
     f"def backstepping_law({args},",
     f"                     {params}):",
     '    """(delta_e, S1, S2, S3, alpha1, alpha2, y_r) of the backstepping design; see the generator."""',

@@ -8,7 +8,7 @@ from hsavctl.jit import compiled
 N_TERMS = 254  # common subexpressions: the size of the analytic derivatives
 
 
-@compiled("fma", called_from="any")
+@compiled("strict", called_from="any")
 def backstepping_law(V, gam, h, alp, q, beta, betad, hd0, hd1, hd2, vd0, vd1, vd2, vint,
                      m, Iyy, S, cbar, RE, mu, rho0, Hs, CL0, CL1, CD0, CD1, CD2, CT0, CT1, CMA0, CMA1, CMA2, CMQ0, CMQ1, CMQ2, CE, ezeta, ewn, k1, k2, k3, kh, fwn, fzeta, hcmd, vcmd, kp, ki, vscale, bff):
     """(delta_e, S1, S2, S3, alpha1, alpha2, y_r) of the backstepping design; see the generator."""
