@@ -33,8 +33,8 @@ class InputError(HsavError):
 class ScenarioError(InputError):
     """An invalid scenario, vehicle or other YAML input file (exit code 2).
 
-    ``str(error)`` is the one-line message (``<file>:<line>: <dotted.key>: <what is wrong>``).
-    ``problems`` holds every problem found (the message reports the first, by line, and counts the rest).
+    ``str(error)`` is one line per problem (``<file>:<line>: <dotted.key>: <what is wrong>``).
+    ``problems`` holds every problem found; the message is all of them, one line each.
     """
 
     def __init__(self, message: str, *, problems: Sequence[str] = ()):

@@ -21,7 +21,8 @@ def _on_sigterm(signum, frame) -> None:
 
 
 def fail(message: str, code: int) -> None:
-    typer.echo(f"error: {message}", err=True)
+    """Print ``error: <line>`` for each line of ``message`` on stderr and exit with ``code``."""
+    typer.echo("\n".join(f"error: {line}" for line in (message.splitlines() or [""])), err=True)
     raise typer.Exit(code)
 
 

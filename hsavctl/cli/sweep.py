@@ -108,15 +108,17 @@ def _print_plan(plan, console) -> None:
     from rich.table import Table
 
     dup = plan.requested - len(plan.runs)
-    console.print(f"{plan.sweep.name}: {len(plan.runs)} runs ({plan.requested} requested, {dup} duplicate"
-                  f"{'' if dup == 1 else 's'} removed), method {plan.sweep.method}, seed {plan.sweep.seed}, "
+    arms = f", {len(plan.arm_names)} arms ({', '.join(plan.arm_names)})" if plan.arm_names else ""
+    console.print(f"{plan.sweep.name}: {plan.unique_runs} runs ({plan.requested} requested, {dup} duplicate"
+                  f"{'' if dup == 1 else 's'} removed){arms}, method {plan.sweep.method}, seed {plan.sweep.seed}, "
                   f"base {plan.base_path}")
     table = Table(box=None, show_edge=False, pad_edge=False)
-    for col in ("index", "sample", "run_id", *plan.parameter_names):
+    arm_col = ["arm"] if plan.arm_names else []
+    for col in ("index", "sample", *arm_col, "run_id", *plan.parameter_names):
         table.add_column(col, justify="right" if col in ("index", "sample") else "left")
     for run in plan.runs:
-        table.add_row(str(run.index), "" if run.sample is None else str(run.sample), run.run_id,
-                      *(_fmt(v) for v in run.values.values()))
+        table.add_row(str(run.index), "" if run.sample is None else str(run.sample),
+                      *([run.arm] if arm_col else []), run.run_id, *(_fmt(v) for v in run.values.values()))
     console.print(table)
 
 
@@ -128,20 +130,21 @@ def _dry_run(path: Path, console) -> None:
     from hsavctl.sweep.memory import expansion_size
 
     plan, specs = stream_sweep(path, whole=False)  # printed as it goes: only the expansion is held
-    requested = expansion_size(plan.sweep)
+    requested = expansion_size(plan.sweep, len(plan.vehicle_set) if plan.vehicle_set else None)
     if requested <= STREAM_ABOVE:
         _print_plan(load_sweep(path), console)
         return
     typer.echo(f"{plan.sweep.name}: {requested} requested, method {plan.sweep.method}, seed {plan.sweep.seed}, "
                f"base {plan.base_path}; each run as it is validated:")
-    typer.echo("\t".join(("index", "sample", "run_id", *plan.parameter_names)))
-    seen: set[str] = set()
+    arm_col = ["arm"] if plan.arm_names else []
+    typer.echo("\t".join(("index", "sample", *arm_col, "run_id", *plan.parameter_names)))
+    seen: set[tuple] = set()
     for spec, _ in specs:
-        if spec.run_id in seen:
+        if (spec.arm, spec.run_id) in seen:
             continue
-        seen.add(spec.run_id)
-        typer.echo("\t".join((str(spec.index), "" if spec.sample is None else str(spec.sample), spec.run_id,
-                              *(_fmt(v) for v in spec.values.values()))))
+        seen.add((spec.arm, spec.run_id))
+        typer.echo("\t".join((str(spec.index), "" if spec.sample is None else str(spec.sample),
+                              *([spec.arm] if arm_col else []), spec.run_id, *(_fmt(v) for v in spec.values.values()))))
     typer.echo(f"{plan.sweep.name}: {len(seen)} runs ({requested} requested, {requested - len(seen)} duplicates "
                "removed)")
 

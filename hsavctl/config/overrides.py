@@ -12,7 +12,11 @@ from hsavctl.config.messages import LineMap, show, under
 from hsavctl.config.yaml_lines import parse_yaml_text
 from hsavctl.errors import ScenarioError
 
-__all__ = ["Overrides", "override_texts", "apply_overrides", "apply_tracked", "drop_lines"]
+__all__ = ["Overrides", "KIND_KEY", "override_texts", "kind_first", "apply_overrides", "apply_tracked",
+           "drop_lines"]
+
+KIND_KEY = "controller.kind"
+"""Setting it starts the controller block afresh: ``{kind: <value>}``, that kind's defaults."""
 
 Overrides = Mapping[str, Any] | Sequence[str] | None
 """A mapping ``{"controller.altitude.k1": 5}`` or ``KEY=VALUE`` strings; None for none."""
@@ -38,6 +42,18 @@ def override_texts(overrides: Overrides) -> list[str]:
 _INDEX = re.compile(r"\[(\d+)\]")
 
 
+def _key_of(text: str) -> str:
+    return _INDEX.sub(r".\1", text.partition("=")[0].strip())
+
+
+def kind_first(overrides: Sequence[str]) -> list[str]:
+    """``overrides`` with those setting ``controller.kind`` moved to the front (the rest keep their
+    order): the kind replaces the controller block, and the controller keys set beside it apply on
+    top, wherever they are written in the list."""
+    texts = list(overrides)
+    return [t for t in texts if _key_of(t) == KIND_KEY] + [t for t in texts if _key_of(t) != KIND_KEY]
+
+
 def _override_path(text: str) -> tuple[list[str], Any]:
     """Split ``KEY=VALUE`` into the key's segments and the value parsed as (safe) YAML."""
     key, eq, value = text.partition("=")
@@ -58,8 +74,12 @@ def _override_path(text: str) -> tuple[list[str], Any]:
 def _apply_overrides(data: dict, overrides: Sequence[str]) -> tuple[dict, list[str]]:
     data = copy.deepcopy(data)
     paths: list[str] = []
-    for text in overrides:
+    for text in kind_first(overrides):
         segments, value = _override_path(text)
+        if ".".join(segments) == KIND_KEY:  # the kind's defaults, not the old kind's keys
+            data["controller"] = {"kind": value}
+            paths.append("controller")
+            continue
         cur: Any = data
         for depth, seg in enumerate(segments):
             last = depth == len(segments) - 1
@@ -104,6 +124,10 @@ def apply_overrides(data: Mapping, overrides: Sequence[str]) -> dict:
     ``{time_s: 0, step_ft: 5}`` a mapping. Missing intermediate mappings are created; a list index
     may be at most the list's length (which appends).
 
+    ``controller.kind=K`` replaces the whole controller block with ``{kind: K}`` (that kind's
+    defaults); it is applied first, so the other ``controller.*`` overrides of the same list apply
+    on top of it wherever they are written.
+
     Raises:
         ScenarioError: ``--set <text>: expected KEY=VALUE`` and other malformed overrides.
     """
@@ -111,7 +135,8 @@ def apply_overrides(data: Mapping, overrides: Sequence[str]) -> dict:
 
 
 def apply_tracked(data: Mapping, overrides: Sequence[str]) -> tuple[dict, list[str]]:
-    """``(data with overrides applied, the dotted paths they set)``; see :func:`apply_overrides`."""
+    """``(data with overrides applied, the dotted paths they set)``; see :func:`apply_overrides`
+    (``controller.kind`` counts as setting all of ``controller``)."""
     return _apply_overrides(dict(data), overrides)
 
 

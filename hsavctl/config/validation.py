@@ -241,8 +241,8 @@ def validate_model(model_cls: type[M], data: Any, *, path: Path | str, line_map:
         The validated model.
 
     Raises:
-        ScenarioError: ``<file>:<line>: <dotted.key>: <what is wrong>`` for the first problem by
-            line, with `` (and N more errors)`` when there are several.
+        ScenarioError: one ``<file>:<line>: <dotted.key>: <what is wrong>`` line per problem,
+            ordered by line (``--set`` ones first); ``problems`` holds the same lines.
     """
     display = str(path)
     try:
@@ -260,8 +260,4 @@ def validate_model(model_cls: type[M], data: Any, *, path: Path | str, line_map:
             found.append(((0 if via_set else 1, line or 0, index), message))
         found.sort(key=lambda item: item[0])
         problems = [m for _, m in found]
-        message = problems[0]
-        if len(problems) > 1:
-            more = len(problems) - 1
-            message += f" (and {more} more error{'s' if more > 1 else ''})"
-        raise ScenarioError(message, problems=problems) from None
+        raise ScenarioError("\n".join(problems), problems=problems) from None

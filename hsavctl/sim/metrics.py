@@ -37,7 +37,8 @@ METRICS: dict[str, Metric] = {
     "throttle_max": Metric("1", "largest throttle setting", True),
     "throttle_min": Metric("1", "smallest throttle setting"),
     "flight_path_angle_max_abs_deg": Metric("deg", "largest |flight-path angle|"),
-    "altitude_max_abs_error_ft": Metric("ft", "largest |altitude - altitude command|"),
+    "altitude_max_abs_error_ft": Metric("ft", "largest |altitude - filtered altitude reference| (what the controller tracks)"),
+    "altitude_max_abs_error_to_step_ft": Metric("ft", "largest |altitude - raw altitude command| (the unfiltered step)"),
     "velocity_max_abs_error_ft_s": Metric("ft/s", "largest |velocity - velocity command|", True),
     "altitude_tracking_rms_ft": Metric("ft", "RMS of altitude - filtered altitude reference"),
     "velocity_tracking_rms_ft_s": Metric("ft/s", "RMS of velocity - filtered velocity reference"),
@@ -159,7 +160,8 @@ def compute_metrics(cols: dict[str, np.ndarray], *, elevator_saturated_s: float,
     m["throttle_max"] = float(np.nanmax(cols["throttle"])) if t.size else math.nan
     m["throttle_min"] = float(np.nanmin(cols["throttle"])) if t.size else math.nan
     m["flight_path_angle_max_abs_deg"] = float(np.degrees(np.nanmax(np.abs(cols["flight_path_angle_rad"]))))
-    m["altitude_max_abs_error_ft"] = float(np.nanmax(np.abs(cols["altitude_ft"] - cols["altitude_cmd_ft"])))
+    m["altitude_max_abs_error_ft"] = float(np.nanmax(np.abs(cols["altitude_ft"] - cols["altitude_ref_ft"])))
+    m["altitude_max_abs_error_to_step_ft"] = float(np.nanmax(np.abs(cols["altitude_ft"] - cols["altitude_cmd_ft"])))
     m["velocity_max_abs_error_ft_s"] = float(np.nanmax(np.abs(cols["velocity_ft_s"] - cols["velocity_cmd_ft_s"])))
     m["altitude_tracking_rms_ft"] = float(np.sqrt(np.nanmean((cols["altitude_ft"] - cols["altitude_ref_ft"]) ** 2)))
     m["velocity_tracking_rms_ft_s"] = float(np.sqrt(np.nanmean((cols["velocity_ft_s"] - cols["velocity_ref_ft_s"]) ** 2)))

@@ -15,8 +15,14 @@ Reproducibility: every draw follows from ``seed`` alone.
   distribution parameters, seeded with ``SeedSequence(seed)``; a point's coordinate ``u`` in [0, 1)
   maps to ``low + u (high - low)`` (uniform) or the normal's inverse CDF at ``u`` (normal).
 
-Grid axes (``values``) are crossed with the samples: run ``index = grid_point * samples + sample``,
+Grid axes (``values``) are crossed with the samples: ``point = grid_point * samples + sample``,
 and every grid point sees the same draws (common random numbers, so that the axes compare alike).
+A frozen vehicle set (``vehicles:``, :mod:`hsavctl.sweep.vehicle_set`) takes the place of the draws:
+its row ``s`` is sample ``s``.
+
+Arms (``arms:``) are crossed with the points: every arm flies every point, so the arms compare on
+common vehicles; run ``index = arm * points + point``. A run's scenario is the base, then
+``overrides``, then its arm's overrides, then its point's parameter values.
 """
 
 from __future__ import annotations
@@ -42,6 +48,7 @@ from hsavctl.config.loader import (
     scenario_hash,
     validate_model,
 )
+from hsavctl.config.overrides import KIND_KEY, kind_first
 from hsavctl.config.schema import Scenario
 from hsavctl.sweep.memory import sweep_memory_problem
 from hsavctl.sweep.schema import SAMPLED_METHODS, Sweep
@@ -69,6 +76,16 @@ class RunSpec:
     scenario: Scenario
     run_id: str
     """scenario_hash of the resolved scenario: the run's folder name."""
+    arm: str | None = None
+    """The arm it belongs to; None in a sweep without arms."""
+    point: int | None = None
+    """Position in one arm's expansion (grid point * samples + sample): runs of two arms at the same
+    point fly the same vehicle. None: ``index`` (a sweep without arms)."""
+
+    @property
+    def pair_key(self) -> int:
+        """The point: what pairs runs of two arms."""
+        return self.index if self.point is None else self.point
 
 
 @dataclass(frozen=True)
@@ -82,17 +99,30 @@ class SweepPlan:
     """The sweep file's text (recorded in manifest.json)."""
     base_path: Path
     runs: tuple[RunSpec, ...]
-    """Unique runs in index order (the first of identical runs is kept)."""
+    """Unique runs of each arm in index order (the first of identical runs of an arm is kept; two
+    arms may share a run_id, then the run is made once)."""
     requested: int
     """Runs the expansion produced, duplicates included."""
     duplicates: dict[str, list[int]] = field(default_factory=dict)
     """run_id -> indices of the later runs identical to it."""
     vehicles: dict[str, Any] = field(default_factory=dict)
     """Vehicle reference (scenario.vehicle) -> validated Vehicle."""
+    vehicle_set: tuple[dict[str, float], ...] | None = None
+    """The frozen vehicle set's rows (dotted key -> value), when the sweep names one."""
 
     @property
     def parameter_names(self) -> list[str]:
-        return list(self.sweep.parameters)
+        """The swept parameters, then the vehicle set's columns: the columns of summary.parquet."""
+        return list(self.sweep.parameters) + (list(self.vehicle_set[0]) if self.vehicle_set else [])
+
+    @property
+    def arm_names(self) -> list[str]:
+        return self.sweep.arm_names
+
+    @property
+    def unique_runs(self) -> int:
+        """Runs made (a run_id shared by two arms is made once)."""
+        return len({r.run_id for r in self.runs})
 
 
 # ---------------------------------------------------------------- metric names
@@ -157,15 +187,18 @@ def draw_samples(sweep: Sweep) -> list[dict[str, float]]:
     return out
 
 
-def expand_points(sweep: Sweep) -> list[tuple[int, int | None, dict[str, Any]]]:
-    """Every run as ``(index, sample, values)``: grid points crossed with the samples.
+def expand_points(sweep: Sweep, vehicle_set: Sequence[Mapping[str, float]] | None = None,
+                  ) -> list[tuple[int, int | None, dict[str, Any]]]:
+    """Every point of one arm as ``(point, sample, values)``: grid points crossed with the samples
+    (the rows of ``vehicle_set`` when given, else the draws).
 
-    ``values`` holds every swept parameter in file order. ``sample`` is None for grid.
+    ``values`` holds every swept parameter in file order, then the set's columns. ``sample`` is
+    None for grid without a vehicle set.
     """
     grid = grid_points(sweep)
-    samples = draw_samples(sweep)
-    sampled = sweep.method in SAMPLED_METHODS
-    order = list(sweep.parameters)
+    samples = [dict(row) for row in vehicle_set] if vehicle_set is not None else draw_samples(sweep)
+    sampled = sweep.method in SAMPLED_METHODS or vehicle_set is not None
+    order = list(sweep.parameters) + (list(samples[0]) if vehicle_set else [])
     out = []
     for g, point in enumerate(grid):
         for s, draw in enumerate(samples):
@@ -196,8 +229,10 @@ def _where(display: str, lines: LineMap, key: str) -> str:
 
 
 def _apply(data: dict, settings: Sequence[tuple[str, str]], *, display: str, lines: LineMap) -> dict:
-    """Apply ``(sweep key, KEY=VALUE)`` settings; a malformed one names its sweep file line."""
-    for key, text in settings:
+    """Apply ``(sweep key, KEY=VALUE)`` settings, ``controller.kind`` first (see
+    :func:`~hsavctl.config.overrides.apply_overrides`); a malformed one names its sweep file line."""
+    order = {text: i for i, text in enumerate(kind_first([t for _, t in settings]))}
+    for key, text in sorted(settings, key=lambda kt: order[kt[1]]):
         try:
             data = apply_overrides(data, [text])
         except ScenarioError as exc:
@@ -214,7 +249,8 @@ def _check(data: dict, *, display: str, line_map: LineMap, base_dir: Path,
     except ScenarioError as exc:
         if not suffix:
             raise
-        raise ScenarioError(str(exc) + suffix, problems=[p + suffix for p in exc.problems]) from None
+        problems = [p + suffix for p in exc.problems]
+        raise ScenarioError("\n".join(problems), problems=problems) from None
 
 
 def _fail(display: str, lines: LineMap, key: str, text: str) -> None:
@@ -289,81 +325,183 @@ def probe_values(base_data: dict, key: str, name: str, values: Sequence[Any], *,
         _check(trial, display=display, line_map=line_map, base_dir=base_dir)
 
 
+def _norm(path: str) -> str:
+    """A dotted key as the scenario sees it: indices as ``.N``, ``controller.kind`` as all of
+    ``controller`` (setting the kind replaces the block)."""
+    norm = _INDEX.sub(r".\1", path.strip())
+    return "controller" if norm == KIND_KEY else norm
+
+
+def _overlap(a: str, b: str) -> bool:
+    a, b = _norm(a), _norm(b)
+    return a == b or a.startswith(b + ".") or b.startswith(a + ".")
+
+
+def _check_arms(sweep: Sweep, display: str, lines: LineMap, set_columns: Sequence[str]) -> None:
+    """Arm names, pairs and gates naming arms; no parameter reaching a key an arm sets."""
+    from hsavctl.sweep.schema import ARM_NAME
+
+    arms = sweep.arm_names
+    if not arms:
+        for key, given in (("pairs", sweep.pairs is not None), ("require", sweep.require is not None),
+                           ("require_pass_rate", isinstance(sweep.require_pass_rate, dict))):
+            if given:
+                _fail(display, lines, key, "names arms, but the sweep has no 'arms:'; add them or give "
+                      + ("one number" if key == "require_pass_rate" else f"no '{key}'"))
+        return
+    for name, settings in (sweep.arms or {}).items():
+        if not re.match(ARM_NAME, name):
+            _fail(display, lines, f"arms.{name}", "an arm's name is letters, digits, '.', '_' and '-', starting "
+                  "with a letter or digit (it names the arm in summary.parquet, the tables and the figures)")
+        swept = list(sweep.parameters) + list(set_columns)
+        for i, text in enumerate(settings):
+            key = text.partition("=")[0]
+            for other in swept:
+                if _overlap(key, other):
+                    _fail(display, lines, f"arms.{name}.{i}", f"sets {key.strip()!r}, which parameter {other!r} "
+                          "also reaches (the parameters apply after the arm): keep one")
+
+    def known(key: str, arm: str) -> None:
+        if arm not in arms:
+            _fail(display, lines, key, f"no arm {arm!r}; the arms are {', '.join(arms)}")
+
+    for i, pair in enumerate(sweep.pairs or []):
+        if len(pair) != 2 or pair[0] == pair[1]:
+            _fail(display, lines, f"pairs.{i}", f"a pair is [A, B], two different arms; got {pair!r}")
+        for arm in pair:
+            known(f"pairs.{i}", arm)
+    if isinstance(sweep.require_pass_rate, dict):
+        for arm in sweep.require_pass_rate:
+            known(f"require_pass_rate.{arm}", arm)
+    if sweep.require is not None:
+        known("require.better", sweep.require.better)
+        known("require.than", sweep.require.than)
+
+
+def _arm_data(sweep: Sweep, base_data: dict, base_dir: Path, display: str, lines: LineMap) -> dict[str | None, dict]:
+    """Arm -> the base data with its overrides applied and checked (``{None: base_data}`` without arms)."""
+    if not sweep.arms:
+        return {None: base_data}
+    out: dict[str | None, dict] = {}
+    for name, texts in sweep.arms.items():
+        settings = [(f"arms.{name}.{i}", text) for i, text in enumerate(texts)]
+        data = _apply(base_data, settings, display=display, lines=lines)
+        line_map = {"": lines.get(f"arms.{name}", 1)}
+        for key, text in settings:
+            line_map[_norm(text.partition("=")[0])] = lines.get(key, line_map[""])
+        _check(data, display=display, line_map=line_map, base_dir=base_dir, suffix=f" (in arm {name})")
+        out[name] = data
+    return out
+
+
 def stream_sweep(path: Path | str, *, whole: bool = True):
     """Read and validate a sweep file; return ``(plan, runs)``: the plan without its runs, and a
     generator of ``(RunSpec, Vehicle)`` that validates each point of the expansion as it goes
     (duplicates included).
 
     Checks, in order: the sweep file against :class:`~hsavctl.sweep.schema.Sweep`; method and
-    samples; the base scenario (its own errors name the base file); every ``overrides`` entry
-    against the scenario schema; the memory the sweep needs (:mod:`hsavctl.sweep.memory`: the whole
+    samples; the frozen vehicle set, if any; the base scenario (its own errors name the base file);
+    every ``overrides`` entry against the scenario schema; every arm's overrides, and the arms named
+    by ``pairs`` and the gates; the memory the sweep needs (:mod:`hsavctl.sweep.memory`: the whole
     sweep, or with ``whole`` False only its streamed expansion); every parameter path and value
-    against the scenario schema (errors name the sweep file line of that entry); the criteria
-    against the metric names; then every run's resolved scenario.
+    against the scenario schema in every arm (errors name the sweep file line of that entry); the
+    criteria against the metric names; then every run's resolved scenario.
 
     Raises:
         ScenarioError: ``<sweep file>:<line>: <key>: <what is wrong>``, from the generator for a point.
     """
+    from hsavctl.sweep.vehicle_set import load_vehicle_set
+
     path = Path(path)
     display = str(path)
     data, lines = load_yaml_mapping(path, empty_hint=SWEEP_EMPTY_HINT)
     sweep = validate_model(Sweep, data, path=display, line_map=lines)
-    _check_method(sweep, display, lines)
+    vehicle_set = None
+    if sweep.vehicles is not None:
+        vehicle_set = load_vehicle_set(path.parent / sweep.vehicles, where=_where(display, lines, "vehicles"))
+        _check_vehicle_set(sweep, display, lines, vehicle_set)
+    else:
+        _check_method(sweep, display, lines)
     _check_overlaps(sweep, display, lines)
+    set_columns = list(vehicle_set[0]) if vehicle_set else []
+    _check_arms(sweep, display, lines, set_columns)
 
     base_path, base_data, base, _ = load_base(path, sweep.base, sweep.overrides, display=display, lines=lines)
     base_dir = base_path.parent
-    problem = sweep_memory_problem(sweep, base, whole=whole)  # before the expansion is allocated
-    if problem is not None:
+    arm_data = _arm_data(sweep, base_data, base_dir, display, lines)
+    problem = sweep_memory_problem(sweep, base, whole=whole, samples=len(vehicle_set) if vehicle_set else None)
+    if problem is not None:  # before the expansion is allocated
         _fail(display, lines, *problem)
 
     # parameters: every grid value, both uniform bounds and the normal's mean must make a valid scenario
-    for name, p in sweep.parameters.items():
-        probes = p.values if p.kind == "values" else p.uniform if p.kind == "uniform" else [p.normal.mean]
-        probe_values(base_data, f"parameters.{name}", name, probes, display=display, lines=lines,
-                     base_dir=base_dir)
+    for data_of_arm in arm_data.values():
+        for name, p in sweep.parameters.items():
+            probes = p.values if p.kind == "values" else p.uniform if p.kind == "uniform" else [p.normal.mean]
+            probe_values(data_of_arm, f"parameters.{name}", name, probes, display=display, lines=lines,
+                         base_dir=base_dir)
 
     _check_criteria(sweep, display, lines)
 
     plan = SweepPlan(sweep=sweep, path=path, text=path.read_text(encoding="utf-8-sig"), base_path=base_path, runs=(),
-                     requested=0)
-    return plan, _expand(sweep, base_data, base_dir, display, lines)
+                     requested=0, vehicle_set=tuple(vehicle_set) if vehicle_set is not None else None)
+    return plan, _expand(sweep, arm_data, base_dir, display, lines, vehicle_set)
 
 
-def _expand(sweep: Sweep, base_data: dict, base_dir: Path, display: str, lines: LineMap):
-    """Every point of the sweep as ``(RunSpec, vehicle)``, validated one at a time (a generator, so
-    that a large expansion can be printed as it goes)."""
+def _check_vehicle_set(sweep: Sweep, display: str, lines: LineMap, vehicle_set: Sequence[Mapping]) -> None:
+    """A frozen set is the samples: method grid, no samples, no distribution, no column swept twice."""
+    if sweep.method != "grid" or sweep.samples is not None:
+        _fail(display, lines, "method" if sweep.method != "grid" else "samples",
+              "the vehicle set's rows are the samples: use 'method: grid' and no 'samples'")
+    for name, p in sweep.parameters.items():
+        if p.kind != "values":
+            _fail(display, lines, f"parameters.{name}", f"a {p.kind} distribution beside a vehicle set; the set's "
+                  "rows are the samples: give 'values: [...]' or put the parameter in the set")
+        for column in vehicle_set[0]:
+            if _overlap(name, column):
+                _fail(display, lines, f"parameters.{name}", f"the vehicle set sets {column!r} too: keep one")
+
+
+def _expand(sweep: Sweep, arm_data: Mapping[str | None, dict], base_dir: Path, display: str, lines: LineMap,
+            vehicle_set: Sequence[Mapping[str, float]] | None = None):
+    """Every run of the sweep as ``(RunSpec, vehicle)``, arm by arm, validated one at a time (a
+    generator, so that a large expansion can be printed as it goes)."""
     param_lines = {name: lines.get(f"parameters.{name}", 1) for name in sweep.parameters}
     line_map = {"": lines.get("parameters", 1), **param_lines}
-    for index, sample, values in expand_points(sweep):
-        trial = apply_overrides(base_data, [_setting(k, v) for k, v in values.items()])
-        scenario, vehicle = _check(trial, display=display, line_map=line_map, base_dir=base_dir,
-                                   suffix=f" (in run {index}: {_describe_values(values)})")
-        yield RunSpec(index=index, sample=sample, values=values, scenario=scenario,
-                      run_id=scenario_hash(scenario, vehicle)), vehicle
+    points = expand_points(sweep, vehicle_set)
+    for a, (arm, data) in enumerate(arm_data.items()):
+        for point, sample, values in points:
+            index = a * len(points) + point
+            trial = apply_overrides(data, [_setting(k, v) for k, v in values.items()])
+            where = f"{'arm ' + arm + ', ' if arm is not None else ''}run {index}: {_describe_values(values)}"
+            scenario, vehicle = _check(trial, display=display, line_map=line_map, base_dir=base_dir,
+                                       suffix=f" (in {where})")
+            yield RunSpec(index=index, sample=sample, values=values, scenario=scenario,
+                          run_id=scenario_hash(scenario, vehicle), arm=arm,
+                          point=point if arm is not None else None), vehicle
 
 
 def load_sweep(path: Path | str) -> SweepPlan:
     """Read, validate and expand a sweep file (see :func:`stream_sweep` for the checks).
 
     Returns:
-        The plan, with identical runs (same scenario_hash) deduplicated.
+        The plan, with identical runs (same scenario_hash) of an arm deduplicated.
 
     Raises:
         ScenarioError: ``<sweep file>:<line>: <key>: <what is wrong>``.
     """
     plan, specs = stream_sweep(path)
     runs: list[RunSpec] = []
-    first: dict[str, int] = {}
+    first: dict[tuple[str | None, str], int] = {}
     duplicates: dict[str, list[int]] = {}
     vehicles: dict[str, Any] = {}
     requested = 0
     for spec, vehicle in specs:
         requested += 1
-        if spec.run_id in first:
+        key = (spec.arm, spec.run_id)  # two arms may fly the same run: each keeps its row
+        if key in first:
             duplicates.setdefault(spec.run_id, []).append(spec.index)
             continue
-        first[spec.run_id] = spec.index
+        first[key] = spec.index
         vehicles.setdefault(spec.scenario.vehicle, vehicle)
         runs.append(spec)
     return dataclasses.replace(plan, runs=tuple(runs), requested=requested, duplicates=duplicates, vehicles=vehicles)

@@ -109,8 +109,10 @@ def summary_rows(plan, summaries: Mapping[str, dict], *,
             "failed", "reason": ...}`` for a run whose worker died).
         metric_names: the metric columns, in order (more found in the summaries are appended).
 
-    Columns: run_id, index, sample, seed, status, reason, one per swept parameter (its dotted path),
-    every metric, ``pass_<metric>`` per criterion, and ``pass`` (status ok and every criterion met).
+    Columns: run_id, index, sample, seed, with arms ``arm`` and ``point`` (the position in the
+    arm's expansion: rows of two arms at the same point fly the same vehicle), status, reason, one
+    per swept parameter (its dotted path; then the vehicle set's columns), every metric,
+    ``pass_<metric>`` per criterion, and ``pass`` (status ok and every criterion met).
     """
     sweep = plan.sweep
     metrics = list(metric_names)
@@ -122,15 +124,16 @@ def summary_rows(plan, summaries: Mapping[str, dict], *,
         s = summaries.get(run.run_id, {"status": "failed", "reason": "not run"})
         m = s.get("metrics") or {}
         row: dict[str, Any] = {"run_id": run.run_id, "index": run.index, "sample": run.sample,
-                               "seed": sweep.seed, "status": s.get("status", "failed"),
-                               "reason": s.get("reason") or ""}
+                               "seed": sweep.seed, "arm": run.arm, "point": run.pair_key,
+                               "status": s.get("status", "failed"), "reason": s.get("reason") or ""}
         row.update(run.values)
         row.update({name: _metric(m.get(name)) for name in metrics})
         for name, crit in criteria.items():
             row[f"pass_{name}"] = crit.passes(row[name])
         row["pass"] = row_passes(row, criteria)
         rows.append(row)
-    columns = (["run_id", "index", "sample", "seed", "status", "reason"] + list(sweep.parameters)
+    arms = ["arm", "point"] if sweep.arms else []
+    columns = (["run_id", "index", "sample", "seed", *arms, "status", "reason"] + plan.parameter_names
                + metrics + [f"pass_{n}" for n in criteria] + ["pass"])
     return columns, rows, metrics
 
@@ -140,7 +143,7 @@ def _column(name: str, values: list, metrics: set[str]):
 
     if name in metrics:
         return pa.array(values, type=pa.float64())
-    if name in ("index", "sample", "seed"):
+    if name in ("index", "sample", "seed", "point"):
         return pa.array(values, type=pa.int64())
     try:
         return pa.array(values)

@@ -71,11 +71,18 @@ class SweepOutcome:
     computed: int
     duplicates: int
     wall_s: float
+    arms: tuple = ()
+    """Per-arm :class:`~hsavctl.sweep.arms.ArmResult` (one, arm None, without arms)."""
+    gates: tuple = ()
+    """The :class:`~hsavctl.sweep.arms.Gate` list and whether each is met."""
 
     @property
     def exit_code(self) -> int:
-        """0 when the pass rate reaches ``require_pass_rate``, else 1."""
-        return 0 if self.pass_rate >= self.require_pass_rate else 1
+        """0 every gate met; 1 a pass-rate gate failed; 3 the paired gate failed; 4 both
+        (:func:`hsavctl.sweep.arms.exit_code`)."""
+        from hsavctl.sweep.arms import exit_code
+
+        return exit_code(self.gates)
 
 
 @contextlib.contextmanager
@@ -169,10 +176,14 @@ def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: boo
 
         summaries: dict[str, dict] = {}
         vehicle_data = {ref: v.model_dump(mode="json") for ref, v in plan.vehicles.items()}
-        progress = Progress(total=len(plan.runs))
+        progress = Progress(total=plan.unique_runs)
         tasks = []
         runs_abs = str(runs_dir.resolve())
+        queued: set[str] = set()
         for run in plan.runs:
+            if run.run_id in queued:  # two arms fly the same run: it is made once
+                continue
+            queued.add(run.run_id)
             found = S.verify_run_dir(S.run_dir(sweep_dir, run.run_id), run.run_id) if resume else None
             if found is not None:
                 summaries[run.run_id] = found
@@ -212,20 +223,33 @@ def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: boo
         by_status = {k: sum(1 for r in rows if r["status"] == k) for k in ("ok", "diverged", "failed")}
         pass_rate = rate.rate if n else 1.0
         wall_s = time.monotonic() - t0
+        arm_list, gate_list = _judge(plan, rows)
         outcome = SweepOutcome(sweep_dir=sweep_dir, runs=n, passed=passed, pass_rate=pass_rate,
-                               interval_95=interval, require_pass_rate=sweep.require_pass_rate,
+                               interval_95=interval, require_pass_rate=sweep.required_rate(None),
                                by_status=by_status, reused=progress.reused, computed=progress.computed,
-                               duplicates=plan.requested - n, wall_s=wall_s)
+                               duplicates=plan.requested - n, wall_s=wall_s, arms=tuple(arm_list),
+                               gates=tuple(gate_list))
         try:
             S.write_summary_table(sweep_dir / S.SUMMARY_TABLE, columns, rows, metric_names=metrics,
                                   metadata={"hsavctl_sweep": sweep.name, "sweep_yaml": plan.text})
-            S.write_manifest(sweep_dir / S.MANIFEST, _manifest(plan, executor, outcome, progress, metrics, rate,
+            S.write_manifest(sweep_dir / S.MANIFEST, _manifest(plan, executor, outcome, progress, metrics, rate, rows,
                                                                stale, started_utc, run_wall_s, sim_wall_s))
         except OSError as exc:  # e.g. a full disk: no summary that looks finished, --resume finishes
             S.remove_outputs(sweep_dir)
             raise OutputError(f"{sweep_dir}: cannot write the sweep's summary: {exc.strerror or exc}; free space and "
                               "run the same command with --resume") from None
     return outcome
+
+
+def _judge(plan, rows):
+    """``(per-arm results, gates)`` of the summary rows (:mod:`hsavctl.sweep.arms`)."""
+    from hsavctl.sweep import arms as A
+    from hsavctl.sweep.folder import row_passes
+
+    sweep = plan.sweep
+    passes = lambda r: row_passes(r, sweep.criteria)  # noqa: E731
+    results = A.arm_results(rows, list(sweep.criteria), sweep.arm_names, passed=passes)
+    return results, A.gates(A.gate_spec(sweep), results, rows, passed=passes)
 
 
 def _check_memory(plan, executor) -> None:
@@ -244,7 +268,7 @@ def _check_memory(plan, executor) -> None:
         raise InputError(f"{plan.path}: {problem}")
 
 
-def _manifest(plan, executor, outcome: SweepOutcome, progress: Progress, metrics, rate, stale: int,
+def _manifest(plan, executor, outcome: SweepOutcome, progress: Progress, metrics, rate, rows, stale: int,
               started_utc: str, run_wall_s: float, sim_wall_s: float) -> dict:
     """What manifest.json holds."""
     sweep, n, interval, passed = plan.sweep, outcome.runs, rate.interval_95, rate.passed
@@ -259,17 +283,22 @@ def _manifest(plan, executor, outcome: SweepOutcome, progress: Progress, metrics
         "seed": sweep.seed,
         "seeding": ("random/monte-carlo: sample s draws from SeedSequence(seed, spawn_key=(s,)); "
                     "sobol/latin-hypercube: one scrambled sequence seeded with SeedSequence(seed)"),
-        "parameters": list(sweep.parameters),
+        "parameters": plan.parameter_names,
+        "arms": dict(sweep.arms) if sweep.arms else None,
+        "vehicles": sweep.vehicles,
         "metrics": metrics,
         "criteria": {k: v.model_dump(exclude_none=True) for k, v in sweep.criteria.items()},
-        "require_pass_rate": sweep.require_pass_rate,
+        "require_pass_rate": sweep.required_rate(None),
         "pass_rate": pass_rate,
         "pass_rate_wilson_95": list(interval),
         "passed": outcome.exit_code == 0,
+        "exit_code": outcome.exit_code,
+        "gates": [g.to_dict() for g in outcome.gates],
         "counts": {"requested": plan.requested, "runs": n, "duplicates": plan.requested - n,
                    "reused": progress.reused, "computed": progress.computed, "passed": passed,
                    **by_status, "stale_partial_removed": stale},
         "duplicates": plan.duplicates,
+        "unique_runs": plan.unique_runs,
         "executor": {"kind": executor.kind, "workers": executor.workers,
                      "scheduler": getattr(executor, "scheduler", None)},
         "versions": _versions(executor.kind),
@@ -277,4 +306,14 @@ def _manifest(plan, executor, outcome: SweepOutcome, progress: Progress, metrics
                     "run_wall_s_total": run_wall_s, "simulation_wall_s_total": sim_wall_s,
                     "runs_per_s": progress.computed / wall_s if wall_s > 0 else None},
     }
+    if sweep.arms:
+        from hsavctl.sweep.arms import comparisons
+        from hsavctl.sweep.folder import row_passes
+
+        manifest["require_pass_rate_per_arm"] = (dict(sweep.require_pass_rate)
+                                                 if isinstance(sweep.require_pass_rate, dict) else None)
+        manifest["require"] = sweep.require.model_dump() if sweep.require is not None else None
+        manifest["per_arm"] = {r.arm: r.to_dict() for r in outcome.arms}
+        manifest["pairs"] = [c.to_dict() for c in comparisons(
+            rows, sweep.compared_pairs(), passed=lambda r: row_passes(r, sweep.criteria), metrics=list(sweep.criteria))]
     return manifest

@@ -33,9 +33,12 @@ _DASK_BYTES = 10_000  # plus one copy of the scenario's JSON (the pickled task)
 MARGIN = 1.25  # the measurement's spread across Python versions and allocators
 
 
-def expansion_size(sweep: Sweep) -> int:
-    """How many runs the expansion produces (duplicates included), without producing it."""
-    n = sweep.samples if sweep.method in SAMPLED_METHODS and sweep.samples else 1
+def expansion_size(sweep: Sweep, samples: int | None = None) -> int:
+    """How many runs the expansion produces (duplicates included), without producing it:
+    arms x grid points x samples (``samples``: the rows of a frozen vehicle set, if any)."""
+    if samples is None:
+        samples = sweep.samples if sweep.method in SAMPLED_METHODS and sweep.samples else 1
+    n = samples * max(1, len(sweep.arms or {}))
     for p in sweep.parameters.values():
         if p.kind == "values":
             n *= len(p.values)
@@ -43,7 +46,7 @@ def expansion_size(sweep: Sweep) -> int:
 
 
 def estimate_sweep_bytes(sweep: Sweep, scenario, *, whole: bool = True, dask: bool = False,
-                         runs: int | None = None) -> int:
+                         runs: int | None = None, samples: int | None = None) -> int:
     """Memory the sweep process needs [bytes]: its expansion only (``whole`` False, a streamed dry
     run), or the whole sweep (plan, tasks, summaries, summary rows; Dask's task graph if ``dask``).
     ``scenario``: a representative (the base) scenario; ``runs``: the number of runs where it is
@@ -52,7 +55,7 @@ def estimate_sweep_bytes(sweep: Sweep, scenario, *, whole: bool = True, dask: bo
     if whole:
         size = len(json.dumps(scenario.model_dump(mode="json")))
         per_run += _SCENARIO_COPIES * size + _SUMMARY_BYTES + _ROW_BYTES + ((_DASK_BYTES + size) if dask else 0)
-    return int(math.ceil(MARGIN * per_run * (expansion_size(sweep) if runs is None else runs)))
+    return int(math.ceil(MARGIN * per_run * (expansion_size(sweep, samples) if runs is None else runs)))
 
 
 def _largest_key(sweep: Sweep) -> tuple[str, str]:
@@ -61,20 +64,25 @@ def _largest_key(sweep: Sweep) -> tuple[str, str]:
     sizes = " x ".join(f"parameters.{name} ({n} values)" for name, n in axes.items())
     if sweep.method in SAMPLED_METHODS:
         return "samples", f"lower samples ({sweep.samples})" + (f" or the grid axes {sizes}" if axes else "")
+    if sweep.vehicles is not None:
+        return "vehicles", "use a smaller vehicle set" + (f" or fewer values on the grid axes {sizes}" if axes else "")
+    if not axes:
+        return "arms", "use fewer arms"
     name = max(axes, key=axes.get)
     return f"parameters.{name}", f"use fewer values: the grid is {sizes}"
 
 
 def sweep_memory_problem(sweep: Sweep, scenario, *, whole: bool = True, dask: bool = False,
-                         runs: int | None = None) -> tuple[str, str] | None:
+                         runs: int | None = None, samples: int | None = None) -> tuple[str, str] | None:
     """``(key, message)`` when the sweep cannot fit in memory (:func:`estimate_sweep_bytes`), else None."""
-    need, budget = estimate_sweep_bytes(sweep, scenario, whole=whole, dask=dask, runs=runs), memory_budget_bytes()
+    need = estimate_sweep_bytes(sweep, scenario, whole=whole, dask=dask, runs=runs, samples=samples)
+    budget = memory_budget_bytes()
     if need <= budget:
         return None
     key, hint = _largest_key(sweep)
     what = ("its expansion" if not whole else "the runs' scenarios, tasks, summaries and summary rows"
             + (", Dask's task graph" if dask else ""))
-    count = expansion_size(sweep) if runs is None else runs
+    count = expansion_size(sweep, samples) if runs is None else runs
     return key, (f"the sweep's {count:,} runs need about {gib(need)} of memory ({what}), "
                  f"more than the {gib(budget)} it may use (half the physical memory); {hint}")
 

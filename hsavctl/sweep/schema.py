@@ -13,7 +13,7 @@ from pydantic import Field, model_validator
 
 from hsavctl.config.schema import Strict
 
-__all__ = ["METHODS", "SAMPLED_METHODS", "Normal", "Parameter", "Criterion", "Sweep"]
+__all__ = ["METHODS", "SAMPLED_METHODS", "Normal", "Parameter", "Criterion", "Better", "Sweep"]
 
 Method = Literal["grid", "random", "latin-hypercube", "sobol", "monte-carlo"]
 METHODS: tuple[str, ...] = ("grid", "random", "latin-hypercube", "sobol", "monte-carlo")
@@ -73,6 +73,24 @@ class Criterion(Strict):
         return (self.max is None or value <= self.max) and (self.min is None or value >= self.min)
 
 
+ARM_NAME = r"^[A-Za-z0-9][A-Za-z0-9._-]*$"
+
+
+class Better(Strict):
+    """A paired gate: arm ``better`` passes more often than arm ``than`` on the same vehicles."""
+
+    better: str = Field(min_length=1, description="The arm that must be better")
+    than: str = Field(min_length=1, description="The arm it is compared with")
+    level: float = Field(default=0.05, gt=0, lt=1, description="Significance level of the one-sided exact "
+                                                               "McNemar test of 'no better' [-]")
+
+    @model_validator(mode="after")
+    def _two_arms(self):
+        if self.better == self.than:
+            raise ValueError(f"'better' and 'than' name the same arm {self.better!r}; name two arms")
+        return self
+
+
 class Sweep(Strict):
     """Many runs of one base scenario with some of its keys varied."""
 
@@ -89,7 +107,47 @@ class Sweep(Strict):
         default_factory=dict, description="Dotted scenario key (as for --set) -> how it varies")
     overrides: list[str] = Field(
         default_factory=list, description="KEY=VALUE overrides (as for --set) applied to every run first")
+    arms: dict[str, list[str]] | None = Field(
+        default=None, min_length=1,
+        description="Arm name -> KEY=VALUE overrides applied after 'overrides': every arm flies every point "
+                    "(the same vehicles, crossed with the grid axes)")
+    pairs: list[list[str]] | None = Field(
+        default=None, min_length=1,
+        description="[A, B] pairs of arms compared on common vehicles (default: every pair, in file order)")
+    vehicles: str | None = Field(
+        default=None, min_length=1,
+        description="A frozen vehicle set (.parquet or .csv from 'hsavctl vehicles draw', relative to this "
+                    "file): each row is a sample, its columns the parameters it sets")
     criteria: dict[str, Criterion] = Field(
         default_factory=dict, description="Metric name (a key of summary.json 'metrics') -> its bounds")
-    require_pass_rate: float = Field(default=1.0, ge=0, le=1,
-                                     description="Fraction of runs that must pass for exit code 0 [-]")
+    require_pass_rate: float | dict[str, float] = Field(
+        default=1.0, description="Fraction of runs that must pass for exit code 0 [-]: one number (for "
+                                 "every arm), or arm -> its rate")
+    require: Better | None = Field(default=None, description="A paired gate: {better: A, than: B, level: 0.05}")
+
+    @model_validator(mode="after")
+    def _rates(self):
+        rates = self.require_pass_rate if isinstance(self.require_pass_rate, dict) else {"": self.require_pass_rate}
+        for arm, rate in rates.items():
+            if not 0.0 <= rate <= 1.0:
+                raise ValueError(f"require_pass_rate{'.' + arm if arm else ''}: must be between 0 and 1, got {rate}")
+        return self
+
+    @property
+    def arm_names(self) -> list[str]:
+        """The arms in file order; ``[]`` without arms."""
+        return list(self.arms or {})
+
+    def required_rate(self, arm: str | None) -> float | None:
+        """The pass rate arm ``arm`` (None: the whole sweep) must reach; None when the mapping does
+        not name it."""
+        if isinstance(self.require_pass_rate, dict):
+            return self.require_pass_rate.get(arm) if arm is not None else None
+        return float(self.require_pass_rate)
+
+    def compared_pairs(self) -> list[tuple[str, str]]:
+        """The pairs of arms compared: ``pairs``, else every pair in file order."""
+        if self.pairs is not None:
+            return [(a, b) for a, b in self.pairs]
+        names = self.arm_names
+        return [(a, b) for i, a in enumerate(names) for b in names[i + 1:]]
