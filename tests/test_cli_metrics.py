@@ -8,7 +8,7 @@ import json
 
 from conftest import REPO
 
-from hsavctl.cli.run import headline_line
+from hsavctl.cli.run import headline_line, headline_names
 from hsavctl.sim.metrics import METRICS, headline_metrics, unit_text
 
 
@@ -21,12 +21,19 @@ def test_the_headline_metrics_carry_their_units_in_their_names():
     assert headline_metrics() and all(_unit_in_name(n, METRICS[n].unit) for n in headline_metrics())
 
 
-def test_the_printed_line_is_the_headline_metrics_then_the_wall_time():
+def test_the_printed_line_fits_the_commanded_steps_then_the_wall_time():
     metrics = {name: float(i) + 0.123456 for i, name in enumerate(METRICS)}
     metrics["throttle_max"] = float("nan")
+    metrics["velocity_overshoot_pct"] = float("nan")  # an altitude step, velocity held (Fig. 1)
     line = headline_line(metrics)
-    assert line.split() == [f"{n}={metrics[n]:.4g}" for n in (*headline_metrics(), "wall_time_s")]
+    names = ["altitude_rise_time_s", "altitude_settling_time_s", "altitude_overshoot_pct", "altitude_final_error_ft",
+             "velocity_max_abs_error_ft_s", "elevator_max_abs_after_1s_deg", "throttle_max", "wall_time_s"]
+    assert line.split() == [f"{n}={metrics[n]:.4g}" for n in names]
     assert "throttle_max=nan" in line
+    metrics["velocity_overshoot_pct"], metrics["altitude_overshoot_pct"] = 1.5, float("nan")  # Fig. 2: a velocity step
+    names = ["altitude_max_abs_error_ft", "velocity_rise_time_s", "velocity_settling_time_s", "velocity_overshoot_pct",
+             "velocity_final_error_ft_s", "elevator_max_abs_after_1s_deg", "throttle_max", "wall_time_s"]
+    assert headline_line(metrics).split() == [f"{n}={metrics[n]:.4g}" for n in names]
     partial = {"altitude_overshoot_pct": 2.5, "altitude_settling_time_s": None}  # a metric the run lacks: left out
     assert headline_line(partial) == "altitude_overshoot_pct=2.5"
 
@@ -41,7 +48,7 @@ def test_run_prints_the_headline_metrics_and_inspect_lists_every_metric_with_its
     assert head.startswith("ok: fig1-altitude-step -> ")
     nan = float("nan")
     assert printed.split() == [f"{n}={nan if metrics[n] is None else metrics[n]:.4g}"
-                               for n in (*headline_metrics(), "wall_time_s")]
+                               for n in headline_names({k: nan if v is None else v for k, v in metrics.items()})]
     assert "altitude_settling_time_s=nan" in printed  # 3 s: the step has not settled
 
     res = hsavctl("inspect", str(run))  # not a terminal: the plain listing

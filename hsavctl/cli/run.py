@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import math
 from pathlib import Path
 from typing import List, Optional
 
@@ -53,13 +54,26 @@ def run(
     raise typer.Exit(code)
 
 
-def headline_line(metrics: dict) -> str:
-    """The headline metrics of the registry (hsavctl/sim/metrics.py; each name ends in its unit) as
-    ``name=value``, then the wall time of the simulation; a metric the run lacks is left out."""
-    from hsavctl.sim.metrics import headline_metrics
+def headline_names(metrics: dict) -> list[str]:
+    """The metrics that fit the run (names of hsavctl/sim/metrics.py, each ending in its unit): for
+    an axis with a command step (its overshoot is defined), the step's rise time, settling time,
+    overshoot and final error; for an axis held, its largest error; then the elevator after 1 s,
+    the largest throttle and the wall time of the simulation."""
+    names: list[str] = []
+    for axis, unit in (("altitude", "ft"), ("velocity", "ft_s")):
+        overshoot = metrics.get(f"{axis}_overshoot_pct")
+        if isinstance(overshoot, (int, float)) and math.isfinite(overshoot):
+            names += [f"{axis}_rise_time_s", f"{axis}_settling_time_s", f"{axis}_overshoot_pct",
+                      f"{axis}_final_error_{unit}"]
+        else:
+            names.append(f"{axis}_max_abs_error_{unit}")
+    return names + ["elevator_max_abs_after_1s_deg", "throttle_max", "wall_time_s"]
 
-    names = [*headline_metrics(), "wall_time_s"]
-    return " ".join(f"{n}={metrics[n]:.4g}" for n in names if isinstance(metrics.get(n), (int, float)))
+
+def headline_line(metrics: dict) -> str:
+    """:func:`headline_names` as ``name=value``; a metric the run lacks is left out."""
+    return " ".join(f"{n}={metrics[n]:.4g}" for n in headline_names(metrics)
+                    if isinstance(metrics.get(n), (int, float)))
 
 
 def register(app: typer.Typer) -> None:

@@ -177,8 +177,11 @@ def sweep(
     Writes DIR/<sweep>/runs/<run_id>/ (one run directory per unique run; run_id is the hash of the
     resolved scenario), DIR/<sweep>/summary.parquet (one row per run) and manifest.json.
 
-    Exit codes: 0 the pass rate reaches require_pass_rate; 1 it does not; 2 invalid input;
-    130 interrupted (finished runs are kept: run again with --resume)."""
+    With arms, every arm flies every point (the same vehicles) and each arm is judged on its own.
+
+    Exit codes: 0 every gate is met; 1 a pass rate (of the sweep, or of an arm) is below
+    require_pass_rate; 3 the paired gate (require: {better: A, than: B}) is not met; 4 both;
+    2 invalid input; 130 interrupted (finished runs are kept: run again with --resume)."""
     console = _console()
     with handle_errors():
         from hsavctl.api import run_sweep
@@ -205,16 +208,45 @@ def sweep(
         finally:
             if progress is not None:
                 progress.close()
+    _headline(results, plan.sweep.name)
+
+
+def _counts(by_status: dict, reused: int | None = None) -> str:
+    tail = f"; {reused} reused" if reused is not None else ""
+    return (f"{by_status.get('ok', 0)} ok, {by_status.get('diverged', 0)} diverged, "
+            f"{by_status.get('failed', 0)} failed{tail}")
+
+
+def _headline(results, name: str) -> None:
+    """The result of a finished sweep: one line without arms, a line per arm and per gate with them;
+    exits with the gates' code (:func:`hsavctl.sweep.arms.exit_code`)."""
+    from hsavctl.sweep.arms import exit_code, gate_text
+
     manifest = results.manifest
     counts = manifest["counts"]
-    rate = results.pass_rate()
-    lo, hi = rate.interval_95
-    code = 0 if manifest["passed"] else 1
-    verdict = ">=" if code == 0 else "<"
-    typer.echo(f"{'passed' if code == 0 else 'FAILED'}: {plan.sweep.name}: {rate.runs} runs "
-               f"({counts['ok']} ok, {counts['diverged']} diverged, {counts['failed']} failed; {counts['reused']} "
-               f"reused), pass rate {rate.rate:.1%} (95% CI {lo:.1%}-{hi:.1%}) {verdict} required "
-               f"{manifest['require_pass_rate']:.1%} -> {results.path}")
+    gates = results.gates()
+    code = exit_code(gates)
+    word = "passed" if code == 0 else "FAILED"
+    if not results.arms:
+        rate = results.pass_rate()
+        lo, hi = rate.interval_95
+        need = next((g for g in gates if g.kind == "pass_rate"), None)
+        verdict = "" if need is None else f" {'>=' if need.met else '<'} required {need.required:.1%}"
+        typer.echo(f"{word}: {name}: {rate.runs} runs ({_counts(counts, counts['reused'])}), pass rate "
+                   f"{rate.rate:.1%} (95% CI {lo:.1%}-{hi:.1%}){verdict} -> {results.path}")
+        raise typer.Exit(code)
+    typer.echo(f"{word}: {name}: {counts['runs']} runs in {len(results.arms)} arms on common vehicles "
+               f"({_counts(counts, counts['reused'])}) -> {results.path}")
+    by_arm = {g.arm: g for g in gates if g.kind == "pass_rate"}
+    for r in results.per_arm():
+        lo, hi = r.passed.interval_95
+        g = by_arm.get(r.arm)
+        verdict = "" if g is None else f" {'>=' if g.met else '<'} required {g.required:.1%}"
+        typer.echo(f"  {r.arm}: {r.runs} runs ({_counts(r.by_status)}), pass rate {r.passed.value:.1%} "
+                   f"(95% CI {lo:.1%}-{hi:.1%}){verdict}")
+    for g in gates:
+        if g.kind == "paired":
+            typer.echo(f"  gate {'met' if g.met else 'NOT met'}: {gate_text(g)}")
     raise typer.Exit(code)
 
 
@@ -242,9 +274,12 @@ def summarize(
     counts = ", ".join(f"{n} {k}" for k, n in sorted(report.by_status.items()))
     console.print(f"sweep {report.name}: {report.runs} runs ({counts})")
     lo, hi = report.interval_95
-    need = "" if report.require_pass_rate is None else f"; required {report.require_pass_rate:.1%}"
-    console.print(f"pass rate {report.pass_rate:.1%} ({report.passed}/{report.runs}), "
+    need = "" if report.require_pass_rate is None or report.arms else f"; required {report.require_pass_rate:.1%}"
+    pooled = " (all arms pooled; per arm below)" if report.arms else ""
+    console.print(f"pass rate {report.pass_rate:.1%} ({report.passed}/{report.runs}){pooled}, "
                   f"Wilson 95% CI {lo:.1%} - {hi:.1%}{need}")
+    if report.arms:
+        _print_arms(report, console)
     crit = list(report.groups[0].criteria) if report.groups else []
     rob = Table(title="robustness (probability, Wilson 95% CI)", title_justify="left", box=None, pad_edge=False)
     for col in ("group", "n", "pass", "diverged", *crit):
@@ -268,6 +303,51 @@ def summarize(
             wt.add_row(r["run_id"], str(r["index"]), r["status"], "yes" if r["pass"] else "no",
                        *(_fmt(r.get(p)) for p in report.parameters), r.get("reason") or "")
         console.print(wt)
+
+
+def _print_arms(report, console) -> None:
+    """Per-arm pass rates and failure probabilities, the paired tables and the gates."""
+    from rich.table import Table
+
+    from hsavctl.sweep.arms import gate_text
+
+    crit = list(report.arms[0].violated)
+    need = {g.arm: g for g in report.gates if g.kind == "pass_rate"}
+    table = Table(title="per arm (probability, Wilson 95% CI)", title_justify="left", box=None, pad_edge=False)
+    for col in ("arm", "runs", "pass", "required", "diverged", *(f"{c} violated" for c in crit), "any violated"):
+        table.add_column(col, justify="left" if col == "arm" else "right")
+    for r in report.arms:
+        g = need.get(r.arm)
+        table.add_row(r.arm, str(r.runs), _prob(r.passed), "-" if g is None else f"{g.required:.1%}",
+                      _prob(r.diverged), *(_prob(r.violated[c]) for c in crit), _prob(r.any_violated))
+    console.print(table)
+    if report.comparisons:
+        pt = Table(title="paired on common vehicles (difference of pass rates: Newcombe 1998 method 10; "
+                   "p: McNemar exact)", title_justify="left", box=None, pad_edge=False)
+        for col in ("A", "B", "pairs", "both pass", "only A", "only B", "neither", "A - B", "95% CI", "p (two-sided)",
+                    "p (A no better)"):
+            pt.add_column(col, justify="left" if col in ("A", "B") else "right")
+        for c in report.comparisons:
+            lo, hi = c.difference_interval
+            pt.add_row(c.a, c.b, str(c.n), str(c.both), str(c.only_a), str(c.only_b), str(c.neither),
+                       f"{c.difference:+.1%}", f"{lo:+.1%} to {hi:+.1%}", f"{c.p_value:.3g}", f"{c.p_value_a_better:.3g}")
+        console.print(pt)
+        mt = Table(title="median paired difference A - B per metric (95% order-statistic CI)", title_justify="left",
+                   box=None, pad_edge=False)
+        metrics = list(report.comparisons[0].metrics)
+        for col in ("A", "B", *metrics):
+            mt.add_column(col, justify="left" if col in ("A", "B") else "right")
+        for c in report.comparisons:
+            mt.add_row(c.a, c.b, *(_median(c.metrics[m]) for m in metrics))
+        console.print(mt)
+    for g in report.gates:
+        if g.kind == "paired":
+            console.print(f"gate {'met' if g.met else 'NOT met'}: {gate_text(g)}")
+
+
+def _median(d) -> str:
+    lo, hi = d.interval_95
+    return f"{_num(d.median)} [{_num(lo)}, {_num(hi)}] (n={d.pairs})"
 
 
 def _prob(p) -> str:

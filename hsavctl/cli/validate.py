@@ -78,7 +78,8 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Check scenario files (schema, ranges, vehicle) without running them.
 
-        Prints 'ok  FILE' for each valid file and one error line per invalid file; exits 2 if any file is invalid.
+        Prints 'ok  FILE' for each valid file and an error line per problem of each invalid file; exits 2 if
+        any file is invalid.
         """
         with handle_errors():
             bad = 0
@@ -86,7 +87,7 @@ def register(app: typer.Typer) -> None:
                 try:
                     validate_file(path)
                 except InputError as exc:
-                    typer.echo(f"error: {exc}", err=True)
+                    typer.echo("\n".join(f"error: {line}" for line in str(exc).splitlines()), err=True)
                     bad += 1
                 else:
                     typer.echo(f"ok  {path}")

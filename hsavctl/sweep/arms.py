@@ -22,7 +22,7 @@ from typing import Any
 from hsavctl.sweep.stats import Proportion
 
 __all__ = ["ArmResult", "Gate", "EXIT_RATE", "EXIT_PAIRED", "EXIT_BOTH", "arm_results", "comparisons",
-           "gates", "exit_code", "gate_text"]
+           "gates", "exit_code", "gate_text", "gate_spec", "gate_spec_of"]
 
 EXIT_RATE, EXIT_PAIRED, EXIT_BOTH = 1, 3, 4
 
@@ -148,6 +148,15 @@ def gate_text(g: Gate) -> str:
                 f"{'<' if g.met else '>='} {g.required:g}")
     who = f"{g.arm}: " if g.arm is not None else ""
     return f"{who}pass rate {g.value:.1%} {'>=' if g.met else '<'} required {g.required:.1%}"
+
+
+def gate_spec_of(spec: Mapping[str, Any]) -> dict[str, Any]:
+    """:func:`gate_spec` of a sweep file read back as plain data (manifest.json's ``sweep_yaml``)."""
+    require = spec.get("require") if isinstance(spec.get("require"), Mapping) else None
+    rate = spec.get("require_pass_rate", None if require else 1.0)
+    if require is not None:
+        require = {"better": require.get("better"), "than": require.get("than"), "level": require.get("level", 0.05)}
+    return {"require_pass_rate": rate, "require": require}
 
 
 def gate_spec(sweep) -> dict[str, Any]:

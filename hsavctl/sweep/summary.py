@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -81,17 +82,28 @@ def grid_axes(manifest: Mapping[str, Any]) -> list[str]:
     return [k for k, v in params.items() if isinstance(v, dict) and "values" in v]
 
 
+def _group_key(value: Any) -> Any:
+    """A hashable stand-in for a grid value: mappings and lists (a grid axis over a whole block)
+    by their canonical JSON."""
+    if isinstance(value, (dict, list)):
+        import json
+
+        return json.dumps(value, sort_keys=True, default=str)
+    return value
+
+
 def robustness_by_group(rows: Sequence[Mapping], criteria: Mapping[str, Mapping],
                         axes: Sequence[str]) -> list[GroupRobustness]:
-    """One :class:`GroupRobustness` per combination of the grid axes' values (one group without axes)."""
+    """One :class:`GroupRobustness` per combination of the grid axes' values (one group without
+    axes), in the order the rows first show them; values may be mappings or lists."""
     groups: dict[tuple, list[Mapping]] = {}
     for r in rows:
-        groups.setdefault(tuple(r.get(a) for a in axes), []).append(r)
+        groups.setdefault(tuple(_group_key(r.get(a)) for a in axes), []).append(r)
     out = []
-    for key, members in groups.items():
+    for members in groups.values():
         n = len(members)
         out.append(GroupRobustness(
-            group=dict(zip(axes, key)), n=n,
+            group={a: members[0].get(a) for a in axes}, n=n,
             passed=_probability(sum(1 for r in members if SF.row_passes(r, criteria)), n),
             diverged=_probability(sum(1 for r in members if r["status"] == "diverged"), n),
             criteria={c: _probability(sum(1 for r in members if r.get(f"pass_{c}")), n) for c in criteria}))
@@ -115,7 +127,13 @@ class SweepReport:
     worst: list[dict]
     """The worst runs (failed, diverged, then by the largest relative criterion excess), with parameters."""
     groups: list[GroupRobustness]
-    """Robustness statistics per combination of the grid axes (all runs when there is none)."""
+    """Robustness statistics per combination of the arm and the grid axes (all runs when there is none)."""
+    arms: list = dataclasses.field(default_factory=list)
+    """Per-arm :class:`~hsavctl.sweep.arms.ArmResult` (empty without arms)."""
+    comparisons: list = dataclasses.field(default_factory=list)
+    """:class:`~hsavctl.sweep.paired.Comparison` per compared pair of arms."""
+    gates: list = dataclasses.field(default_factory=list)
+    """The sweep's :class:`~hsavctl.sweep.arms.Gate` list, judged."""
 
 
 SPREAD_PERCENTILES = (0, 5, 50, 95, 100)  # min, p5, median, p95, max
@@ -183,8 +201,15 @@ def load_report(sweep_dir: Path, *, worst: int = 5) -> SweepReport:
         count, q = spread([r.get(name) for r in rows])
         spreads.append(MetricSpread(name, count, n - count, *q, unit=getattr(metric_of(table, name), "unit", None)))
     bad = worst_runs(rows, criteria, worst, passed=lambda r: SF.row_passes(r, criteria))
+    from hsavctl.sweep.results import SweepResults
+
+    results = SweepResults(sweep_dir, table, manifest)
+    arms = results.arms
+    axes = (["arm"] if arms else []) + grid_axes(manifest)
     return SweepReport(name=manifest.get("name", sweep_dir.name), runs=n, by_status=by_status,
                        passed=rate.passed, pass_rate=rate.rate, interval_95=rate.interval_95,
                        require_pass_rate=manifest.get("require_pass_rate"),
                        metrics=spreads, parameters=params, worst=bad,
-                       groups=robustness_by_group(rows, criteria, grid_axes(manifest)))
+                       groups=robustness_by_group(rows, criteria, axes),
+                       arms=results.per_arm() if arms else [], comparisons=results.comparisons() if arms else [],
+                       gates=results.gates())
