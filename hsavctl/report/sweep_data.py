@@ -24,7 +24,7 @@ __all__ = ["SweepData", "load_sweep", "pass_rate_interval", "status_counts", "me
 
 WORST_RUNS = 5
 PERCENTILES = SPREAD_PERCENTILES[1:-1]  # p5, median, p95 (min and max are their own columns)
-_FIXED_COLUMNS = {"run_id", "index", "sample", "seed", "status", "reason", "pass"}
+_FIXED_COLUMNS = {"run_id", "index", "sample", "seed", "arm", "point", "status", "reason", "pass"}
 
 
 # ---------------------------------------------------------------- reading
@@ -47,6 +47,19 @@ class SweepData:
     described: dict[str, Metric] = field(default_factory=dict)
     """metric -> its unit and description, from summary.parquet's field metadata (the metric
     registry's when it was written), else from the registry; absent when neither knows it."""
+    arms: list[str] = field(default_factory=list)
+    """The arms in file order; [] for a sweep without arms."""
+
+    def arm_colour(self, arm: str | None) -> str:
+        """The colour of an arm in every figure (matplotlib's cycle, in arm order)."""
+        return f"C{self.arms.index(arm) % 10}" if arm in self.arms else "C0"
+
+    def results(self):
+        """The same folder as a :class:`~hsavctl.sweep.results.SweepResults` (per-arm numbers,
+        comparisons, gates)."""
+        from hsavctl.sweep.results import SweepResults
+
+        return SweepResults.open(self.path)
 
     def unit(self, name: str) -> str | None:
         m = self.described.get(name)
@@ -100,9 +113,12 @@ def load_sweep(sweep_dir: Path) -> SweepData:
     name = str(manifest.get("name") or (table.schema.metadata or {}).get(b"hsavctl_sweep", b"").decode()
                or sweep_dir.name)
     described = {m: d for m in [*metrics, *criteria] if (d := metric_of(table, m)) is not None}
+    from hsavctl.sweep.results import SweepResults
+
+    arms = SweepResults(sweep_dir, table, manifest).arms
     return SweepData(path=sweep_dir, name=name, rows=rows, parameters=parameters, metrics=metrics,
                      criteria=criteria, manifest=manifest, require_pass_rate=_number(manifest.get("require_pass_rate")),
-                     described=described)
+                     described=described, arms=arms)
 
 
 # ---------------------------------------------------------------- numbers
