@@ -33,7 +33,8 @@ BAD_INPUT = [
                                        "    - {time_s: 1, step_ft_s: 1}\n",
      "bad.yaml:6: commands.velocity: velocity events must be in ascending time_s order, got [9.0, 1.0]"),
     ("several-errors", MINIMAL_SCENARIO + "simulation:\n  step_s: 0\n  output_rate_hz: -1\n",
-     "bad.yaml:6: simulation.step_s: must be greater than 0, got 0 (and 1 more error)"),
+     "bad.yaml:6: simulation.step_s: must be greater than 0, got 0\n"
+     "error: bad.yaml:7: simulation.output_rate_hz: must be greater than 0, got -1"),
     ("yaml-syntax", MINIMAL_SCENARIO + "commands: {altitude: [\n",
      "bad.yaml:6: YAML syntax error: expected the node content, but found '<stream end>'"),
     ("yaml-tab", MINIMAL_SCENARIO + "\tsimulation: {}\n",

@@ -139,16 +139,17 @@ def test_did_you_mean_uses_the_fields_at_that_level(tmp_path):
         "s.yaml:6: outputs.zzz: unknown key; allowed keys: timeseries, recording"
 
 
-def test_first_error_by_line_and_count_of_the_rest(tmp_path):
+def test_every_error_by_line_one_per_line(tmp_path):
     text = MINIMAL_SCENARIO + "simulation:\n  step_s: -1\n  duration_s: abc\n" + "outputs: {timeseries: 3}\n"
     path = write(tmp_path, text)
     with pytest.raises(ScenarioError) as info:
         load_scenario(path)
-    assert str(info.value) == "s.yaml:6: simulation.step_s: must be greater than 0, got -1 (and 2 more errors)"
-    assert info.value.problems[1:] == [
+    assert info.value.problems == [
+        "s.yaml:6: simulation.step_s: must be greater than 0, got -1",
         "s.yaml:7: simulation.duration_s: expected a number, got 'abc'",
         "s.yaml:8: outputs.timeseries: expected true or false, got 3",
     ]
+    assert str(info.value) == "\n".join(info.value.problems)
 
 
 @pytest.mark.parametrize("tail, expected", [
@@ -165,8 +166,8 @@ def test_first_error_by_line_and_count_of_the_rest(tmp_path):
      "s.yaml:6: commands.altitude: altitude events must be in ascending time_s order, got [5.0, 1.0]"),
     ("commands:\n  altitude:\n    - {time_s: 5}\n", "s.yaml:7: commands.altitude.0.step_ft: required key missing"),
     ("simulation: {step_s: .inf}\n", "s.yaml:5: simulation.step_s: must be a finite number, got inf"),
-    ("description: 5\nname2: x\n", "s.yaml:5: description: expected a string, got 5; put it in quotes "
-                                   "(and 1 more error)"),
+    ("description: 5\nname2: x\n", "s.yaml:5: description: expected a string, got 5; put it in quotes\n"
+                                   "s.yaml:6: name2: unknown key; did you mean 'name'?"),
 ])
 def test_messages(tmp_path, tail, expected):
     assert message(tmp_path, MINIMAL_SCENARIO + tail) == expected
@@ -208,7 +209,7 @@ def test_validate_model_is_generic(tmp_path):
         "s.yaml:6: either: expected a whole number, got a list",
         "s.yaml:6: either: expected a string, got a list; put it in quotes",
     ]
-    assert str(info.value) == "s.yaml:3: items.1.y: required key missing (and 4 more errors)"
+    assert str(info.value) == "\n".join(info.value.problems)
 
 
 # ---------------------------------------------------------------- overrides

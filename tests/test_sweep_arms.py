@@ -338,3 +338,28 @@ def test_a_damaged_vehicle_set_exits_2(tmp_path):
     assert result.returncode == 2
     assert result.stderr == ("error: sweep.yaml:4: vehicles: set.csv: vehicle row 0: mass_factor = 1.5 is not "
                              "1 + uncertainty.mass (0.01); edit uncertainty.mass, the factor is derived from it\n")
+
+
+def test_a_tune_on_a_vehicle_set_flies_its_vehicles_in_every_generation(tmp_path):
+    from hsavctl.sweep.vehicle_set import write_vehicle_set
+    from hsavctl.tuning.finish import _sweep_file
+    from hsavctl.tuning.generation import _sweep_plan
+    from hsavctl.tuning.plan import load_tune
+
+    rows = [{"uncertainty.mass": 0.01 * i, "uncertainty.c_l": -0.02 * i} for i in range(3)]
+    write_vehicle_set(tmp_path / "set.csv", rows, metadata={})
+    text = (REPO / "scenarios/tune/ci-smoke.yaml").read_text().replace("base: ../fig1-altitude-step.yaml",
+                                                                       f"base: {BASE}")
+    drawn = text[text.index("vehicles:"):text.index("objective:")]
+    write(tmp_path, text.replace(drawn, "vehicles: {set: set.csv}\n"), "tune.yaml")
+    plan = load_tune(tmp_path / "tune.yaml")
+    assert plan.tune.vehicles.per_generation == 3 and list(plan.vehicle_set) == rows
+    for generation in (0, 1):
+        sweep_plan, ids, _ = _sweep_plan(plan, generation, [plan.start])
+        assert [r.values["uncertainty.mass"] for r in sweep_plan.runs] == [0.0, 0.01, 0.02]
+        assert [r.scenario.uncertainty.c_l for r in sweep_plan.runs] == [0.0, -0.02, -0.04]
+    validation = _sweep_file(plan, name="base", base=str(BASE), overrides=[])
+    assert f"vehicles: {(tmp_path / 'set.csv').resolve()}" in validation and "method: grid" in validation
+    write(tmp_path, text.replace(drawn, "vehicles: {set: set.csv, per_generation: 4}\n"), "both.yaml")
+    with pytest.raises(ScenarioError, match="give either 'set: FILE' or 'per_generation' and 'parameters'"):
+        load_tune(tmp_path / "both.yaml")

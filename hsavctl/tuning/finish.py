@@ -48,13 +48,21 @@ def write_best(plan: TunePlan, row: dict, tune_dir: Path) -> Path:
 
 
 def _sweep_file(plan: TunePlan, *, name: str, base: str, overrides: list[str]) -> str:
+    """A validation sweep: ``validation.vehicles`` fresh draws, or with a vehicle set, the set again."""
     import yaml
 
     v = plan.tune.validation
+    if plan.tune.vehicles.set is not None:
+        vehicles = str((plan.path.parent / plan.tune.vehicles.set).resolve())
+        sampling = {"method": "grid", "vehicles": vehicles}
+        what = f"the {len(plan.vehicle_set or ())} vehicles of the set {plan.tune.vehicles.set}"
+    else:
+        sampling = {"method": "monte-carlo", "samples": v.vehicles, "seed": v.seed}
+        what = f"{v.vehicles} fresh vehicles"
     doc = {
         "name": name,
-        "description": f"validation of tune {plan.tune.name}: {name} gains on {v.vehicles} fresh vehicles",
-        "base": base, "method": "monte-carlo", "samples": v.vehicles, "seed": v.seed,
+        "description": f"validation of tune {plan.tune.name}: {name} gains on {what}",
+        "base": base, **sampling,
         "overrides": overrides,
         "parameters": {k: p.model_dump(exclude_none=True) for k, p in plan.tune.vehicles.parameters.items()},
         "criteria": {k: c.model_dump(exclude_none=True) for k, c in plan.tune.objective.criteria.items()},

@@ -93,7 +93,7 @@ def _sweep_plan(plan: TunePlan, generation: int, candidates: Sequence[Mapping[st
     per = plan.tune.vehicles.per_generation
     seed = generation_seed(plan.tune.vehicles.seed, generation)
     vehicles = plan.vehicle_sweep(seed=seed, samples=per, name=generation_name(generation))
-    draws = draw_samples(vehicles)
+    draws = [dict(r) for r in plan.vehicle_set] if plan.vehicle_set is not None else draw_samples(vehicles)
     gains_axes = {n: Parameter(values=[c[n] for c in candidates]) for n in plan.names}
     sweep = vehicles.model_copy(update={"parameters": {**gains_axes, **vehicles.parameters}})
     runs, first, duplicates, ids = [], {}, {}, []
@@ -113,7 +113,7 @@ def _sweep_plan(plan: TunePlan, generation: int, candidates: Sequence[Mapping[st
                            "candidates": [dict(c) for c in candidates]}, sort_keys=False)
     sweep_plan = SweepPlan(sweep=sweep, path=plan.path, text=text, base_path=plan.base_path,
                            runs=tuple(runs), requested=len(ids), duplicates=duplicates,
-                           vehicles={runs[0].scenario.vehicle: plan.vehicle})
+                           vehicles={runs[0].scenario.vehicle: plan.vehicle}, vehicle_set=plan.vehicle_set)
     return sweep_plan, ids, seed
 
 

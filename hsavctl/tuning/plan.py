@@ -64,6 +64,8 @@ class TunePlan:
     """The base scenario's value of every tuned parameter (the search's starting point)."""
     vehicle: Any
     """The validated Vehicle of the base scenario."""
+    vehicle_set: tuple[dict[str, float], ...] | None = None
+    """The frozen vehicle set's rows (``vehicles.set``): every generation flies them instead of draws."""
 
     @property
     def names(self) -> list[str]:
@@ -152,10 +154,32 @@ def load_tune(path: Path | str) -> TunePlan:
                   "'normal: {mean: M, std: S}'")
         probe_values(base_data, key, name, p.uniform if p.kind == "uniform" else [p.normal.mean],
                      display=display, lines=lines, base_dir=base_path.parent)
+    vehicle_set = None
+    if tune.vehicles.set is not None:
+        tune, vehicle_set = _with_set(tune, path, base_data, base_path, display, lines)
     _check_metrics(tune, display, lines)
     problem = tune_memory_problem(tune, base_scenario)  # before the first generation is built
     if problem is not None:
         _fail(display, lines, *problem)
     text = path.read_text(encoding="utf-8-sig")
     return TunePlan(tune=tune, path=path, text=text, base_path=base_path, base_data=base_data,
-                    start=start, vehicle=vehicle)
+                    start=start, vehicle=vehicle, vehicle_set=vehicle_set)
+
+
+def _with_set(tune: Tune, path: Path, base_data: dict, base_path: Path, display: str, lines: LineMap):
+    """``(tune with per_generation = the set's size, the set's rows)``; every column is checked at
+    its smallest and largest value, and must not be a tuned parameter."""
+    from hsavctl.sweep.expand import _where
+    from hsavctl.sweep.vehicle_set import load_vehicle_set
+
+    key = "vehicles.set"
+    rows = load_vehicle_set(path.parent / tune.vehicles.set, where=_where(display, lines, key))
+    for name in rows[0]:
+        if name in tune.parameters:
+            _fail(display, lines, key, f"the set's column {name!r} is also a tuned parameter; a key is either "
+                  "tuned or flown from the set")
+        values = [r[name] for r in rows]
+        probe_values(base_data, key, name, [min(values), max(values)], display=display, lines=lines,
+                     base_dir=base_path.parent)
+    vehicles = tune.vehicles.model_copy(update={"per_generation": len(rows)})
+    return tune.model_copy(update={"vehicles": vehicles}), tuple(rows)

@@ -33,15 +33,29 @@ class Gain(Strict):
 
 
 class Vehicles(Strict):
-    """The uncertain vehicles each candidate is flown on."""
+    """The uncertain vehicles each candidate is flown on: drawn afresh each generation
+    (``per_generation`` and ``parameters``), or a frozen set (``set``) flown by every generation."""
 
-    per_generation: int = Field(ge=1, le=100_000, description="Vehicles drawn for each generation; "
-                                "every candidate of a generation flies the same ones")
+    per_generation: int | None = Field(default=None, ge=1, le=100_000, description="Vehicles drawn for each "
+                                       "generation; every candidate of a generation flies the same ones")
     seed: int = Field(default=0, ge=0, description="Seed of the vehicle stream: generation g draws "
                       "with the seed SeedSequence(seed, spawn_key=(g,))")
     parameters: dict[str, Parameter] = Field(
-        min_length=1, description="Dotted scenario key (uncertainty.*) -> its distribution, as in sweeps "
+        default_factory=dict, description="Dotted scenario key (uncertainty.*) -> its distribution, as in sweeps "
         "('uniform: [low, high]' or 'normal: {mean, std}')")
+    set: str | None = Field(default=None, min_length=1, description="A frozen vehicle set (.parquet or .csv from "
+                            "'hsavctl vehicles draw', relative to the tune file): every generation and the "
+                            "validation fly exactly its vehicles")
+
+    @model_validator(mode="after")
+    def _drawn_or_set(self):
+        if self.set is not None:
+            if self.parameters or self.per_generation is not None:
+                raise ValueError("give either 'set: FILE' or 'per_generation' and 'parameters', not both")
+        elif self.per_generation is None or not self.parameters:
+            raise ValueError("give 'per_generation: N' and 'parameters' (the distributions drawn), or "
+                             "'set: FILE' (a frozen vehicle set)")
+        return self
 
 
 class Term(Strict):
