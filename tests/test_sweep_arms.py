@@ -352,6 +352,8 @@ def test_a_tune_on_a_vehicle_set_flies_its_vehicles_in_every_generation(tmp_path
                                                                        f"base: {BASE}")
     drawn = text[text.index("vehicles:"):text.index("objective:")]
     write(tmp_path, text.replace(drawn, "vehicles: {set: set.csv}\n"), "tune.yaml")
+    write(tmp_path, text.replace(drawn, "vehicles: set.csv\n"), "short.yaml")  # as a sweep spells it
+    assert load_tune(tmp_path / "short.yaml").vehicle_set == load_tune(tmp_path / "tune.yaml").vehicle_set
     plan = load_tune(tmp_path / "tune.yaml")
     assert plan.tune.vehicles.per_generation == 3 and list(plan.vehicle_set) == rows
     for generation in (0, 1):

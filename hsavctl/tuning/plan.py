@@ -126,6 +126,9 @@ def load_tune(path: Path | str) -> TunePlan:
     path = Path(path)
     display = str(path)
     data, lines = load_yaml_mapping(path, empty_hint=TUNE_EMPTY_HINT)
+    if isinstance(data.get("vehicles"), str):  # `vehicles: set.parquet`, as in a sweep
+        data = {**data, "vehicles": {"set": data["vehicles"]}}
+        lines = {**lines, "vehicles.set": lines.get("vehicles", 1)}
     tune = validate_model(Tune, data, path=display, line_map=lines)
     base_path, base_data, base_scenario, vehicle = load_base(path, tune.base, tune.overrides, display=display,
                                                              lines=lines)
