@@ -173,6 +173,14 @@ def test_setting_the_kind_starts_from_that_kinds_defaults_and_keys_beside_it_app
     assert scen.controller.kind == "linear" and scen.controller.weights.altitude_ft == 50.0
 
 
+def test_set_kind_linear_on_the_fig1_scenario_flies_the_lqr_baseline(hsavctl, tmp_path):
+    r = hsavctl("run", str(BASE), "--set", "controller.kind=linear", "--set", "simulation.duration_s=2",
+                "--no-recording", "--out", "out")
+    assert r.returncode == 0, r.stderr
+    saved = (tmp_path / "out/fig1-altitude-step/scenario.yaml").read_text()
+    assert "kind: linear" in saved and "weights:" in saved and "k1:" not in saved
+
+
 def test_every_error_of_a_file_is_listed(tmp_path):
     text = BASE.read_text().replace("k_h: 0.15}", "k_h: 0.15, kk: 1}").replace("output_rate_hz: 100",
                                                                               "output_rate_hz: -1")
