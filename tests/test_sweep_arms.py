@@ -105,6 +105,7 @@ def test_mcnemar_exact_and_one_sided_by_hand():
     assert mcnemar_exact_p(26, 0) == pytest.approx(2 / 2 ** 26)  # 26 pairs, all one way
     assert mcnemar_one_sided_p(26, 0) == pytest.approx(1 / 2 ** 26)
     assert mcnemar_one_sided_p(0, 26) == 1.0
+    assert mcnemar_one_sided_p(193, 0) == 2.0 ** -193  # far in the tail, not rounded to 0
     assert mcnemar_one_sided_p(3, 1) == pytest.approx(5 / 16)  # P(X >= 3), X ~ B(4, 1/2)
     assert mcnemar_exact_p(3, 1) == pytest.approx(10 / 16)
 

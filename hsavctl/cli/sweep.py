@@ -297,11 +297,12 @@ def summarize(
     console.print(table)
     if report.worst:
         wt = Table(title=f"worst {len(report.worst)} runs", title_justify="left", box=None, pad_edge=False)
-        for col in ("run_id", "index", "status", "pass", *report.parameters, "reason"):
+        arm = ["arm"] if report.arms else []
+        for col in ("run_id", "index", *arm, "status", "pass", *report.parameters, "reason"):
             wt.add_column(col)
         for r in report.worst:
-            wt.add_row(r["run_id"], str(r["index"]), r["status"], "yes" if r["pass"] else "no",
-                       *(_fmt(r.get(p)) for p in report.parameters), r.get("reason") or "")
+            wt.add_row(r["run_id"], str(r["index"]), *([str(r.get("arm"))] if arm else []), r["status"],
+                       "yes" if r["pass"] else "no", *(_fmt(r.get(p)) for p in report.parameters), r.get("reason") or "")
         console.print(wt)
 
 

@@ -71,6 +71,18 @@ def _read_traces(sweep: SweepData) -> _Traces:
     return _Traces(grid, dh, dv, np.array(passed, bool), arms, c["time_s"], ref_dh, ref_dv, unreadable)
 
 
+def _finish_panel(ax, traces: _Traces, ref, title: str, ylabel: str) -> None:
+    """The reference (dashed), the title, the labels and the time axis of an envelope panel."""
+    if ref is not None and traces.ref_t_s is not None:
+        rt, rr = F.decimate(traces.ref_t_s, ref)
+        ax.plot(rt, rr, color="0.2", linestyle="--", linewidth=1.2, zorder=6)
+    ax.set_title(title)
+    ax.set_ylabel(ylabel)
+    ax.set_xlabel("time [s]")
+    ax.tick_params(labelbottom=True)
+    ax.set_xlim(traces.t_s[0], traces.t_s[-1])
+
+
 def _drawn_indices(passed: np.ndarray) -> np.ndarray:
     """At most MAX_RUNS_DRAWN runs: every failing one first (up to the cap), then evenly spaced passing ones."""
     fail, ok = np.flatnonzero(~passed), np.flatnonzero(passed)
@@ -114,14 +126,7 @@ def envelope_figure(sweep: SweepData, traces: _Traces | None = None):
             ax.plot(t, lo, color="C0", linewidth=1.0, zorder=4)
             ax.plot(t, hi, color="C0", linewidth=1.0, zorder=4)
             ax.plot(t, med, color="black", linewidth=1.4, zorder=5)
-        if ref is not None and traces.ref_t_s is not None:
-            rt, rr = F.decimate(traces.ref_t_s, ref)
-            ax.plot(rt, rr, color="0.2", linestyle="--", linewidth=1.2, zorder=6)
-        ax.set_title(title)
-        ax.set_ylabel(ylabel)
-        ax.set_xlabel("time [s]")
-        ax.tick_params(labelbottom=True)
-        ax.set_xlim(t[0], t[-1])
+        _finish_panel(ax, traces, ref, title, ylabel)
     handles = [Line2D([], [], color="C0", linewidth=1.0, label="passing run"),
                Line2D([], [], color="C3", linewidth=1.0, label="failing run"),
                Patch(color="C0", alpha=0.25, label="min / max envelope"),
@@ -165,14 +170,7 @@ def _arm_envelope_figure(sweep: SweepData, traces: _Traces):
                 lo, hi, med = (np.nanmin(data[idx], 0), np.nanmax(data[idx], 0), np.nanmedian(data[idx], 0))
             ax.fill_between(t, lo, hi, color=colour, alpha=0.10, linewidth=0, zorder=1)
             ax.plot(t, med, color=colour, linewidth=1.8, zorder=5)
-        if ref is not None and traces.ref_t_s is not None:
-            rt, rr = F.decimate(traces.ref_t_s, ref)
-            ax.plot(rt, rr, color="0.2", linestyle="--", linewidth=1.2, zorder=6)
-        ax.set_title(title)
-        ax.set_ylabel(ylabel)
-        ax.set_xlabel("time [s]")
-        ax.tick_params(labelbottom=True)
-        ax.set_xlim(t[0], t[-1])
+        _finish_panel(ax, traces, ref, title, ylabel)
     handles = [Line2D([], [], color=sweep.arm_colour(a), linewidth=1.8,
                       label=f"{a} ({int(np.sum(arms == a))} runs): median") for a in sweep.arms]
     handles += [Patch(color="0.5", alpha=0.25, label="min / max envelope of an arm"),

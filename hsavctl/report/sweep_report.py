@@ -74,8 +74,8 @@ def arms_markdown(sweep: SweepData, *, images: Sequence[str] = (PASS_RATES_PNG, 
             out += [f"Paired gate: {gate_text(g)}: **{'met' if g.met else 'NOT met'}**.", ""]
     crit = list(per_arm[0].violated) if per_arm else []
     out += ["## Failure probabilities per arm", "",
-            "Each with its Wilson 95 % interval: P(diverged), P(each criterion violated; a null metric, as in a "
-            "diverged run, violates it) and P(any violated) = 1 - pass rate.", ""]
+            "Each with its Wilson 95 % interval: P(diverged), P(each criterion violated; a null metric violates it, "
+            "a diverged run is judged on its flight until it stopped) and P(any violated) = 1 - pass rate.", ""]
     header = ["arm", "P(diverged)", *[f"P({c} violated)" for c in crit], "P(any violated)"]
     out += [markdown_table(header, [[f"`{r.arm}`", _pct(r.diverged), *[_pct(r.violated[c]) for c in crit],
                                      _pct(r.any_violated)] for r in per_arm]), ""]

@@ -4,7 +4,8 @@
 * :func:`arm_results`: per arm (one entry ``None`` for a sweep without arms), the pass rate with its
   Wilson interval and the per-requirement failure probabilities of Stengel's protocol: P(diverged),
   P(each criterion violated) and P(any violated), each with its Wilson 95 % interval. A criterion
-  is violated when ``pass_<metric>`` is false (a null metric, as in a diverged run, violates it).
+  is violated when ``pass_<metric>`` is false (a null metric violates it; a diverged run is judged on
+  the metrics of its flight until it stopped).
 * :func:`gates`: the sweep's gates and whether each is met: ``require_pass_rate`` per arm (one
   number for every arm, or arm -> rate), and the paired ``require: {better: A, than: B}``, met when
   the exact one-sided McNemar test rejects "A no better than B" at ``level``.

@@ -54,7 +54,7 @@ def mcnemar_one_sided_p(only_a: int, only_b: int) -> float:
     m = only_a + only_b
     if m == 0:
         return 1.0
-    return 1.0 - _binom_cdf(only_a - 1, m)
+    return _binom_cdf(only_b, m)  # P(X >= only_a) = P(m - X <= only_b), summed directly: no 1 - (1 - tiny)
 
 
 def newcombe_paired_interval(both: int, only_a: int, only_b: int, neither: int,
