@@ -165,3 +165,18 @@ def test_a_metric_added_to_the_registry_is_a_valid_criterion_and_a_summary_colum
     columns, _, metrics = summary_rows(plan, {}, metric_names=metric_names())
     assert metrics[-1] == "pitch_rate_max_abs_deg_s"
     assert columns[-3:] == ["pitch_rate_max_abs_deg_s", "pass_pitch_rate_max_abs_deg_s", "pass"]
+
+
+def test_altitude_max_abs_error_is_against_the_filtered_reference_the_raw_step_has_its_own_name():
+    # altitude lags the filtered reference by 30 ft at most; the raw 2000 ft step is 2000 ft away at t = 1 s
+    t = np.linspace(0.0, 20.0, 2001)
+    cmd = np.where(t >= 1.0, 2000.0, 0.0) + 110000.0
+    ref = 110000.0 + 2000.0 * np.clip((t - 1.0) / 5.0, 0.0, 1.0)
+    h = ref - 30.0 * np.sin(np.pi * np.clip((t - 1.0) / 5.0, 0.0, 1.0))
+    cols = {"time_s": t, "altitude_ft": h, "altitude_cmd_ft": cmd, "altitude_ref_ft": ref,
+            "velocity_ft_s": np.full_like(t, 15060.0), "velocity_cmd_ft_s": np.full_like(t, 15060.0),
+            "velocity_ref_ft_s": np.full_like(t, 15060.0), "elevator_rad": np.full_like(t, 0.01),
+            "throttle": np.full_like(t, 0.2), "flight_path_angle_rad": np.zeros_like(t)}
+    m = compute_metrics(cols, elevator_saturated_s=0.0, throttle_saturated_s=0.0, wall_time_s=0.1)
+    assert m["altitude_max_abs_error_ft"] == pytest.approx(30.0, rel=1e-4)
+    assert m["altitude_max_abs_error_to_step_ft"] == pytest.approx(2000.0)

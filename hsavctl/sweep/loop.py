@@ -65,7 +65,7 @@ class SweepOutcome:
     passed: int
     pass_rate: float
     interval_95: tuple[float, float]
-    require_pass_rate: float
+    require_pass_rate: float | None
     by_status: dict[str, int]
     reused: int
     computed: int
@@ -79,9 +79,12 @@ class SweepOutcome:
     @property
     def exit_code(self) -> int:
         """0 every gate met; 1 a pass-rate gate failed; 3 the paired gate failed; 4 both
-        (:func:`hsavctl.sweep.arms.exit_code`)."""
+        (:func:`hsavctl.sweep.arms.exit_code`). An outcome built without gates: 0 when the pass
+        rate reaches ``require_pass_rate``, else 1."""
         from hsavctl.sweep.arms import exit_code
 
+        if not self.gates:
+            return 0 if self.require_pass_rate is None or self.pass_rate >= self.require_pass_rate else 1
         return exit_code(self.gates)
 
 
