@@ -141,6 +141,14 @@ def envelope_figure(sweep: SweepData, traces: _Traces | None = None):
     return fig
 
 
+_ARM_STYLES = ("-", "--", "-.", ":", (0, (5, 1, 1, 1)))
+
+
+def _arm_style(sweep: SweepData, arm: str):
+    """The line style of an arm's median (arms whose medians coincide stay visible)."""
+    return _ARM_STYLES[sweep.arms.index(arm) % len(_ARM_STYLES)] if arm in sweep.arms else "-"
+
+
 def _arm_envelope_figure(sweep: SweepData, traces: _Traces):
     fig, axes = F.new_figure(2, 1, width_in=10.0, height_in=7.6)
     _, _, Line2D, _ = F.matplotlib_api()
@@ -169,9 +177,9 @@ def _arm_envelope_figure(sweep: SweepData, traces: _Traces):
                 warnings.simplefilter("ignore", RuntimeWarning)
                 lo, hi, med = (np.nanmin(data[idx], 0), np.nanmax(data[idx], 0), np.nanmedian(data[idx], 0))
             ax.fill_between(t, lo, hi, color=colour, alpha=0.10, linewidth=0, zorder=1)
-            ax.plot(t, med, color=colour, linewidth=1.8, zorder=5)
+            ax.plot(t, med, color=colour, linewidth=1.8, linestyle=_arm_style(sweep, arm), zorder=5)
         _finish_panel(ax, traces, ref, title, ylabel)
-    handles = [Line2D([], [], color=sweep.arm_colour(a), linewidth=1.8,
+    handles = [Line2D([], [], color=sweep.arm_colour(a), linewidth=1.8, linestyle=_arm_style(sweep, a),
                       label=f"{a} ({int(np.sum(arms == a))} runs): median") for a in sweep.arms]
     handles += [Patch(color="0.5", alpha=0.25, label="min / max envelope of an arm"),
                 Line2D([], [], color="0.2", linestyle="--", label="reference"),
@@ -317,7 +325,8 @@ def paired_figure(sweep: SweepData):
                                             (c.neither, "0.92", None, "neither")):
             if count:
                 left.barh(yi, count, left=start, color=colour, hatch=hatch, edgecolor="white", height=0.7)
-                left.text(start + count / 2, yi, str(count), ha="center", va="center", fontsize=8)
+                if count >= 0.04 * max(c.n, 1):  # a sliver's count is in the table, not on it
+                    left.text(start + count / 2, yi, str(count), ha="center", va="center", fontsize=8)
             start += count
         lo, hi = c.difference_interval
         right.errorbar([c.difference * 100], [yi], xerr=[[(c.difference - lo) * 100], [(hi - c.difference) * 100]],
