@@ -52,13 +52,14 @@ outputs: {{recording: false}}
 
 
 def assert_input_error(res: subprocess.CompletedProcess, *names: str) -> str:
-    """Exit 2, no traceback, one line on stderr that names each of ``names``."""
+    """Exit 2, no traceback, one ``error: ...`` line on stderr per problem; the lines together name
+    each of ``names``. Returns them joined."""
     assert "Traceback" not in res.stderr, res.stderr
     assert res.returncode == 2, (res.returncode, res.stdout, res.stderr)
-    # a sweep's progress lines ("sweep NAME: ...") may come first; the error is one line
+    # a sweep's progress lines ("sweep NAME: ...") may come first; then an error line per problem
     lines = [line for line in res.stderr.strip().splitlines() if not line.startswith("sweep ")]
-    assert len(lines) == 1, res.stderr
-    err = lines[0]
+    assert lines and all(line.startswith("error: ") for line in lines), res.stderr
+    err = "\n".join(lines)
     for name in names:
         assert str(name) in err, (name, err)
     return err
