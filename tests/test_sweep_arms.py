@@ -111,7 +111,7 @@ def test_mcnemar_exact_and_one_sided_by_hand():
 
 
 def test_median_interval_ranks_are_those_of_the_sign_test_table():
-    # the order statistics bounding a median at 95 % (Gardner & Altman, Statistics with Confidence):
+    # the order statistics bounding a median at 95 % (Campbell & Gardner, Statistics with Confidence):
     # n = 10 -> 2nd and 9th, n = 20 -> 6th and 15th, n = 6 -> 1st and 6th; n = 5 has none
     assert median_rank_interval(10) == (2, 9)
     assert median_rank_interval(20) == (6, 15)

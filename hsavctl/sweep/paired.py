@@ -14,8 +14,8 @@ counts ``both`` (both pass), ``only_a``, ``only_b`` and ``neither``. With ``n`` 
   ``P(X >= only_a)`` (what a ``require: {better: A, than: B}`` gate tests);
 * for each metric, the median of the paired differences ``A - B`` (pairs where both are finite)
   with the distribution-free interval of order statistics ``[d_(k), d_(m+1-k)]``, ``k`` the largest
-  rank with ``P(Binomial(m, 1/2) < k) <= alpha / 2`` (the interval of the sign test; Gardner &
-  Altman, "Statistics with Confidence", 2nd ed. 2000, ch. 5).
+  rank with ``P(Binomial(m, 1/2) < k) <= alpha / 2`` (the interval of the sign test; Campbell &
+  Gardner in Altman et al., "Statistics with Confidence", 2nd ed. 2000).
 """
 
 from __future__ import annotations
