@@ -230,7 +230,7 @@ def test_resume_after_sigkill_gives_the_uninterrupted_result(reference, tmp_path
                             cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 120
-        while not (tune_dir / "state" / "g0000.pkl").exists() and proc.poll() is None \
+        while not (tune_dir / "history.parquet").exists() and proc.poll() is None \
                 and time.monotonic() < deadline:
             time.sleep(0.02)
         proc.send_signal(signal.SIGKILL)

@@ -25,6 +25,15 @@ FILES = frozenset({TABLE, RESOLVED, VEHICLE})
 """What an envelope folder holds: the only folder :func:`write_envelope` replaces."""
 
 
+def wrote_envelope(folder: Path) -> bool:
+    """Whether hsavctl wrote the envelope folder: its envelope.parquet records ``hsavctl_version``
+    and ``envelope_yaml`` in its metadata."""
+    from hsavctl.io.ownership import parquet_metadata
+
+    meta = parquet_metadata(Path(folder) / TABLE)
+    return b"hsavctl_version" in meta and b"envelope_yaml" in meta
+
+
 def _chunks(points: list, n: int) -> list[list]:
     size = max(1, -(-len(points) // n))
     return [points[i:i + size] for i in range(0, len(points), size)]
@@ -109,7 +118,7 @@ def write_envelope(folder: Path, env: Envelope, vehicle, rows: list[dict], *, wa
     from hsavctl.io.parquet import build_table
     from hsavctl.io.run_folder import partial_dir, replace_dir  # the run folder's replace-when-complete
 
-    work = partial_dir(folder, FILES, "envelope")
+    work = partial_dir(folder, FILES, "envelope", wrote_envelope)
     try:
         env_yaml = resolved_yaml(env)
         (work / RESOLVED).write_text(env_yaml, encoding="utf-8")
@@ -119,7 +128,7 @@ def write_envelope(folder: Path, env: Envelope, vehicle, rows: list[dict], *, wa
         table = build_table(_columns(rows), units={k: v[0] for k, v in COLUMNS.items()},
                             descriptions={k: v[1] for k, v in COLUMNS.items()}, metadata=meta)
         pq.write_table(table, work / TABLE)
-        replace_dir(work, folder, files=FILES, kind="envelope")
+        replace_dir(work, folder, files=FILES, kind="envelope", wrote=wrote_envelope)
     except BaseException:
         shutil.rmtree(work, ignore_errors=True)
         raise
@@ -166,7 +175,7 @@ def envelope(source, *, vehicle=None, workers: int = 1, executor: str = "local",
     if out is not None:  # before the grid is computed: what is there and not ours stays
         from hsavctl.io.run_folder import check_replaceable
 
-        check_replaceable(Path(out) / env.name, FILES, "envelope")
+        check_replaceable(Path(out) / env.name, FILES, "envelope", wrote_envelope)
     t0 = time.perf_counter()
     rows = evaluate(env, vehicle, workers=workers, executor=executor)
     wall = time.perf_counter() - t0

@@ -36,7 +36,7 @@ from typing import Any
 from hsavctl.errors import OutputError, RunFolderError
 
 __all__ = ["TIMESERIES", "RECORDING", "SUMMARY", "SCENARIO", "VEHICLE", "LOG", "utc_now", "log_line",
-           "write_run_folder", "partial_dir", "replace_dir", "check_replaceable", "is_replaceable_run_dir", "file_check",
+           "write_run_folder", "partial_dir", "replace_dir", "check_replaceable", "is_replaceable_run_dir", "wrote_run", "file_check",
            "damaged_files", "check_intact", "is_run_dir", "read_summary", "list_files", "verify_run_dir",
            "read_text", "read_columns", "clean_stale"]
 
@@ -122,7 +122,8 @@ def write_run_folder(final: Path, *, summary: dict, scenario_yaml: str, vehicle_
     return summary
 
 
-def partial_dir(final: Path, files: frozenset[str] | None = None, kind: str = "run") -> Path:
+def partial_dir(final: Path, files: frozenset[str] | None = None, kind: str = "run",
+                wrote: Callable[[Path], bool] | None = None) -> Path:
     """The hidden temporary folder, beside ``final``, that a ``kind`` folder (holding only ``files``)
     is written in before :func:`replace_dir` moves it into place; first, :func:`check_replaceable`.
 
@@ -130,7 +131,7 @@ def partial_dir(final: Path, files: frozenset[str] | None = None, kind: str = "r
         RunFolderError: something hsavctl did not write is at ``final``.
         OutputError: the folder cannot be created there.
     """
-    check_replaceable(final, _RUN_FILES if files is None else files, kind)
+    check_replaceable(final, _RUN_FILES if files is None else files, kind, wrote or wrote_run)
     try:
         final.parent.mkdir(parents=True, exist_ok=True)
         work = final.parent / f".{final.name}.partial-{os.getpid()}-{uuid.uuid4().hex[:8]}"
@@ -154,21 +155,46 @@ def file_check(path: Path) -> dict:
     return {"size_bytes": path.stat().st_size, "sha256": digest.hexdigest()}
 
 
-def is_replaceable_run_dir(path: Path, files: frozenset[str] = _RUN_FILES) -> bool:
-    """Whether ``path`` may be replaced by a new run: a real folder (not a link) holding only the
-    files a run folder holds (a finished, failed or damaged run; an empty folder). ``files``: the
-    names another kind of output folder holds (an envelope's), for its own check."""
+def wrote_run(path: Path) -> bool:
+    """Whether hsavctl wrote the run folder ``path``: its summary.json is a JSON object recording
+    ``hsavctl_version`` and the ``files`` the folder holds (a finished, failed or damaged run)."""
+    summary = _summary_object(Path(path) / SUMMARY)
+    return (summary is not None and isinstance(summary.get("hsavctl_version"), str)
+            and isinstance(summary.get("files"), list))
+
+
+def _summary_object(path: Path) -> dict | None:
+    try:
+        if path.is_symlink() or not path.is_file() or path.stat().st_size > 16 * 2**20:
+            return None
+        value = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return value if isinstance(value, dict) else None
+
+
+def is_replaceable_run_dir(path: Path, files: frozenset[str] = _RUN_FILES,
+                           wrote: Callable[[Path], bool] = wrote_run) -> bool:
+    """Whether ``path`` may be replaced by a new run: a real folder (not a link), empty, or holding
+    only regular files named as a run folder's files are, and written by hsavctl as its content
+    says (``wrote``: :func:`wrote_run`). ``files`` and ``wrote``: another kind of output folder's
+    (an envelope's), for its own check."""
     path = Path(path)
     if path.is_symlink() or not path.is_dir():
         return False
     try:
-        return all(entry.name in files and entry.is_file() and not entry.is_symlink() for entry in path.iterdir())
+        entries = list(path.iterdir())
+        if not all(entry.name in files and entry.is_file() and not entry.is_symlink() for entry in entries):
+            return False
     except OSError:
         return False
+    return not entries or wrote(path)
 
 
-def check_replaceable(final: Path, files: frozenset[str] = _RUN_FILES, kind: str = "run") -> None:
-    """Nothing at ``final``, or a ``kind`` folder (holding only ``files``) :func:`replace_dir` may replace.
+def check_replaceable(final: Path, files: frozenset[str] = _RUN_FILES, kind: str = "run",
+                      wrote: Callable[[Path], bool] = wrote_run) -> None:
+    """Nothing at ``final``, or a ``kind`` folder (holding only ``files``, written by hsavctl as
+    ``wrote`` tells) that :func:`replace_dir` may replace.
 
     Raises:
         RunFolderError: something else is there (a file, a sweep, any folder hsavctl did not write).
@@ -177,11 +203,12 @@ def check_replaceable(final: Path, files: frozenset[str] = _RUN_FILES, kind: str
     if not final.parent.is_dir():
         return
     with _locked(final.parent):  # not while another writer swaps a run folder in (replace_dir)
-        _check_replaceable(final, files, kind)
+        _check_replaceable(final, files, kind, wrote)
 
 
-def _check_replaceable(final: Path, files: frozenset[str] = _RUN_FILES, kind: str = "run") -> None:
-    if (final.exists() or final.is_symlink()) and not is_replaceable_run_dir(final, files):
+def _check_replaceable(final: Path, files: frozenset[str] = _RUN_FILES, kind: str = "run",
+                       wrote: Callable[[Path], bool] = wrote_run) -> None:
+    if (final.exists() or final.is_symlink()) and not is_replaceable_run_dir(final, files, wrote):
         what = "a folder" if final.is_dir() and not final.is_symlink() else "a file"
         raise RunFolderError(f"{final} is {what} that is not an hsavctl {kind} folder; it is left untouched: "
                              f"move it away, rename the {'scenario' if kind == 'run' else kind} or choose another --out")
@@ -198,17 +225,18 @@ def _locked(folder: Path):
         os.close(fd)
 
 
-def replace_dir(src: Path, dst: Path, *, files: frozenset[str] = _RUN_FILES, kind: str = "run") -> None:
+def replace_dir(src: Path, dst: Path, *, files: frozenset[str] = _RUN_FILES, kind: str = "run",
+                wrote: Callable[[Path], bool] = wrote_run) -> None:
     """Move the finished ``src`` to ``dst``, replacing an older ``kind`` folder there.
 
     The check and the renames hold a lock on the parent folder, so that two processes replacing the
     same folder at once both succeed (the later one wins, whole). Anything at ``dst`` but a real
-    folder holding only ``files`` (:func:`is_replaceable_run_dir`) raises :class:`RunFolderError`
+    folder holding only ``files`` that hsavctl wrote (:func:`is_replaceable_run_dir`) raises :class:`RunFolderError`
     and is left as it is.
     """
     with _locked(dst.parent):
         if dst.exists() or dst.is_symlink():
-            _check_replaceable(dst, files, kind)
+            _check_replaceable(dst, files, kind, wrote)
             trash = dst.parent / f".{dst.name}.old-{os.getpid()}-{uuid.uuid4().hex[:8]}"
             os.replace(dst, trash)
             os.replace(src, dst)

@@ -25,7 +25,7 @@ from hsavctl.io import run_folder as RF
 from hsavctl.io.atomic import atomic_path, write_text_atomic
 from hsavctl.sweep.stats import Proportion
 
-__all__ = ["RUNS", "SUMMARY_TABLE", "MANIFEST", "run_dir", "is_sweep_dir", "verify_run_dir", "clean_stale",
+__all__ = ["RUNS", "SUMMARY_TABLE", "MANIFEST", "run_dir", "is_sweep_dir", "wrote_sweep", "verify_run_dir", "clean_stale",
            "row_passes", "PassRate", "pass_rate", "summary_rows", "write_summary_table", "write_manifest",
            "remove_outputs", "read_summary_table", "read_manifest", "criteria_bounds"]
 
@@ -42,6 +42,21 @@ def run_dir(sweep_dir: Path, run_id: str) -> Path:
 def is_sweep_dir(path: Path) -> bool:
     """Whether ``path`` is a finished sweep's folder (it holds summary.parquet)."""
     return (Path(path) / SUMMARY_TABLE).is_file()
+
+
+def wrote_sweep(sweep_dir: Path) -> bool:
+    """Whether hsavctl wrote ``sweep_dir`` (a folder without the marker of
+    :mod:`hsavctl.io.ownership`): its summary.parquet records ``hsavctl_sweep`` in its metadata,
+    or a run in its ``runs/`` is one hsavctl wrote."""
+    from hsavctl.io.ownership import parquet_metadata
+
+    if b"hsavctl_sweep" in parquet_metadata(Path(sweep_dir) / SUMMARY_TABLE):
+        return True
+    runs = Path(sweep_dir) / RUNS
+    try:
+        return runs.is_dir() and not runs.is_symlink() and any(RF.wrote_run(p) for p in runs.iterdir())
+    except OSError:
+        return False
 
 
 def verify_run_dir(folder: Path, run_id: str) -> dict | None:

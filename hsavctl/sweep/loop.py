@@ -79,8 +79,8 @@ class SweepOutcome:
 
 
 @contextlib.contextmanager
-def _folder_lock(sweep_dir: Path):
-    """One sweep process per output folder (an advisory lock, released even on SIGKILL)."""
+def _folder_lock(sweep_dir: Path, kind: str = "sweep"):
+    """One sweep (or ``kind``) process per output folder (an advisory lock, released even on SIGKILL)."""
     try:
         import fcntl
     except ImportError:  # not POSIX
@@ -90,12 +90,12 @@ def _folder_lock(sweep_dir: Path):
     try:
         fh = open(path, "a+")
     except OSError as exc:
-        raise OutputError(f"{sweep_dir}: cannot write the sweep folder there: {exc.strerror or exc}") from None
+        raise OutputError(f"{sweep_dir}: cannot write the {kind} folder there: {exc.strerror or exc}") from None
     try:
         try:
             fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:  # a busy folder is the caller's input, not a failed run: exit 2
-            raise InputError(f"{sweep_dir} is in use by another hsavctl sweep; wait for it to end "
+            raise InputError(f"{sweep_dir} is in use by another hsavctl {kind}; wait for it to end "
                              "or choose another --out") from None
         yield
     finally:
@@ -150,10 +150,9 @@ def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: boo
     sweep_dir = Path(out) / sweep.name
     runs_dir = sweep_dir / S.RUNS
     started_utc, t0 = _utc(), time.monotonic()
-    try:
-        sweep_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OutputError(f"{Path(out)}: cannot write the sweep folder there: {exc.strerror or exc}") from None
+    from hsavctl.io.ownership import claim
+
+    claim(sweep_dir, "sweep", sweep.name, legacy=S.wrote_sweep, hint="rename the sweep or choose another --out")
     with _folder_lock(sweep_dir):
         # hidden entries are leftovers of runs killed before they finished, not runs
         present = sorted(p.name for p in runs_dir.iterdir() if not p.name.startswith(".")) if runs_dir.is_dir() else []

@@ -2,10 +2,12 @@
 
 Layout of ``DIR/<tune>/``::
 
+    .hsavctl.json         the marker: hsavctl wrote this tune folder (:mod:`hsavctl.io.ownership`)
     tune.yaml             the tune file's text (a resumed tune must be given the same file)
+    resolved-base.yaml    the base scenario as resolved (defaults, overrides, tables), and
+    resolved-vehicle.yaml its vehicle: a resumed tune must resolve them alike
     generations/gNNNN/    one sweep folder per generation (summary.json of every run, no time series)
-    state/gNNNN.pkl       the CMA-ES state after each generation
-    history.parquet       one row per candidate
+    history.parquet       one row per candidate (the CMA-ES state is replayed from it on resume)
     best.yaml             the best candidate as a complete scenario
     validation/           best.sweep.yaml, base.sweep.yaml and their sweep folders best/, base/
     report/               PNG figures (the ``report`` extra: matplotlib)
@@ -27,6 +29,7 @@ __all__ = ["TuneOutcome", "tune", "make_executor", "SUMMARY"]
 
 SUMMARY = "tune.json"
 TUNE_FILE = "tune.yaml"
+RESOLVED = {"resolved-base.yaml": "the base scenario", "resolved-vehicle.yaml": "the base scenario's vehicle"}
 
 
 @dataclass(frozen=True)
@@ -58,10 +61,31 @@ def make_executor(kind: str = "local", workers: int | None = None, scheduler: st
     raise InputError(f"--executor {kind}: choose local or dask")
 
 
+def wrote_tune(tune_dir: Path) -> bool:
+    """Whether hsavctl wrote ``tune_dir`` (a folder without the marker of :mod:`hsavctl.io.ownership`):
+    its history.parquet records ``hsavctl_tune`` in its metadata."""
+    from hsavctl.io.ownership import parquet_metadata
+    from hsavctl.tuning.search import HISTORY
+
+    return b"hsavctl_tune" in parquet_metadata(Path(tune_dir) / HISTORY)
+
+
+def _resolved(plan: TunePlan) -> dict[str, str]:
+    from hsavctl.config.loader import resolved_yaml
+
+    texts = (resolved_yaml(plan.scenario(plan.start)), resolved_yaml(plan.vehicle))
+    return dict(zip(RESOLVED, texts))
+
+
 def _prepare(plan: TunePlan, tune_dir: Path, resume: bool) -> None:
+    """Check that ``tune_dir`` may hold this tune (a resumed one: the same tune file, base scenario,
+    vehicle and tables, and a history that loads), then record the tune file and what it resolves
+    to. Nothing is removed before every check passed."""
     from hsavctl.io.atomic import write_text_atomic
+    from hsavctl.tuning.search import HISTORY, read_history
 
     saved = tune_dir / TUNE_FILE
+    resolved = _resolved(plan)
     if saved.is_file():
         if not resume:
             raise InputError(f"{tune_dir} already holds a tune; pass --resume to continue it, or remove "
@@ -69,9 +93,23 @@ def _prepare(plan: TunePlan, tune_dir: Path, resume: bool) -> None:
         if saved.read_text(encoding="utf-8") != plan.text:
             raise InputError(f"{plan.path}: differs from the file {tune_dir} was tuned with ({saved}); "
                              "a resumed tune needs the same tune file")
-    tune_dir.mkdir(parents=True, exist_ok=True)
+        for name, what in RESOLVED.items():
+            try:
+                before = (tune_dir / name).read_text(encoding="utf-8")
+            except FileNotFoundError:
+                continue  # a tune killed before it recorded them
+            except (OSError, UnicodeDecodeError) as exc:
+                raise InputError(f"{tune_dir / name}: cannot be read ({exc}); remove the tune folder to "
+                                 "start again") from None
+            if before != resolved[name]:
+                raise InputError(f"{plan.base_path}: {what} differs from the one {tune_dir} was tuned with "
+                                 f"({tune_dir / name}); a resumed tune needs the same base scenario, vehicle "
+                                 "and tables: restore them, or remove the folder to start again")
+        read_history(tune_dir / HISTORY)  # damaged: exit 2 naming it, before anything is removed
     (tune_dir / SUMMARY).unlink(missing_ok=True)
     write_text_atomic(saved, plan.text)
+    for name, text in resolved.items():
+        write_text_atomic(tune_dir / name, text)
 
 
 def tune(path: Path | str, *, out: Path | str = "results", executor="local", workers: int | None = None,
@@ -96,8 +134,11 @@ def tune(path: Path | str, *, out: Path | str = "results", executor="local", wor
 
     Raises:
         ScenarioError: a bad tune file (``<file>:<line>: <key>: <what is wrong>``).
-        InputError: the folder holds a tune and not ``resume``, or another tune file.
+        InputError: the folder holds a tune and not ``resume``, or another tune file, base
+            scenario or vehicle.
+        RunFolderError: the folder is not a tune folder hsavctl wrote, or its history is damaged.
     """
+    from hsavctl.io.ownership import claim
     from hsavctl.sweep.loop import _folder_lock, _utc, _versions
     from hsavctl.tuning import finish, search
 
@@ -106,8 +147,8 @@ def tune(path: Path | str, *, out: Path | str = "results", executor="local", wor
         executor = make_executor(executor or "local", workers, scheduler)
     tune_dir = Path(out) / plan.tune.name
     started_utc, t0 = _utc(), time.monotonic()
-    tune_dir.mkdir(parents=True, exist_ok=True)
-    with _folder_lock(tune_dir):
+    claim(tune_dir, "tune", plan.tune.name, legacy=wrote_tune, hint="rename the tune or choose another --out")
+    with _folder_lock(tune_dir, "tune"):
         _prepare(plan, tune_dir, resume)
         result = search.search(plan, tune_dir=tune_dir, executor=executor, resume=resume,
                                on_generation=on_generation, on_progress=on_progress)

@@ -1,39 +1,35 @@
 """The search: CMA-ES (pycma) ask/tell over the normalised gains, one batch per generation, with
-the optimiser's state persisted after every generation so that a killed tune resumes exactly.
+the history persisted after every generation so that a killed tune resumes exactly.
 
-Persistence (``DIR/<tune>/``):
+Persistence (``DIR/<tune>/``): ``history.parquet``, one row per candidate of every finished
+generation (its gains and cost), rewritten atomically after each generation. It is data only:
+nothing is unpickled or executed on resume.
 
-* ``state/gNNNN.pkl``: the pickled ``cma.CMAEvolutionStrategy`` after generation NNNN was told
-  its costs. Its normal draws come from its own ``numpy.random.RandomState(seed)`` (the ``randn``
-  option), which the pickle holds, so the next ``ask`` after unpickling returns what it would have
-  returned in the uninterrupted process.
-* ``history.parquet``: one row per candidate of every finished generation, rewritten atomically
-  before the state of that generation.
-
-On resume the last state whose generation is complete in the history is loaded, history rows of
-later generations are dropped, and the search goes on; a generation killed half way reruns only
-its missing runs (its sweep folder is resumed).
+The strategy is deterministic: its normal draws come from its own
+``numpy.random.RandomState(seed)`` (the ``randn`` option), so a fresh strategy asked and told the
+recorded costs of each finished generation, in order, is the strategy of the uninterrupted
+process (:func:`_replay`; each replayed generation's candidates must equal the recorded gains).
+Rows of a generation not complete in the history are dropped; a generation killed half way reruns
+only its missing runs (its sweep folder is resumed).
 """
 
 from __future__ import annotations
 
 import math
-import pickle
-import re
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from hsavctl.errors import RunFolderError
 from hsavctl.io.atomic import atomic_path
 from hsavctl.tuning.generation import run_generation
 from hsavctl.tuning.plan import TunePlan
 
-__all__ = ["HISTORY", "STATE", "SearchResult", "search", "read_history"]
+__all__ = ["HISTORY", "SearchResult", "search", "read_history"]
 
 HISTORY = "history.parquet"
-STATE = "state"
-_STATE_FILE = re.compile(r"^g(\d{4,})\.pkl$")
+_REQUIRED = ("generation", "candidate", "cost")
 
 
 @dataclass
@@ -64,9 +60,31 @@ def _new_es(plan: TunePlan):
 
 
 def read_history(path: Path) -> list[dict]:
+    """The rows of a tune's history.parquet ([] when there is none).
+
+    Raises:
+        RunFolderError: it cannot be read as Parquet, or it is not a tune's history (no
+            ``hsavctl_tune`` metadata, or no ``generation``, ``candidate`` or ``cost`` column).
+    """
     import pyarrow.parquet as pq
 
-    return pq.read_table(path).to_pylist() if path.is_file() else []
+    path = Path(path)
+    if not path.exists() and not path.is_symlink():
+        return []
+    again = ("remove it to start the search again (the finished runs of generations/ are reused), "
+             "or remove the tune folder")
+    try:
+        if path.is_symlink() or not path.is_file():
+            raise OSError("not a regular file")
+        table = pq.read_table(path)
+    except Exception as exc:  # pyarrow raises ArrowInvalid, OSError...: the file is not usable
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise RunFolderError(f"{path}: damaged, cannot be read as a tune's history ({first}); {again}") from None
+    missing = [c for c in _REQUIRED if c not in table.column_names]
+    if b"hsavctl_tune" not in (table.schema.metadata or {}) or missing:
+        what = f"no {missing[0]!r} column" if missing else "no hsavctl_tune metadata"
+        raise RunFolderError(f"{path}: not the history of an hsavctl tune ({what}); {again}")
+    return table.to_pylist()
 
 
 def _write_history(path: Path, plan: TunePlan, rows: list[dict]) -> None:
@@ -86,28 +104,31 @@ def _write_history(path: Path, plan: TunePlan, rows: list[dict]) -> None:
         pq.write_table(table, tmp, compression="zstd")
 
 
-def _save_state(path: Path, es) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(path) as tmp:
-        Path(tmp).write_bytes(pickle.dumps(es, protocol=pickle.HIGHEST_PROTOCOL))
+def _replay(plan: TunePlan, rows: list[dict], path: Path):
+    """``(es, generations done, history rows)``: a fresh strategy asked and told the recorded costs
+    of every complete generation of ``rows`` in order (the rows of an incomplete one dropped).
 
-
-def _restore(tune_dir: Path):
-    """``(es, generations done, history rows)`` of a killed tune, or None to start afresh."""
-    state_dir = tune_dir / STATE
-    rows = read_history(tune_dir / HISTORY)
-    done = {r["generation"] for r in rows}
-    found = sorted((int(m.group(1)), p) for p in (state_dir.glob("g*.pkl") if state_dir.is_dir() else [])
-                   if (m := _STATE_FILE.match(p.name)))
-    for g, p in reversed(found):
-        if g not in done:
-            continue
-        try:
-            es = pickle.loads(p.read_bytes())
-        except Exception:  # a state cut short by the kill: the one before it will do
-            continue
-        return es, g + 1, [r for r in rows if r["generation"] <= g]
-    return None
+    Raises:
+        RunFolderError: a replayed generation's candidates differ from the recorded gains (the
+            history is not this tune's).
+    """
+    es = _new_es(plan)
+    by_generation: dict[int, list[dict]] = {}
+    for r in rows:
+        by_generation.setdefault(r["generation"], []).append(r)
+    kept, g = [], 0
+    population = plan.tune.optimizer.population
+    while g in by_generation and len(by_generation[g]) == population and not (es.countiter > 0 and es.stop()):
+        done = sorted(by_generation[g], key=lambda r: r["candidate"])
+        xs = es.ask()
+        if [r["candidate"] for r in done] != list(range(population)) or any(
+                plan.decode(x) != {n: r.get(n) for n in plan.names} for x, r in zip(xs, done)):
+            raise RunFolderError(f"{path}: generation {g} is not what this tune file draws; "
+                                 "remove the tune folder to start again")
+        es.tell(xs, [float(r["cost"]) for r in done])
+        kept += done
+        g += 1
+    return es, g, kept
 
 
 def _state_summary(es, plan: TunePlan) -> dict:
@@ -124,8 +145,10 @@ def search(plan: TunePlan, *, tune_dir: Path, executor, resume: bool,
            on_progress=None) -> SearchResult:
     """Run the generations not yet finished in ``tune_dir``; return the whole history."""
     opt = plan.tune.optimizer
-    restored = _restore(tune_dir) if resume else None
-    es, start, rows = restored if restored else (_new_es(plan), 0, [])
+    if resume:
+        es, start, rows = _replay(plan, read_history(tune_dir / HISTORY), tune_dir / HISTORY)
+    else:
+        es, start, rows = _new_es(plan), 0, []
     walls: list[float] = []
     computed = 0
     g = start
@@ -147,7 +170,6 @@ def search(plan: TunePlan, *, tune_dir: Path, executor, resume: bool,
             new.append(row)
         rows += new
         _write_history(tune_dir / HISTORY, plan, rows)
-        _save_state(tune_dir / STATE / f"g{g:04d}.pkl", es)
         computed += manifest["counts"]["computed"]
         walls.append(time.monotonic() - t0)
         if on_generation:
