@@ -109,27 +109,17 @@ def trim(altitude_ft: float, velocity_ft_s: float, flight_path_angle_deg: float 
         ``residuals`` and ``as_dict()`` (with the angles in degrees too).
 
     Raises:
-        InputError: a non-finite number or an unknown vehicle.
+        InputError: a number outside a scenario's ``initial`` ranges, or an unknown vehicle.
         TrimError: no trim exists there.
     """
     from hsavctl.config.vehicles import load_vehicle
     from hsavctl.vehicle.params import Vehicle, pack
     from hsavctl.vehicle.trim import trim as solve
 
-    from pydantic import ValidationError
-
-    from hsavctl.config.schema import Initial
+    from hsavctl.config.condition import check_condition
     from hsavctl.errors import TrimError
 
-    given = {"altitude_ft": altitude_ft, "velocity_ft_s": velocity_ft_s, "flight_path_angle_deg": flight_path_angle_deg}
-    for name, v in given.items():
-        if not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise InputError(f"{name}: must be a finite number, got {v}")
-    try:  # the ranges of a scenario's initial condition
-        Initial.model_validate(given)
-    except ValidationError as exc:
-        err = exc.errors(include_url=False)[0]
-        raise InputError(f"{err['loc'][0]}: {err['msg'][0].lower()}{err['msg'][1:]}, got {err['input']}") from None
+    check_condition(altitude_ft, velocity_ft_s, flight_path_angle_deg)  # a scenario's initial ranges
     veh = vehicle if isinstance(vehicle, Vehicle) else load_vehicle(vehicle, Path.cwd())
     found = solve(pack(veh), float(altitude_ft), float(velocity_ft_s), math.radians(flight_path_angle_deg))
     if not all(math.isfinite(v) for v in (found.alpha_rad, found.throttle, found.elevator_rad)):

@@ -72,12 +72,16 @@ class Envelope(Strict):
                                      description="Relative errors of the plant, as in a scenario [-]")
     limits: Limits = Field(default_factory=Limits, description="Throttle and elevator a trim may use")
 
-    @field_validator("velocity_ft_s")
+    @field_validator("altitude_ft", "velocity_ft_s", "flight_path_angle_deg")
     @classmethod
-    def _positive_speeds(cls, axis: Axis) -> Axis:
-        bad = [v for v in axis.points() if not v > 0]
-        if bad:
-            raise ValueError(f"every velocity must be positive, got {bad[0]}")
+    def _flight_conditions(cls, axis: Axis, info) -> Axis:
+        """Every value within a scenario's ``initial`` ranges (:mod:`hsavctl.config.condition`)."""
+        from hsavctl.config.condition import condition_problem
+
+        for v in axis.points():
+            problem = condition_problem(info.field_name, v)
+            if problem is not None:
+                raise ValueError(f"every value {problem}")
         return axis
 
 
@@ -174,9 +178,9 @@ def analyse_point(p: np.ndarray, h: float, v: float, g: float, limits: Limits | 
     mach = v / (p[P.SOS0] + h * (p[P.SOS1] + h * p[P.SOS2]))
     try:
         tr = trim(p, h, v, math.radians(g))
+        lm = linear_model(p, tr)
     except TrimError as exc:
         return _blank(h, v, g, mach, str(exc).split(": ", 1)[-1])
-    lm = linear_model(p, tr)
     reason = _outside(tr, limits or Limits())
     row = _blank(h, v, g, mach, reason)
     row.update(trimmed=not reason, alpha_deg=math.degrees(tr.alpha_rad), throttle=tr.throttle,

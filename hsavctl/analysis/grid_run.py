@@ -15,7 +15,8 @@ import numpy as np
 from hsavctl.analysis.grid import COLUMNS, Envelope, analyse_points, grid
 from hsavctl.errors import InputError
 
-__all__ = ["TABLE", "RESOLVED", "EnvelopeResult", "envelope", "evaluate", "write_envelope"]
+__all__ = ["TABLE", "RESOLVED", "EnvelopeResult", "envelope", "evaluate", "write_envelope", "point_count",
+           "estimate_s", "check_size"]
 
 TABLE = "envelope.parquet"
 RESOLVED = "envelope.yaml"
@@ -34,18 +35,73 @@ def wrote_envelope(folder: Path) -> bool:
     return b"hsavctl_version" in meta and b"envelope_yaml" in meta
 
 
+SECONDS_PER_POINT = 0.015
+"""The trim and linear model of one grid point on one core (AMD EPYC, measured over 100 points)."""
+ROW_BYTES = 4_000
+"""What the envelope process holds per grid point: its row (a dict of 27 values, ~2.9 kB measured
+with ``tracemalloc``), its point and its share of the columns, with a margin."""
+
+
 def _chunks(points: list, n: int) -> list[list]:
     size = max(1, -(-len(points) // n))
     return [points[i:i + size] for i in range(0, len(points), size)]
 
 
+def point_count(env: Envelope) -> int:
+    """The grid's points, counted without building the grid."""
+    axes = (env.altitude_ft, env.velocity_ft_s, env.flight_path_angle_deg)
+    n = 1
+    for axis in axes:
+        n *= len(axis.values) if axis.values is not None else axis.count
+    return n
+
+
+def estimate_s(points: int, workers: int) -> float:
+    """The envelope's wall time on ``workers`` processes (:data:`SECONDS_PER_POINT`)."""
+    return points * SECONDS_PER_POINT / max(1, workers)
+
+
+def check_size(env: Envelope, source) -> None:
+    """Refuse (InputError, nothing computed) a grid whose rows cannot fit in memory (half the
+    physical memory, the policy of a run: :func:`hsavctl.config.feasibility.memory_budget_bytes`)."""
+    from hsavctl.config.feasibility import gib, memory_budget_bytes
+
+    n = point_count(env)
+    need, budget = n * ROW_BYTES, memory_budget_bytes()
+    if need > budget:
+        sizes = " x ".join(str(len(a.values) if a.values is not None else a.count)
+                           for a in (env.altitude_ft, env.velocity_ft_s, env.flight_path_angle_deg))
+        raise InputError(f"{source}: the grid's {n:,} points ({sizes}) need about {gib(need)} of memory, more "
+                         f"than the {gib(budget)} it may use (half the physical memory); use fewer values on its axes")
+
+
+def _worker_init() -> None:
+    """In a local worker: Ctrl-C is the envelope process's to handle, and the worker ends when that
+    process dies (even by SIGKILL)."""
+    import signal
+
+    from hsavctl.sweep.executors import _die_with_parent
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _die_with_parent()
+
+
+def _analyse_chunk(args: tuple) -> list[dict]:
+    return analyse_points(*args)
+
+
 def evaluate(env: Envelope, vehicle, *, workers: int = 1, executor: str = "local") -> list[dict]:
-    """The rows of every grid point, in grid order. ``workers`` processes (1: this process)."""
-    if workers < 1:
-        raise InputError(f"--workers {workers}: must be at least 1")
+    """The rows of every grid point, in grid order. ``workers`` processes (1: this process), at most
+    one per core and per point (:func:`hsavctl.workers.worker_count`).
+
+    On local workers, an exception in this process (Ctrl-C's KeyboardInterrupt, SIGTERM's) ends
+    them at once, whatever they were computing; a worker ends by itself when this process dies."""
+    from hsavctl.workers import worker_count
+
     if executor not in EXECUTORS:
         raise InputError(f"--executor {executor}: must be one of {', '.join(EXECUTORS)}")
     points = grid(env)
+    workers = worker_count(workers, len(points))
     veh, unc = vehicle.model_dump(mode="json"), env.uncertainty.model_dump(mode="json")
     lim = env.limits.model_dump(mode="json")
     # A few chunks per worker: enough to balance, few enough that start-up dominates nothing.
@@ -55,21 +111,27 @@ def evaluate(env: Envelope, vehicle, *, workers: int = 1, executor: str = "local
     if workers == 1:
         return analyse_points(veh, unc, lim, points)
     import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
 
     from hsavctl.sweep.executors import PIN_THREADS
 
     saved = {k: os.environ.get(k) for k in PIN_THREADS}
     os.environ.update(PIN_THREADS)  # inherited by the spawned workers before they import numpy
     try:
-        with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-            parts = list(pool.map(analyse_points, *_args(veh, unc, lim, chunks)))
+        pool = mp.get_context("spawn").Pool(workers, initializer=_worker_init)
     finally:
         for k, v in saved.items():
             if v is None:
                 os.environ.pop(k, None)
             else:
                 os.environ[k] = v
+    try:
+        parts = list(pool.imap(_analyse_chunk, [(veh, unc, lim, c) for c in chunks]))
+        pool.close()
+    except BaseException:
+        pool.terminate()  # SIGTERM to every worker: nothing waits for a chunk to finish
+        raise
+    finally:
+        pool.join()
     return [row for part in parts for row in part]
 
 
@@ -172,6 +234,7 @@ def envelope(source, *, vehicle=None, workers: int = 1, executor: str = "local",
             vehicle = load_vehicle(env.vehicle, Path.cwd())
     else:
         env, vehicle = load_envelope(source)
+    check_size(env, f"envelope {env.name}" if isinstance(source, Envelope) else source)
     if out is not None:  # before the grid is computed: what is there and not ours stays
         from hsavctl.io.run_folder import check_replaceable
 

@@ -41,10 +41,19 @@ class ControlExtraMissing(InputError):
 
 
 def plant_matrices(p: np.ndarray, tr: Trim) -> tuple[np.ndarray, np.ndarray]:
-    """A (7 x 7) and B (7 x 2, inputs [elevator_rad, throttle_cmd]) of the plant ``p`` at trim."""
+    """A (7 x 7) and B (7 x 2, inputs [elevator_rad, throttle_cmd]) of the plant ``p`` at trim.
+
+    Raises :class:`TrimError` where they are not finite (an overflow)."""
     a = np.empty((P.N_PLANT, P.N_PLANT))
     b = np.empty((P.N_PLANT, 2))
-    plant_jacobian(tr.state(), tr.elevator_rad, tr.throttle, p, a, b)
+    try:
+        with np.errstate(all="ignore"):  # an overflow gives inf or nan: refused below
+            plant_jacobian(tr.state(), tr.elevator_rad, tr.throttle, p, a, b)
+    except (OverflowError, ZeroDivisionError):
+        a[:] = np.nan
+    if not (np.isfinite(a).all() and np.isfinite(b).all()):
+        raise TrimError(f"no linear model at altitude {tr.altitude_ft:.0f} ft, velocity {tr.velocity_ft_s:.1f} ft/s: "
+                        "the plant's derivatives are not finite there (the vehicle's numbers overflow)")
     return a, b
 
 
@@ -148,17 +157,17 @@ def linearize(altitude_ft: float, velocity_ft_s: float, flight_path_angle_deg: f
             fields, e.g. ``{"c_m_alpha": 0.2}``), or None for the nominal plant.
 
     Raises:
-        InputError: a non-finite condition, an unknown vehicle, a bad uncertainty, or no trim there.
+        InputError: a condition outside a scenario's ``initial`` ranges, an unknown vehicle, a bad
+            uncertainty, or no trim there.
     """
     from pydantic import ValidationError
 
     from hsavctl.config.schema import Uncertainty
     from hsavctl.vehicle.params import Vehicle, pack
 
-    for name, v in (("altitude_ft", altitude_ft), ("velocity_ft_s", velocity_ft_s),
-                    ("flight_path_angle_deg", flight_path_angle_deg)):
-        if not math.isfinite(float(v)):
-            raise InputError(f"{name}: must be a finite number, got {v}")
+    from hsavctl.config.condition import check_condition
+
+    check_condition(altitude_ft, velocity_ft_s, flight_path_angle_deg)  # a scenario's initial ranges
     if not isinstance(vehicle, Vehicle):
         from hsavctl.config.vehicles import load_vehicle
 
@@ -170,9 +179,9 @@ def linearize(altitude_ft: float, velocity_ft_s: float, flight_path_angle_deg: f
             first = exc.errors(include_url=False)[0]
             raise InputError(f"uncertainty.{'.'.join(map(str, first['loc']))}: {first['msg']}") from None
     p = pack(vehicle, uncertainty)
+    unc = {k: v for k, v in (uncertainty.model_dump() if uncertainty is not None else {}).items() if v}
     try:
         tr = trim(p, altitude_ft, velocity_ft_s, math.radians(flight_path_angle_deg))
+        return linear_model(p, tr, vehicle=vehicle.name, uncertainty=unc)
     except TrimError as exc:
         raise InputError(str(exc)) from None
-    unc = {k: v for k, v in (uncertainty.model_dump() if uncertainty is not None else {}).items() if v}
-    return linear_model(p, tr, vehicle=vehicle.name, uncertainty=unc)

@@ -119,6 +119,9 @@ def linearize_cmd(
             raise InputError("--adaptive: only with --scenario")
         if altitude_ft is None or velocity_ft_s is None:
             raise InputError("give --altitude-ft and --velocity-ft-s (or --scenario FILE for a closed loop)")
+        from hsavctl.config.condition import check_condition
+
+        check_condition(altitude_ft, velocity_ft_s, flight_path_angle_deg, flag=True)
         if out is not None and out.suffix != ".npz":
             raise InputError(f"--out {out}: the file must end in .npz")
         from hsavctl.analysis.linear import linearize

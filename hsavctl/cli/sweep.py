@@ -186,7 +186,9 @@ def sweep(
             raise InputError(f"--executor {executor}: expected one of {', '.join(EXECUTORS)}")
         if scheduler is not None and executor != "dask":
             raise InputError("--scheduler needs --executor dask")
-        n = workers if workers is not None else (os.cpu_count() or 1)
+        from hsavctl.workers import worker_count
+
+        n = worker_count(workers)
         if dry_run:
             _dry_run(sweep_file, console)
             return

@@ -158,8 +158,13 @@ def _pl(t: np.ndarray, v: np.ndarray, x: float, left: bool) -> float:
         i = int(np.searchsorted(t, x, side="right"))  # t[i-1] <= x < t[i]
     if i >= n:
         return float(v[-1])
-    ta, tb = t[i - 1], t[i]
-    return float(v[i - 1] + (v[i] - v[i - 1]) * (x - ta) / (tb - ta))
+    ta, tb = float(t[i - 1]), float(t[i])
+    a, b = float(v[i - 1]), float(v[i])
+    d = b - a  # Python floats: an overflow is inf, without numpy's warning; then the weighted mean
+    if math.isfinite(d):
+        return a + d * (x - ta) / (tb - ta)
+    w = (x - ta) / (tb - ta)
+    return (1.0 - w) * a + w * b
 
 
 def check_trim(scenario: Scenario, vehicle: Vehicle) -> Trim:

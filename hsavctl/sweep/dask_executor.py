@@ -32,8 +32,11 @@ class DaskExecutor:
     kind = "dask"
 
     def __init__(self, workers: int, scheduler: str | None = None):
-        if workers < 1:
-            raise InputError(f"--workers {workers}: must be at least 1")
+        from hsavctl.workers import check_workers, worker_count
+
+        check_workers(workers)
+        if scheduler is None:  # a LocalCluster on this machine: at most one worker per core
+            workers = worker_count(workers)
         try:
             import distributed  # noqa: F401
         except ImportError:

@@ -217,14 +217,15 @@ class _Slot:
 
 
 class LocalExecutor:
-    """``workers`` processes on this machine (multiprocessing spawn context), each running many tasks."""
+    """``workers`` processes on this machine (multiprocessing spawn context), each running many tasks
+    (None: one per core; at most one per core: :func:`hsavctl.workers.worker_count`)."""
 
     kind = "local"
 
-    def __init__(self, workers: int):
-        if workers < 1:
-            raise InputError(f"--workers {workers}: must be at least 1")
-        self.workers = workers
+    def __init__(self, workers: int | None = None):
+        from hsavctl.workers import worker_count
+
+        self.workers = worker_count(workers)  # at most one per core; map() starts at most one per task
 
     def map(self, tasks: Iterable[RunTask]) -> Iterator[RunResult]:
         """Run ``tasks``; yield each result as it completes (a dead worker's task as failed).

@@ -47,11 +47,10 @@ class TuneOutcome:
 
 def make_executor(kind: str = "local", workers: int | None = None, scheduler: str | None = None):
     """A sweep executor: ``local`` processes or ``dask`` (a LocalCluster, or ``scheduler``)."""
-    import os
-
     from hsavctl.sweep.executors import DaskExecutor, LocalExecutor
+    from hsavctl.workers import worker_count
 
-    workers = workers or os.cpu_count() or 1
+    workers = worker_count(workers)  # None: one per core; 0 and below refused
     if kind == "local":
         if scheduler is not None:
             raise InputError("--scheduler needs --executor dask")

@@ -6,7 +6,7 @@ from __future__ import annotations
 from typing import Annotated
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from hsavctl.vehicle import layout as P
 
@@ -22,6 +22,21 @@ class Atmosphere(_Strict):
     sea_level_density_slug_ft3: float = Field(gt=0, description="rho0 in rho = rho0 exp(-h/H) [slug/ft^3]")
     scale_height_ft: float = Field(gt=0, description="H in rho = rho0 exp(-h/H) [ft]")
     speed_of_sound_ft_s: Coeffs3 = Field(description="a(h) = c0 + c1 h + c2 h^2 [ft/s]")
+
+    @field_validator("speed_of_sound_ft_s")
+    @classmethod
+    def _positive_speed_of_sound(cls, c: list[float]) -> list[float]:
+        """a(h) > 0 at every altitude a scenario may fly (Mach = V / a(h))."""
+        from hsavctl.config.condition import altitude_range_ft
+
+        lo, hi = altitude_range_ft()
+        at = [lo, hi] + ([-c[1] / (2 * c[2])] if c[2] and lo < -c[1] / (2 * c[2]) < hi else [])
+        worst = min(at, key=lambda h: c[0] + h * (c[1] + h * c[2]))
+        a = c[0] + worst * (c[1] + worst * c[2])
+        if not a > 0:
+            raise ValueError(f"a(h) must be positive at every altitude from {lo:g} to {hi:g} ft, "
+                             f"got {a:g} ft/s at {worst:g} ft")
+        return c
 
 
 class Engine(_Strict):

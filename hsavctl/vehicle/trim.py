@@ -106,8 +106,14 @@ def trim(p: np.ndarray, altitude_ft: float, velocity_ft_s: float, flight_path_an
     The moment equation is linear in the elevator and the velocity equation linear in the thrust,
     so trim reduces to one scalar equation in alpha (the gammadot balance with the thrust that
     holds Vdot = 0), solved by Brent's method to machine precision.
-    Raises :class:`TrimError` where no trim exists.
+    Raises :class:`TrimError` where no trim exists, or where the vehicle's numbers overflow there
+    (numpy's overflow warnings are silenced: a value that is not finite is refused instead).
     """
+    with np.errstate(all="ignore"):
+        return _solve(p, altitude_ft, velocity_ft_s, flight_path_angle_rad)
+
+
+def _solve(p: np.ndarray, altitude_ft: float, velocity_ft_s: float, flight_path_angle_rad: float) -> Trim:
     h, vel, gam = float(altitude_ft), float(velocity_ft_s), float(flight_path_angle_rad)
     if not (vel > 0 and math.isfinite(vel)):
         raise TrimError(f"velocity_ft_s must be positive, got {vel}")
@@ -128,6 +134,9 @@ def trim(p: np.ndarray, altitude_ft: float, velocity_ft_s: float, flight_path_an
 
     lo, hi = ALPHA_BRACKET_RAD
     f_lo, f_hi = gamma_balance(lo), gamma_balance(hi)
+    if not (math.isfinite(f_lo) and math.isfinite(f_hi)):
+        raise TrimError(f"no trim at altitude {h:.0f} ft, velocity {vel:.1f} ft/s: the vehicle's forces are not "
+                        "finite there (its numbers overflow)")
     if f_lo * f_hi > 0:
         raise TrimError(
             f"no trim at altitude {h:.0f} ft, velocity {vel:.1f} ft/s, flight-path angle "
@@ -142,6 +151,9 @@ def trim(p: np.ndarray, altitude_ft: float, velocity_ft_s: float, flight_path_an
             "the descent is steeper than drag alone can hold")
     beta = _throttle_for_thrust_coefficient(t_needed / qs, p)
     c_m_alpha = p[P.CMA0] + alpha * (p[P.CMA1] + alpha * p[P.CMA2])
+    if p[P.CE] == 0:
+        raise TrimError(f"no trim at altitude {h:.0f} ft, velocity {vel:.1f} ft/s: the elevator has no effect "
+                        "on the pitching moment (elevator_effectiveness 0), so none holds it at zero")
     elevator = alpha - c_m_alpha / p[P.CE]  # C_M(alpha) + c_e (delta_e - alpha) = 0
 
     x = np.zeros(P.N_PLANT)
@@ -149,7 +161,7 @@ def trim(p: np.ndarray, altitude_ft: float, velocity_ft_s: float, flight_path_an
     dx = np.empty(P.N_PLANT)
     plant_derivatives(x, elevator, beta, p, dx)
     res = (float(dx[P.V]), float(dx[P.GAMMA]), float(dx[P.Q]))
-    if max(abs(v) for v in res) > 1e-10:
+    if not all(math.isfinite(v) for v in (alpha, beta, elevator, *res)) or max(abs(v) for v in res) > 1e-10:
         raise TrimError(f"trim did not converge at altitude {h:.0f} ft, velocity {vel:.1f} ft/s: "
                         f"residuals {res}")
     return Trim(h, vel, gam, float(alpha), float(beta), float(elevator), res)
