@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import collections
 import math
+import os
+import re
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -35,6 +37,40 @@ Overrides = Mapping[str, Any] | Sequence[str] | None
 # own), so that simulate(scenario) finds a vehicle given by a path relative to the scenario file.
 _VEHICLES: collections.OrderedDict[int, tuple[Any, Any]] = collections.OrderedDict()
 _MAX_REMEMBERED = 256
+
+_PLAIN_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,119}$")
+"""A run folder's name: a scenario name's rule (no path separator, no leading dot)."""
+
+
+def _kind(value: Any) -> str:
+    text = repr(value)
+    return f"{type(value).__name__} {text if len(text) <= 40 else text[:37] + '...'}"
+
+
+def _path_arg(name: str, value: Any) -> Path:
+    """``value`` as a Path, or :class:`InputError` naming the argument."""
+    if isinstance(value, (str, os.PathLike)) and str(value):
+        return Path(value)
+    raise InputError(f"{name}: expected a path (str or pathlib.Path), got {_kind(value)}")
+
+
+def _scenario_arg(name: str, value: Any) -> Scenario:
+    from hsavctl.config.schema import Scenario
+
+    if isinstance(value, Scenario):
+        return value
+    hint = (f"; load the file first: hsavctl.load_scenario({str(value)!r})"
+            if isinstance(value, (str, os.PathLike)) else " (hsavctl.load_scenario or hsavctl.scenario_from_dict)")
+    raise InputError(f"{name}: expected a Scenario, got {_kind(value)}{hint}")
+
+
+def _vehicle_arg(name: str, value: Any, *, names_too: bool = True):
+    from hsavctl.vehicle.params import Vehicle
+
+    if isinstance(value, Vehicle) or (names_too and isinstance(value, (str, os.PathLike))):
+        return value
+    raise InputError(f"{name}: expected a Vehicle{' or a vehicle name or path' if names_too else ''}, "
+                     f"got {_kind(value)}")
 
 
 def _remember(scenario: Scenario, vehicle: Vehicle) -> Scenario:
@@ -76,6 +112,12 @@ def load_scenario(path: Path | str, overrides: Overrides = None) -> Scenario:
     """
     from hsavctl.config.loader import load_scenario_and_vehicle
 
+    path = _path_arg("path", path)
+    if overrides is not None and not isinstance(overrides, Mapping) and (
+            isinstance(overrides, (str, bytes)) or not isinstance(overrides, Sequence)
+            or not all(isinstance(o, str) for o in overrides)):
+        raise InputError(f"overrides: expected a mapping {{key: value}} or a list of 'key=value' strings, "
+                         f"got {_kind(overrides)}")
     return _remember(*load_scenario_and_vehicle(path, overrides or ()))
 
 
@@ -91,7 +133,9 @@ def scenario_from_dict(data: Mapping[str, Any], base_dir: Path | str = ".") -> S
     """
     from hsavctl.config.loader import scenario_and_vehicle_from_dict
 
-    return _remember(*scenario_and_vehicle_from_dict(data, base_dir))
+    if not isinstance(data, Mapping):
+        raise InputError(f"data: expected a mapping of a scenario's keys, got {_kind(data)}")
+    return _remember(*scenario_and_vehicle_from_dict(data, _path_arg("base_dir", base_dir)))
 
 
 def trim(altitude_ft: float, velocity_ft_s: float, flight_path_angle_deg: float = 0.0,
@@ -120,6 +164,7 @@ def trim(altitude_ft: float, velocity_ft_s: float, flight_path_angle_deg: float 
     from hsavctl.errors import TrimError
 
     check_condition(altitude_ft, velocity_ft_s, flight_path_angle_deg)  # a scenario's initial ranges
+    vehicle = _vehicle_arg("vehicle", vehicle)
     veh = vehicle if isinstance(vehicle, Vehicle) else load_vehicle(vehicle, Path.cwd())
     found = solve(pack(veh), float(altitude_ft), float(velocity_ft_s), math.radians(flight_path_angle_deg))
     if not all(math.isfinite(v) for v in (found.alpha_rad, found.throttle, found.elevator_rad)):
@@ -140,10 +185,14 @@ def simulate(scenario: Scenario, vehicle: Vehicle | None = None) -> Run:
         cache compiles the core (10-25 s, said on stderr).
 
     Raises:
+        InputError: ``scenario`` is not a Scenario, or ``vehicle`` not a Vehicle.
         TrimError: no trim exists at the scenario's initial condition.
     """
     from hsavctl.runner import simulate as run_simulation
 
+    scenario = _scenario_arg("scenario", scenario)
+    if vehicle is not None:
+        _vehicle_arg("vehicle", vehicle, names_too=False)
     return run_simulation(scenario, vehicle if vehicle is not None else vehicle_of(scenario))
 
 
@@ -156,10 +205,24 @@ def write_run(run: Run, out_dir: Path | str, *, run_id: str | None = None, recor
         out_dir: the folder that receives the run folder.
         run_id: the run folder's name (default: the scenario's name).
         recording: False for no recording.rrd; None as the scenario's ``outputs`` say.
+
+    Raises:
+        InputError: ``run`` is not a Run, ``out_dir`` not a path, or ``run_id`` not a plain name
+            (letters, digits, ``._-``, not starting with a dot: never a path out of ``out_dir``).
+        RunFolderError: something hsavctl did not write is at the run folder's place.
     """
+    from hsavctl.results import Run
     from hsavctl.runner import write_run as write
 
-    return write(run, Path(out_dir), run_id=run_id, recording=recording)
+    if not isinstance(run, Run):
+        raise InputError(f"run: expected a Run (from hsavctl.simulate or hsavctl.open_run), got {_kind(run)}")
+    out_dir = _path_arg("out_dir", out_dir)
+    if run_id is not None and not (isinstance(run_id, str) and _PLAIN_NAME.match(run_id)):
+        raise InputError(f"run_id: {run_id!r} is not a plain name (letters, digits and ._-, starting with a "
+                         "letter or digit, at most 120): it names a folder inside out_dir")
+    if recording is not None and not isinstance(recording, bool):
+        raise InputError(f"recording: expected True, False or None, got {_kind(recording)}")
+    return write(run, out_dir, run_id=run_id, recording=recording)
 
 
 def open_run(run_dir: Path | str) -> Run:
@@ -177,7 +240,7 @@ def open_run(run_dir: Path | str) -> Run:
     from hsavctl.results import Run, RunStatus, metrics_from_json
     from hsavctl.vehicle.params import Vehicle
 
-    run_dir = Path(run_dir)
+    run_dir = _path_arg("run_dir", run_dir)
     summary = RF.read_summary(run_dir)
     RF.check_intact(run_dir, summary)
     try:
@@ -235,7 +298,8 @@ def run_sweep(sweep: Path | str | SweepPlan, out: Path | str, workers: int = 1, 
         raise InputError(f"executor {executor!r}: expected 'local' or 'dask'")
     if scheduler is not None and executor != "dask":
         raise InputError("a scheduler needs executor 'dask'")
-    plan = sweep if isinstance(sweep, SweepPlan) else load_sweep(Path(sweep))
+    plan = sweep if isinstance(sweep, SweepPlan) else load_sweep(_path_arg("sweep", sweep))
+    out = _path_arg("out", out)
     runner = LocalExecutor(workers) if executor == "local" else DaskExecutor(workers, scheduler)
     outcome = run(plan, out=Path(out), executor=runner, resume=resume, recording=recording, on_progress=on_progress)
     return SweepResults.open(outcome.sweep_dir)
@@ -250,4 +314,4 @@ def open_sweep(sweep_dir: Path | str) -> SweepResults:
     """
     from hsavctl.sweep.results import SweepResults
 
-    return SweepResults.open(sweep_dir)
+    return SweepResults.open(_path_arg("sweep_dir", sweep_dir))

@@ -8,6 +8,7 @@ five states, D = 0. See docs/linear-models.md.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -127,16 +128,51 @@ class LinearModel:
         }
 
     def save_npz(self, path: Path) -> None:
-        """A, B, C, D, the names and the trim in one ``.npz``, written atomically."""
+        """A, B, C, D, the names and the trim in one ``.npz``, written atomically; an existing
+        ``path`` is replaced only when it is such a file (:func:`check_npz_target`)."""
         import json
 
+        from hsavctl import __version__
         from hsavctl.io.atomic import atomic_path
 
-        with atomic_path(Path(path)) as tmp, open(tmp, "wb") as fh:
+        path = Path(path)
+        check_npz_target(path)
+        with atomic_path(path) as tmp, open(tmp, "wb") as fh:
             np.savez(fh, A=self.A, B=self.B, C=self.C, D=self.D, states=np.array(self.states),
                      inputs=np.array(self.inputs), outputs=np.array(self.outputs),
                      eigenvalues=self.eigenvalues, trim_json=np.array(json.dumps(self.trim.as_dict())),
-                     vehicle=np.array(self.vehicle))
+                     vehicle=np.array(self.vehicle), hsavctl_version=np.array(__version__))
+
+
+_NPZ_KEYS = frozenset({"A", "B", "C", "D", "states", "inputs", "outputs", "eigenvalues", "trim_json", "vehicle"})
+_NPZ_MAX_BYTES = 1 << 20  # ours are a few kB
+
+
+def check_npz_target(path: Path) -> None:
+    """Nothing at ``path``, or a linear model's ``.npz`` that hsavctl wrote (its arrays, read without
+    unpickling anything), which may be replaced.
+
+    Raises:
+        OutputError: a folder, a link, a FIFO or other special file, or any other file.
+    """
+    from hsavctl.errors import OutputError
+
+    path = Path(path)
+    if not os.path.lexists(path):
+        return
+    what = ("a link" if path.is_symlink() else "a folder" if path.is_dir() else
+            "a special file (a FIFO, device or socket)" if not path.is_file() else None)
+    if what is None:
+        try:
+            if path.stat().st_size <= _NPZ_MAX_BYTES:
+                with np.load(path, allow_pickle=False) as npz:
+                    keys = set(npz.files)
+                if _NPZ_KEYS <= keys <= _NPZ_KEYS | {"hsavctl_version"}:
+                    return
+        except Exception:  # not an .npz archive (BadZipFile, ValueError, OSError...): not ours
+            pass
+        what = "a file hsavctl did not write"
+    raise OutputError(f"--out {path}: is {what}; it is left untouched: give a new file name ending in .npz")
 
 
 def linear_model(p: np.ndarray, tr: Trim, *, vehicle: str = "", uncertainty: dict | None = None) -> LinearModel:

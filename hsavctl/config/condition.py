@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 
 from hsavctl.errors import InputError
 
@@ -20,7 +21,7 @@ def condition_problem(name: str, value) -> str | None:
 
     from hsavctl.config.schema import Initial
 
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         return f"must be a number, got {value!r}"
     if not math.isfinite(value):
         return f"must be a finite number, got {value}"

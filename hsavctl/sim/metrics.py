@@ -142,27 +142,52 @@ def _rms_rate_deg_s(t: np.ndarray, x_rad: np.ndarray) -> float:
     if not keep.any():
         return math.nan
     rate = np.diff(np.degrees(x_rad))[keep] / dt[keep]
-    return float(np.sqrt(np.nanmean(rate ** 2)))
+    return float(np.sqrt(_nanmean(rate ** 2)))
+
+
+def _all_nan(x) -> bool:
+    x = np.asarray(x)
+    return x.size == 0 or bool(np.isnan(x).all())
+
+
+def _nanmax(x) -> float:
+    """np.nanmax, NaN (without numpy's "All-NaN slice" warning) when there is no number."""
+    return math.nan if _all_nan(x) else float(np.nanmax(x))
+
+
+def _nanmin(x) -> float:
+    return math.nan if _all_nan(x) else float(np.nanmin(x))
+
+
+def _nanmean(x) -> float:
+    return math.nan if _all_nan(x) else float(np.nanmean(x))
 
 
 def compute_metrics(cols: dict[str, np.ndarray], *, elevator_saturated_s: float, throttle_saturated_s: float,
                     wall_time_s: float) -> dict[str, float]:
-    """All metrics of a run from its named columns."""
+    """All metrics of a run from its named columns. A column of NaN or inf (a run that failed)
+    gives NaN or inf metrics without numpy's warnings."""
+    with np.errstate(all="ignore"):  # thread-local, unlike the warnings filters
+        return _metrics(cols, elevator_saturated_s, throttle_saturated_s, wall_time_s)
+
+
+def _metrics(cols: dict[str, np.ndarray], elevator_saturated_s: float, throttle_saturated_s: float,
+             wall_time_s: float) -> dict[str, float]:
     t = cols["time_s"]
     m: dict[str, float] = {}
     m.update(_step_metrics(t, cols["altitude_ft"], cols["altitude_cmd_ft"], "ft", "altitude"))
     m.update(_step_metrics(t, cols["velocity_ft_s"], cols["velocity_cmd_ft_s"], "ft_s", "velocity"))
     el_deg = np.degrees(np.abs(cols["elevator_rad"]))
     after = t >= 1.0
-    m["elevator_max_abs_deg"] = float(np.nanmax(el_deg)) if el_deg.size else math.nan
-    m["elevator_max_abs_after_1s_deg"] = float(np.nanmax(el_deg[after])) if after.any() else math.nan
-    m["throttle_max"] = float(np.nanmax(cols["throttle"])) if t.size else math.nan
-    m["throttle_min"] = float(np.nanmin(cols["throttle"])) if t.size else math.nan
-    m["flight_path_angle_max_abs_deg"] = float(np.degrees(np.nanmax(np.abs(cols["flight_path_angle_rad"]))))
-    m["altitude_max_abs_error_ft"] = float(np.nanmax(np.abs(cols["altitude_ft"] - cols["altitude_cmd_ft"])))
-    m["velocity_max_abs_error_ft_s"] = float(np.nanmax(np.abs(cols["velocity_ft_s"] - cols["velocity_cmd_ft_s"])))
-    m["altitude_tracking_rms_ft"] = float(np.sqrt(np.nanmean((cols["altitude_ft"] - cols["altitude_ref_ft"]) ** 2)))
-    m["velocity_tracking_rms_ft_s"] = float(np.sqrt(np.nanmean((cols["velocity_ft_s"] - cols["velocity_ref_ft_s"]) ** 2)))
+    m["elevator_max_abs_deg"] = float(_nanmax(el_deg)) if el_deg.size else math.nan
+    m["elevator_max_abs_after_1s_deg"] = float(_nanmax(el_deg[after])) if after.any() else math.nan
+    m["throttle_max"] = float(_nanmax(cols["throttle"])) if t.size else math.nan
+    m["throttle_min"] = float(_nanmin(cols["throttle"])) if t.size else math.nan
+    m["flight_path_angle_max_abs_deg"] = float(np.degrees(_nanmax(np.abs(cols["flight_path_angle_rad"]))))
+    m["altitude_max_abs_error_ft"] = float(_nanmax(np.abs(cols["altitude_ft"] - cols["altitude_cmd_ft"])))
+    m["velocity_max_abs_error_ft_s"] = float(_nanmax(np.abs(cols["velocity_ft_s"] - cols["velocity_cmd_ft_s"])))
+    m["altitude_tracking_rms_ft"] = float(np.sqrt(_nanmean((cols["altitude_ft"] - cols["altitude_ref_ft"]) ** 2)))
+    m["velocity_tracking_rms_ft_s"] = float(np.sqrt(_nanmean((cols["velocity_ft_s"] - cols["velocity_ref_ft_s"]) ** 2)))
     m["elevator_rate_rms_deg_s"] = _rms_rate_deg_s(t, cols["elevator_rad"])
     m["elevator_saturated_s"] = float(elevator_saturated_s)
     m["throttle_saturated_s"] = float(throttle_saturated_s)
