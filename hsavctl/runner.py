@@ -16,6 +16,7 @@ from hsavctl.config.loader import resolved_yaml, scenario_hash
 from hsavctl.config.schema import Scenario
 from hsavctl.errors import TrimError
 from hsavctl.io import run_folder as RF
+from hsavctl.provenance import provenance
 from hsavctl.results import Run, RunStatus
 from hsavctl.vehicle.params import Vehicle
 
@@ -60,7 +61,7 @@ def simulate(scenario: Scenario, vehicle: Vehicle) -> Run:
 
     t_start = time.perf_counter()
     s_hash = scenario_hash(scenario, vehicle)
-    details = {"scenario_name": scenario.name, "hsavctl_version": __version__, "scenario_hash": s_hash,
+    details = {"scenario_name": scenario.name, **provenance(), "scenario_hash": s_hash,
                "created_utc": RF.utc_now()}
     log = [RF.log_line("INFO", "hsavctl_version", __version__), RF.log_line("INFO", "scenario_name", scenario.name),
            RF.log_line("INFO", "scenario_hash", s_hash)]
@@ -113,7 +114,7 @@ def write_run(run: Run, out_root: Path, *, run_id: str | None = None, recording:
     want_ts = (scenario.outputs.timeseries if timeseries is None else timeseries) and bool(run.columns)
     want_rec = (scenario.outputs.recording if recording is None else recording) and bool(run.columns)
     scen_yaml = resolved_yaml(saved_scenario(scenario))
-    meta = {"hsavctl_version": __version__, "scenario_yaml": scen_yaml, "scenario_hash": run.details.get("scenario_hash", ""),
+    meta = {**provenance(), "scenario_yaml": scen_yaml, "scenario_hash": run.details.get("scenario_hash", ""),
             "status": run.status.value, "reason": run.reason, "created_utc": run.details.get("created_utc", ""),
             "run_id": rid}
     writers = []
@@ -145,7 +146,8 @@ def saved_scenario(scenario: Scenario) -> Scenario:
     return scenario
 
 
-_SUMMARY_ORDER = ("scenario_name", "run_id", "status", "reason", "hsavctl_version", "scenario_hash", "created_utc",
+_SUMMARY_ORDER = ("scenario_name", "run_id", "status", "reason", "hsavctl_version", "python_version", "numpy_version",
+                  "numba_version", "llvmlite_version", "cpu_model", "scenario_hash", "created_utc",
                   "stop_time_s", "trim", "integrator", "network_fit_relative_rms", "metrics",
                   "metric_units")
 
@@ -184,7 +186,7 @@ def execute(scenario: Scenario, vehicle: Vehicle, *, out_root: Path, run_id: str
     except TrimError as exc:  # checked before a CLI run; inside a sweep it is the run's failure
         run = Run(scenario=scenario, vehicle=vehicle, status=RunStatus.FAILED, reason=f"TrimError: {exc}",
                   metrics={}, trim={}, columns={}, units={},
-                  details={"scenario_name": scenario.name, "hsavctl_version": __version__,
+                  details={"scenario_name": scenario.name, **provenance(),
                            "scenario_hash": scenario_hash(scenario, vehicle), "created_utc": RF.utc_now()},
                   log=[RF.log_line("ERROR", "trim_failed", str(exc))])
     folder = write_run(run, out_root, run_id=run_id, recording=recording, timeseries=timeseries,

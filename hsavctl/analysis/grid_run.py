@@ -175,9 +175,9 @@ def write_envelope(folder: Path, env: Envelope, vehicle, rows: list[dict], *, wa
     anything else there raises :class:`~hsavctl.errors.RunFolderError` and is left untouched)."""
     import pyarrow.parquet as pq
 
-    from hsavctl import __version__
     from hsavctl.config.loader import resolved_yaml
     from hsavctl.io.parquet import build_table
+    from hsavctl.provenance import provenance
     from hsavctl.io.run_folder import partial_dir, replace_dir  # the run folder's replace-when-complete
 
     work = partial_dir(folder, FILES, "envelope", wrote_envelope)
@@ -185,7 +185,7 @@ def write_envelope(folder: Path, env: Envelope, vehicle, rows: list[dict], *, wa
         env_yaml = resolved_yaml(env)
         (work / RESOLVED).write_text(env_yaml, encoding="utf-8")
         (work / VEHICLE).write_text(resolved_yaml(vehicle), encoding="utf-8")
-        meta = {"hsavctl_version": __version__, "envelope_yaml": env_yaml, "points": str(len(rows)),
+        meta = {**provenance(), "envelope_yaml": env_yaml, "points": str(len(rows)),
                 "trimmed": str(sum(r["trimmed"] for r in rows)), "wall_time_s": f"{wall_s:.3f}"}
         table = build_table(_columns(rows), units={k: v[0] for k, v in COLUMNS.items()},
                             descriptions={k: v[1] for k, v in COLUMNS.items()}, metadata=meta)

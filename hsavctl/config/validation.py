@@ -225,6 +225,25 @@ def _describe(err: dict, root: type[BaseModel], path: list[str]) -> tuple[list[s
 
 
 
+_MAPPING_KINDS = ("model_type", "model_attributes_type", "dict_type")
+
+
+def _union_branches(root: type[BaseModel], errors: list[dict]) -> list[dict]:
+    """The errors without a union member's "expected a mapping" for a value that is not one, when
+    another member of that union says what is wrong with it (``weight: nan`` of ``Term | float``
+    is "must be a finite number", not "expected a mapping")."""
+    paths = [tuple(_data_path(root, e["loc"])) for e in errors]
+    keep = []
+    for err, at in zip(errors, paths):
+        scalar = not isinstance(err.get("input"), (dict, type(None)))
+        if (err["type"] in _MAPPING_KINDS and scalar and len(err["loc"]) > len(at)
+                and any(p == at and e is not err and e["type"] not in _MAPPING_KINDS
+                        for e, p in zip(errors, paths))):
+            continue
+        keep.append(err)
+    return keep
+
+
 def validate_model(model_cls: type[M], data: Any, *, path: Path | str, line_map: LineMap,
                    overridden: Collection[str] = (), strict: bool = True) -> M:
     """Validate plain data into ``model_cls``, turning a ValidationError into one ScenarioError.
@@ -249,7 +268,7 @@ def validate_model(model_cls: type[M], data: Any, *, path: Path | str, line_map:
         return model_cls.model_validate(data, strict=strict)
     except ValidationError as exc:
         found = []
-        for index, err in enumerate(exc.errors(include_url=False)):
+        for index, err in enumerate(_union_branches(model_cls, exc.errors(include_url=False))):
             at, text = _describe(err, model_cls, _data_path(model_cls, err["loc"]))
             key = ".".join(at)
             via_set = under(key, overridden) or (

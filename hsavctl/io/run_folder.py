@@ -279,6 +279,10 @@ def read_summary(run_dir: Path) -> dict:
         raise RunFolderError(f"{run_dir} is not a run folder; pass the folder `hsavctl run` wrote.")
     path = run_dir / SUMMARY
     if not path.is_file():
+        other = other_output(run_dir)
+        if other is not None:
+            raise RunFolderError(f"{run_dir} is {other}, not a run folder; pass a run folder (OUT/<name>/ of "
+                                 "`hsavctl run`, or a sweep's runs/<id>/).")
         raise RunFolderError(f"{run_dir} has no {SUMMARY}: the run is incomplete (still running, or it "
                              "was interrupted). Run the scenario again with `hsavctl run`.")
     try:
@@ -288,6 +292,25 @@ def read_summary(run_dir: Path) -> dict:
     if not isinstance(summary, dict):
         raise RunFolderError(f"{path} is not a JSON object; run the scenario again.")
     return summary
+
+
+def other_output(folder: Path) -> str | None:
+    """What other hsavctl output ``folder`` is, told by its content, with the command that reads it
+    (``"an hsavctl envelope folder (`hsavctl report` draws it)"``), or None."""
+    from hsavctl.io.ownership import marker_kind, parquet_metadata
+
+    folder = Path(folder)
+    kind = marker_kind(folder)
+    if kind is None and b"hsavctl_version" in parquet_metadata(folder / "envelope.parquet"):
+        kind = "envelope"
+    if kind is None and b"hsavctl_tune" in parquet_metadata(folder / "history.parquet"):
+        kind = "tune"
+    if kind is None and b"hsavctl_sweep" in parquet_metadata(folder / "summary.parquet"):
+        kind = "sweep"
+    readers = {"envelope": "`hsavctl report` draws its heat maps",
+               "sweep": "`hsavctl summarize` and `hsavctl report` read it",
+               "tune": "its tune.json is the summary; `hsavctl report` reads its validation/ sweeps"}
+    return f"an hsavctl {kind} folder ({readers[kind]})" if kind in readers else None
 
 
 def list_files(run_dir: Path) -> list[tuple[str, int]]:

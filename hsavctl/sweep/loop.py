@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from hsavctl.errors import InputError, OutputError
+from hsavctl.provenance import provenance
 from hsavctl.sweep.executors import UNWRITABLE, RunResult, RunTask, SweepInterrupted
 
 __all__ = ["Progress", "SweepOutcome", "run_sweep"]
@@ -217,7 +218,7 @@ def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: boo
                                duplicates=plan.requested - n, wall_s=wall_s)
         try:
             S.write_summary_table(sweep_dir / S.SUMMARY_TABLE, columns, rows, metric_names=metrics,
-                                  metadata={"hsavctl_sweep": sweep.name, "sweep_yaml": plan.text})
+                                  metadata={"hsavctl_sweep": sweep.name, "sweep_yaml": plan.text, **provenance()})
             S.write_manifest(sweep_dir / S.MANIFEST, _manifest(plan, executor, outcome, progress, metrics, rate,
                                                                stale, started_utc, run_wall_s, sim_wall_s))
         except OSError as exc:  # e.g. a full disk: no summary that looks finished, --resume finishes
@@ -271,6 +272,7 @@ def _manifest(plan, executor, outcome: SweepOutcome, progress: Progress, metrics
         "duplicates": plan.duplicates,
         "executor": {"kind": executor.kind, "workers": executor.workers,
                      "scheduler": getattr(executor, "scheduler", None)},
+        **provenance(),
         "versions": _versions(executor.kind),
         "timings": {"started_utc": started_utc, "finished_utc": _utc(), "wall_s": wall_s,
                     "run_wall_s_total": run_wall_s, "simulation_wall_s_total": sim_wall_s,

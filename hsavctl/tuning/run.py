@@ -138,6 +138,7 @@ def tune(path: Path | str, *, out: Path | str = "results", executor="local", wor
         RunFolderError: the folder is not a tune folder hsavctl wrote, or its history is damaged.
     """
     from hsavctl.io.ownership import claim
+    from hsavctl.provenance import provenance
     from hsavctl.sweep.loop import _folder_lock, _utc, _versions
     from hsavctl.tuning import finish, search
 
@@ -175,6 +176,7 @@ def tune(path: Path | str, *, out: Path | str = "results", executor="local", wor
                        "validation_runs": sum(v["runs"] for v in validation.values())},
             "executor": {"kind": executor.kind, "workers": executor.workers,
                          "scheduler": getattr(executor, "scheduler", None)},
+            **provenance(),
             "versions": _versions(executor.kind),
             "timings": {"started_utc": started_utc, "finished_utc": _utc(), "search_wall_s": t_search,
                         "wall_s": time.monotonic() - t0,
