@@ -294,6 +294,9 @@ def run_sweep(sweep: Path | str | SweepPlan, out: Path | str, workers: int = 1, 
     from hsavctl.sweep.expand import SweepPlan, load_sweep
     from hsavctl.sweep.results import SweepResults
 
+    from hsavctl.workers import check_workers
+
+    check_workers(workers)  # before any file is read
     if executor not in ("local", "dask"):
         raise InputError(f"executor {executor!r}: expected 'local' or 'dask'")
     if scheduler is not None and executor != "dask":

@@ -75,15 +75,17 @@ def check_size(env: Envelope, source) -> None:
                          f"than the {gib(budget)} it may use (half the physical memory); use fewer values on its axes")
 
 
-def _worker_init() -> None:
+def _worker_init(parent_pid: int) -> None:
     """In a local worker: Ctrl-C is the envelope process's to handle, and the worker ends when that
-    process dies (even by SIGKILL)."""
+    process dies (even by SIGKILL), also when it died while the worker was starting."""
     import signal
 
     from hsavctl.sweep.executors import _die_with_parent
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _die_with_parent()
+    if os.getppid() != parent_pid:
+        os._exit(1)
 
 
 def _analyse_chunk(args: tuple) -> list[dict]:
@@ -117,7 +119,7 @@ def evaluate(env: Envelope, vehicle, *, workers: int = 1, executor: str = "local
     saved = {k: os.environ.get(k) for k in PIN_THREADS}
     os.environ.update(PIN_THREADS)  # inherited by the spawned workers before they import numpy
     try:
-        pool = mp.get_context("spawn").Pool(workers, initializer=_worker_init)
+        pool = mp.get_context("spawn").Pool(workers, initializer=_worker_init, initargs=(os.getpid(),))
     finally:
         for k, v in saved.items():
             if v is None:
