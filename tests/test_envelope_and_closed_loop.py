@@ -58,7 +58,7 @@ def test_an_impossible_point_is_recorded_with_its_reason(winged_cone):
 
 @pytest.mark.parametrize("text,message", [
     (SMALL.replace("count: 2", "count: 0"), "env.yaml:4: velocity_ft_s.count: must be at least 1, got 0"),
-    (SMALL.replace("start: 8000", "start: -5"), "env.yaml:4: velocity_ft_s: every velocity must be positive, got -5.0"),
+    (SMALL.replace("start: 8000", "start: -5"), "env.yaml:4: velocity_ft_s: every value must be greater than 0, got -5"),
     (SMALL.replace("{values: [0]}", "{values: [0], start: 1}"),
      "env.yaml:5: flight_path_angle_deg: give either 'values: [...]' or 'start', 'stop' and 'count', not both"),
     (SMALL.replace("[110000, 130000]", "[110000, 110000]"), "env.yaml:3: altitude_ft: values: 110000 is listed twice"),

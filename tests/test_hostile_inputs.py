@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
-from hostile_support import cli
+from hostile_support import cli, cli_process
 from test_hostile import WINGED_CONE, assert_input_error, snapshot, write_scenario
 
 import hsavctl
@@ -75,7 +75,8 @@ def test_envelope_axes_have_the_scenario_bounds(tmp_path, axis, values, key):
 ])
 def test_a_vehicle_whose_numbers_overflow_is_refused_in_one_line(tmp_path, key, value, reason):
     veh = vehicle_with(tmp_path, key, value)
-    res = cli("linearize", *AT_CRUISE, "--vehicle", str(veh), cwd=tmp_path)
+    # its own process: numpy's warnings reach stderr there (pytest would collect them in this one)
+    res = cli_process("linearize", *AT_CRUISE, "--vehicle", str(veh), cwd=tmp_path)
     assert_input_error(res, reason)
     assert res.stdout == ""  # not half a table
     assert "Warning" not in res.stderr
@@ -100,7 +101,7 @@ def test_a_speed_of_sound_that_is_not_positive_is_refused(tmp_path):
 def test_a_profile_of_huge_values_prints_no_numpy_warning(tmp_path):
     (tmp_path / "table.csv").write_text("0, 1e308\n0.2, -1e308\n")
     write_scenario(tmp_path, "demo", "commands: {altitude_profile: {table_csv: table.csv}}\n")
-    res = cli("run", "demo.yaml", "--out", "out", cwd=tmp_path)
+    res = cli_process("run", "demo.yaml", "--out", "out", cwd=tmp_path)  # numpy's warnings reach stderr
     assert "Traceback" not in res.stderr and "Warning" not in res.stderr, res.stderr
     assert res.returncode in (0, 1)
     assert len(res.stdout.strip().splitlines()) == 2  # the result line and its metrics

@@ -247,13 +247,19 @@ def replace_dir(src: Path, dst: Path, *, files: frozenset[str] = _RUN_FILES, kin
         shutil.rmtree(trash, ignore_errors=True)
 
 
+def is_stale(entry: Path) -> bool:
+    """Whether ``entry`` is a hidden leftover of a killed run (``.<id>.partial-*``, ``.<id>.old-*``)."""
+    name = Path(entry).name
+    return name.startswith(".") and any(m in name for m in _STALE_MARKERS)
+
+
 def clean_stale(folder: Path) -> int:
     """Remove hidden leftovers of killed runs (``.<id>.partial-*``, ``.<id>.old-*``); return how many."""
     removed = 0
     if not Path(folder).is_dir():
         return 0
     for entry in Path(folder).iterdir():
-        if entry.name.startswith(".") and any(m in entry.name for m in _STALE_MARKERS):
+        if is_stale(entry):
             shutil.rmtree(entry, ignore_errors=True) if entry.is_dir() else entry.unlink(missing_ok=True)
             removed += 1
     return removed

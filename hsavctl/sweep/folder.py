@@ -47,14 +47,18 @@ def is_sweep_dir(path: Path) -> bool:
 def wrote_sweep(sweep_dir: Path) -> bool:
     """Whether hsavctl wrote ``sweep_dir`` (a folder without the marker of
     :mod:`hsavctl.io.ownership`): its summary.parquet records ``hsavctl_sweep`` in its metadata,
-    or a run in its ``runs/`` is one hsavctl wrote."""
+    or a run in its ``runs/`` is one hsavctl wrote, or ``runs/`` holds only the hidden leftovers of
+    runs killed before they finished."""
     from hsavctl.io.ownership import parquet_metadata
 
     if b"hsavctl_sweep" in parquet_metadata(Path(sweep_dir) / SUMMARY_TABLE):
         return True
     runs = Path(sweep_dir) / RUNS
     try:
-        return runs.is_dir() and not runs.is_symlink() and any(RF.wrote_run(p) for p in runs.iterdir())
+        if not runs.is_dir() or runs.is_symlink():
+            return False
+        entries = list(runs.iterdir())
+        return any(RF.wrote_run(p) for p in entries) or (bool(entries) and all(RF.is_stale(p) for p in entries))
     except OSError:
         return False
 
