@@ -65,6 +65,13 @@ def finished_tune(tmp_path_factory) -> Path:
     return work
 
 
+def refused_untouched(work: Path, args: tuple[str, ...], *names: str) -> None:
+    """``hsavctl ARGS`` in ``work`` exits 2 with one line naming ``names``, and ``work/out`` is as it was."""
+    before = snapshot(work / "out")
+    assert_input_error(cli(*args, cwd=work), *names)
+    assert snapshot(work / "out") == before
+
+
 def copy_tune(finished_tune: Path, tmp_path: Path) -> Path:
     work = tmp_path / "w"
     shutil.copytree(finished_tune, work)
@@ -85,10 +92,8 @@ def test_tune_refuses_a_folder_of_a_tunes_file_names_it_did_not_write(tmp_path):
     user_parquet(mine / "history.parquet")
     user_parquet(mine / "generations" / "g0000" / "summary.parquet")
     (mine / "generations" / "g0000" / "manifest.json").write_text('{"name": "mine"}\n')
-    before = snapshot(tmp_path / "out")
-    res = cli("tune", "tune.yaml", "--out", "out", "--workers", "1", cwd=tmp_path)
-    assert_input_error(res, str(Path("out") / "tiny"), "not an hsavctl tune folder")
-    assert snapshot(tmp_path / "out") == before
+    refused_untouched(tmp_path, ("tune", "tune.yaml", "--out", "out", "--workers", "1"),
+                      str(Path("out") / "tiny"), "not an hsavctl tune folder")
 
 
 def test_sweep_refuses_a_folder_of_a_sweeps_file_names_it_did_not_write(tmp_path):
@@ -96,10 +101,8 @@ def test_sweep_refuses_a_folder_of_a_sweeps_file_names_it_did_not_write(tmp_path
     mine = tmp_path / "out" / "mini"
     user_parquet(mine / "summary.parquet")
     (mine / "manifest.json").write_text('{"name": "mine"}\n')
-    before = snapshot(tmp_path / "out")
-    res = cli("sweep", "mini.yaml", "--out", "out", "--workers", "1", cwd=tmp_path)
-    assert_input_error(res, str(Path("out") / "mini"), "not an hsavctl sweep folder")
-    assert snapshot(tmp_path / "out") == before
+    refused_untouched(tmp_path, ("sweep", "mini.yaml", "--out", "out", "--workers", "1"),
+                      str(Path("out") / "mini"), "not an hsavctl sweep folder")
 
 
 def test_run_refuses_a_folder_of_a_runs_file_names_it_did_not_write(tmp_path):
@@ -108,19 +111,14 @@ def test_run_refuses_a_folder_of_a_runs_file_names_it_did_not_write(tmp_path):
     mine.mkdir(parents=True)
     (mine / "summary.json").write_text('{"my": "own summary"}\n')
     user_parquet(mine / "timeseries.parquet")
-    before = snapshot(tmp_path / "out")
-    res = cli("run", "fig1-altitude-step.yaml", "--out", "out", cwd=tmp_path)
-    assert_input_error(res, "fig1-altitude-step", "not an hsavctl run folder")
-    assert snapshot(tmp_path / "out") == before
+    refused_untouched(tmp_path, ("run", "fig1-altitude-step.yaml", "--out", "out"),
+                      "fig1-altitude-step", "not an hsavctl run folder")
 
 
 def test_envelope_refuses_a_users_envelope_parquet(tmp_path):
     (tmp_path / "env.yaml").write_text(ENVELOPE.format(name="precious"))
     user_parquet(tmp_path / "out" / "precious" / "envelope.parquet")
-    before = snapshot(tmp_path / "out")
-    res = cli("envelope", "env.yaml", "--out", "out", cwd=tmp_path)
-    assert_input_error(res, "precious", "not an hsavctl envelope folder")
-    assert snapshot(tmp_path / "out") == before
+    refused_untouched(tmp_path, ("envelope", "env.yaml", "--out", "out"), "precious", "not an hsavctl envelope folder")
 
 
 # ---------------------------------------------------------------- resuming a tune
@@ -130,10 +128,8 @@ def test_resume_refuses_an_edited_base_scenario(tmp_path, finished_tune):
     work = copy_tune(finished_tune, tmp_path)
     base = work / "base.yaml"
     base.write_text(base.read_text().replace("step_ft: 2000", "step_ft: 500"))
-    before = snapshot(work / "out")
-    res = cli("tune", "tune.yaml", "--out", "out", "--workers", "1", "--resume", cwd=work)
-    assert_input_error(res, "base.yaml", "the base scenario differs", "resolved-base.yaml")
-    assert snapshot(work / "out") == before
+    refused_untouched(work, ("tune", "tune.yaml", "--out", "out", "--workers", "1", "--resume"),
+                      "base.yaml", "the base scenario differs", "resolved-base.yaml")
 
 
 def test_resume_refuses_an_edited_vehicle(tmp_path, finished_tune):
@@ -174,10 +170,8 @@ def test_resume_with_a_damaged_history_names_it_and_removes_nothing(tmp_path, fi
         history.write_text("generation,candidate,cost\n0,0,1\n")
     else:
         shutil.copy(tune_dir / "generations" / "g0000" / "summary.parquet", history)
-    before = snapshot(work / "out")
-    res = cli("tune", "tune.yaml", "--out", "out", "--workers", "1", "--resume", cwd=work)
-    assert_input_error(res, str(Path("out") / "tiny" / "history.parquet"))
-    assert snapshot(work / "out") == before
+    refused_untouched(work, ("tune", "tune.yaml", "--out", "out", "--workers", "1", "--resume"),
+                      str(Path("out") / "tiny" / "history.parquet"))
     assert json.loads((tune_dir / "tune.json").read_text())["name"] == "tiny"
 
 
