@@ -157,10 +157,16 @@ def file_check(path: Path) -> dict:
 
 def wrote_run(path: Path) -> bool:
     """Whether hsavctl wrote the run folder ``path``: its summary.json is a JSON object recording
-    ``hsavctl_version`` and the ``files`` the folder holds (a finished, failed or damaged run)."""
-    summary = _summary_object(Path(path) / SUMMARY)
-    return (summary is not None and isinstance(summary.get("hsavctl_version"), str)
-            and isinstance(summary.get("files"), list))
+    ``hsavctl_version`` and the ``files`` the folder holds (a finished, failed or damaged run), or
+    it is a run of a sweep folder that hsavctl marked as its own (``runs/<id>`` beside the
+    marker of :mod:`hsavctl.io.ownership`), whatever damage its files took."""
+    from hsavctl.io.ownership import marker_kind
+
+    path = Path(path)
+    summary = _summary_object(path / SUMMARY)
+    if summary is not None and isinstance(summary.get("hsavctl_version"), str) and isinstance(summary.get("files"), list):
+        return True
+    return path.parent.name == "runs" and marker_kind(path.parent.parent) == "sweep"
 
 
 def _summary_object(path: Path) -> dict | None:
