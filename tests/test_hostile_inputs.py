@@ -147,13 +147,14 @@ def demo_run(tmp_path_factory):
     return hsavctl.simulate(hsavctl.load_scenario(write_scenario(work, "demo")))
 
 
-@pytest.mark.parametrize("run_id", ["../../escape", "/tmp/absolute-escape", "..", ".hidden", "a/b", ""])
+@pytest.mark.parametrize("run_id", ["../../escape", "ABSOLUTE", "..", ".hidden", "a/b", ""])
 def test_write_run_keeps_run_id_a_plain_name(tmp_path, demo_run, run_id):
-    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "deep").mkdir(parents=True)
+    if run_id == "ABSOLUTE":
+        run_id = str(tmp_path / "absolute-escape")
     with pytest.raises(InputError, match="run_id"):
-        hsavctl.write_run(demo_run, tmp_path / "out", run_id=run_id)
-    assert list(tmp_path.rglob("*")) == [tmp_path / "out"]
-    assert not Path("/tmp/absolute-escape").exists()
+        hsavctl.write_run(demo_run, tmp_path / "out" / "deep", run_id=run_id)
+    assert sorted(tmp_path.rglob("*")) == [tmp_path / "out", tmp_path / "out" / "deep"]
 
 
 @pytest.mark.parametrize("call, names", [
