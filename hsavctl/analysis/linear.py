@@ -8,6 +8,7 @@ five states, D = 0. See docs/linear-models.md.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -41,10 +42,19 @@ class ControlExtraMissing(InputError):
 
 
 def plant_matrices(p: np.ndarray, tr: Trim) -> tuple[np.ndarray, np.ndarray]:
-    """A (7 x 7) and B (7 x 2, inputs [elevator_rad, throttle_cmd]) of the plant ``p`` at trim."""
+    """A (7 x 7) and B (7 x 2, inputs [elevator_rad, throttle_cmd]) of the plant ``p`` at trim.
+
+    Raises :class:`TrimError` where they are not finite (an overflow)."""
     a = np.empty((P.N_PLANT, P.N_PLANT))
     b = np.empty((P.N_PLANT, 2))
-    plant_jacobian(tr.state(), tr.elevator_rad, tr.throttle, p, a, b)
+    try:
+        with np.errstate(all="ignore"):  # an overflow gives inf or nan: refused below
+            plant_jacobian(tr.state(), tr.elevator_rad, tr.throttle, p, a, b)
+    except (OverflowError, ZeroDivisionError):
+        a[:] = np.nan
+    if not (np.isfinite(a).all() and np.isfinite(b).all()):
+        raise TrimError(f"no linear model at altitude {tr.altitude_ft:.0f} ft, velocity {tr.velocity_ft_s:.1f} ft/s: "
+                        "the plant's derivatives are not finite there (the vehicle's numbers overflow)")
     return a, b
 
 
@@ -118,16 +128,51 @@ class LinearModel:
         }
 
     def save_npz(self, path: Path) -> None:
-        """A, B, C, D, the names and the trim in one ``.npz``, written atomically."""
+        """A, B, C, D, the names and the trim in one ``.npz``, written atomically; an existing
+        ``path`` is replaced only when it is such a file (:func:`check_npz_target`)."""
         import json
 
+        from hsavctl import __version__
         from hsavctl.io.atomic import atomic_path
 
-        with atomic_path(Path(path)) as tmp, open(tmp, "wb") as fh:
+        path = Path(path)
+        check_npz_target(path)
+        with atomic_path(path) as tmp, open(tmp, "wb") as fh:
             np.savez(fh, A=self.A, B=self.B, C=self.C, D=self.D, states=np.array(self.states),
                      inputs=np.array(self.inputs), outputs=np.array(self.outputs),
                      eigenvalues=self.eigenvalues, trim_json=np.array(json.dumps(self.trim.as_dict())),
-                     vehicle=np.array(self.vehicle))
+                     vehicle=np.array(self.vehicle), hsavctl_version=np.array(__version__))
+
+
+_NPZ_KEYS = frozenset({"A", "B", "C", "D", "states", "inputs", "outputs", "eigenvalues", "trim_json", "vehicle"})
+_NPZ_MAX_BYTES = 1 << 20  # ours are a few kB
+
+
+def check_npz_target(path: Path) -> None:
+    """Nothing at ``path``, or a linear model's ``.npz`` that hsavctl wrote (its arrays, read without
+    unpickling anything), which may be replaced.
+
+    Raises:
+        OutputError: a folder, a link, a FIFO or other special file, or any other file.
+    """
+    from hsavctl.errors import OutputError
+
+    path = Path(path)
+    if not os.path.lexists(path):
+        return
+    what = ("a link" if path.is_symlink() else "a folder" if path.is_dir() else
+            "a special file (a FIFO, device or socket)" if not path.is_file() else None)
+    if what is None:
+        try:
+            if path.stat().st_size <= _NPZ_MAX_BYTES:
+                with np.load(path, allow_pickle=False) as npz:
+                    keys = set(npz.files)
+                if _NPZ_KEYS <= keys <= _NPZ_KEYS | {"hsavctl_version"}:
+                    return
+        except Exception:  # not an .npz archive (BadZipFile, ValueError, OSError...): not ours
+            pass
+        what = "a file hsavctl did not write"
+    raise OutputError(f"--out {path}: is {what}; it is left untouched: give a new file name ending in .npz")
 
 
 def linear_model(p: np.ndarray, tr: Trim, *, vehicle: str = "", uncertainty: dict | None = None) -> LinearModel:
@@ -148,17 +193,17 @@ def linearize(altitude_ft: float, velocity_ft_s: float, flight_path_angle_deg: f
             fields, e.g. ``{"c_m_alpha": 0.2}``), or None for the nominal plant.
 
     Raises:
-        InputError: a non-finite condition, an unknown vehicle, a bad uncertainty, or no trim there.
+        InputError: a condition outside a scenario's ``initial`` ranges, an unknown vehicle, a bad
+            uncertainty, or no trim there.
     """
     from pydantic import ValidationError
 
     from hsavctl.config.schema import Uncertainty
     from hsavctl.vehicle.params import Vehicle, pack
 
-    for name, v in (("altitude_ft", altitude_ft), ("velocity_ft_s", velocity_ft_s),
-                    ("flight_path_angle_deg", flight_path_angle_deg)):
-        if not math.isfinite(float(v)):
-            raise InputError(f"{name}: must be a finite number, got {v}")
+    from hsavctl.config.condition import check_condition
+
+    check_condition(altitude_ft, velocity_ft_s, flight_path_angle_deg)  # a scenario's initial ranges
     if not isinstance(vehicle, Vehicle):
         from hsavctl.config.vehicles import load_vehicle
 
@@ -170,9 +215,9 @@ def linearize(altitude_ft: float, velocity_ft_s: float, flight_path_angle_deg: f
             first = exc.errors(include_url=False)[0]
             raise InputError(f"uncertainty.{'.'.join(map(str, first['loc']))}: {first['msg']}") from None
     p = pack(vehicle, uncertainty)
+    unc = {k: v for k, v in (uncertainty.model_dump() if uncertainty is not None else {}).items() if v}
     try:
         tr = trim(p, altitude_ft, velocity_ft_s, math.radians(flight_path_angle_deg))
+        return linear_model(p, tr, vehicle=vehicle.name, uncertainty=unc)
     except TrimError as exc:
         raise InputError(str(exc)) from None
-    unc = {k: v for k, v in (uncertainty.model_dump() if uncertainty is not None else {}).items() if v}
-    return linear_model(p, tr, vehicle=vehicle.name, uncertainty=unc)

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from hsavctl.errors import InputError, OutputError
+from hsavctl.provenance import provenance
 from hsavctl.sweep.executors import UNWRITABLE, RunResult, RunTask, SweepInterrupted
 
 __all__ = ["Progress", "SweepOutcome", "run_sweep"]
@@ -89,8 +90,8 @@ class SweepOutcome:
 
 
 @contextlib.contextmanager
-def _folder_lock(sweep_dir: Path):
-    """One sweep process per output folder (an advisory lock, released even on SIGKILL)."""
+def _folder_lock(sweep_dir: Path, kind: str = "sweep"):
+    """One sweep (or ``kind``) process per output folder (an advisory lock, released even on SIGKILL)."""
     try:
         import fcntl
     except ImportError:  # not POSIX
@@ -100,12 +101,12 @@ def _folder_lock(sweep_dir: Path):
     try:
         fh = open(path, "a+")
     except OSError as exc:
-        raise OutputError(f"{sweep_dir}: cannot write the sweep folder there: {exc.strerror or exc}") from None
+        raise OutputError(f"{sweep_dir}: cannot write the {kind} folder there: {exc.strerror or exc}") from None
     try:
         try:
             fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:  # a busy folder is the caller's input, not a failed run: exit 2
-            raise InputError(f"{sweep_dir} is in use by another hsavctl sweep; wait for it to end "
+            raise InputError(f"{sweep_dir} is in use by another hsavctl {kind}; wait for it to end "
                              "or choose another --out") from None
         yield
     finally:
@@ -160,10 +161,9 @@ def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: boo
     sweep_dir = Path(out) / sweep.name
     runs_dir = sweep_dir / S.RUNS
     started_utc, t0 = _utc(), time.monotonic()
-    try:
-        sweep_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OutputError(f"{Path(out)}: cannot write the sweep folder there: {exc.strerror or exc}") from None
+    from hsavctl.io.ownership import claim
+
+    claim(sweep_dir, "sweep", sweep.name, legacy=S.wrote_sweep, hint="rename the sweep or choose another --out")
     with _folder_lock(sweep_dir):
         # hidden entries are leftovers of runs killed before they finished, not runs
         present = sorted(p.name for p in runs_dir.iterdir() if not p.name.startswith(".")) if runs_dir.is_dir() else []
@@ -234,7 +234,7 @@ def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: boo
                                gates=tuple(gate_list))
         try:
             S.write_summary_table(sweep_dir / S.SUMMARY_TABLE, columns, rows, metric_names=metrics,
-                                  metadata={"hsavctl_sweep": sweep.name, "sweep_yaml": plan.text})
+                                  metadata={"hsavctl_sweep": sweep.name, "sweep_yaml": plan.text, **provenance()})
             S.write_manifest(sweep_dir / S.MANIFEST, _manifest(plan, executor, outcome, progress, metrics, rate, rows,
                                                                stale, started_utc, run_wall_s, sim_wall_s))
         except OSError as exc:  # e.g. a full disk: no summary that looks finished, --resume finishes
@@ -304,6 +304,7 @@ def _manifest(plan, executor, outcome: SweepOutcome, progress: Progress, metrics
         "unique_runs": plan.unique_runs,
         "executor": {"kind": executor.kind, "workers": executor.workers,
                      "scheduler": getattr(executor, "scheduler", None)},
+        **provenance(),
         "versions": _versions(executor.kind),
         "timings": {"started_utc": started_utc, "finished_utc": _utc(), "wall_s": wall_s,
                     "run_wall_s_total": run_wall_s, "simulation_wall_s_total": sim_wall_s,
