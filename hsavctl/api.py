@@ -147,7 +147,7 @@ def simulate(scenario: Scenario, vehicle: Vehicle | None = None) -> Run:
     Returns:
         A :class:`~hsavctl.results.Run`: ``status`` (ok / diverged / failed), ``reason``, ``metrics``,
         ``trim``, ``scenario``, ``columns`` and ``units``. The first call in a process with an empty
-        cache compiles the core (10-25 s, said on stderr).
+        cache compiles the core (about 5-20 s, said on stderr).
 
     Raises:
         TrimError: no trim exists at the scenario's initial condition.

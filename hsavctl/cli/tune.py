@@ -40,7 +40,7 @@ def _print_plan(plan) -> None:
 def _on_generation(total: int):
     def report(g: int, rows: list[dict], wall_s: float) -> None:
         best = min(rows, key=lambda r: r["cost"] if math.isfinite(r["cost"]) else math.inf)
-        typer.echo(f"generation {g + 1}/{total}: best cost {best['cost']:.4g} (pass rate "
+        typer.echo(f"generation {g} of 0-{total - 1}: best cost {best['cost']:.4g} (pass rate "
                    f"{100 * best['pass_rate']:.0f} %), median pass rate "
                    f"{100 * sorted(r['pass_rate'] for r in rows)[len(rows) // 2]:.0f} %, "
                    f"sigma {rows[0]['cma_sigma']:.3g}, {wall_s:.1f} s", err=True)
