@@ -25,6 +25,9 @@ from hsavctl.declare import Entry, Kind, Signal, Status
 _MEAS = ("V", "GAMMA", "H", "ALPHA", "Q")  # the measured plant states, in channel order
 ACTUATOR_MODELS = {"ideal": 0, "first-order": 1, "second-order": 2}  # actuators.*_model -> c[ELEV_MODEL] etc.
 _NETS = ("gf1", "g1", "gf3", "g3")
+# What each network stands for in the strict-feedback form (paper eqs. 8-10): name, unit suffix, unit.
+_TERMS = (("gf1", "rad", "rad", "f1/g1"), ("g1", "s", "s", "1/g1"), ("gf3", "rad", "rad", "f3/g3"),
+          ("g3", "s2", "s^2", "1/g3"))
 
 
 def _pick(dsc=None, linear=None, nn=None, other=0.0):
@@ -271,6 +274,22 @@ SIGNALS = (
     Signal("xi2_rad", "rad", "dsc-nn-cf compensating signal xi2", aux="A_XI2", rerun=True),
     Signal("xi3_rad_s", "rad/s", "dsc-nn-cf compensating signal xi3 (S3 - xi3 is what the update laws see)",
            aux="A_XI3", rerun=True),
+    # -- the networks judged (docs/design-choices.md, "Do the networks learn?"): the terms the DSC
+    # kinds use for f1/g1, 1/g1, f3/g3, 1/g3 (the networks' outputs; dsc-nominal: the nominal model's;
+    # 0 for the other kinds), the simulated plant's own (every kind), their differences, and the
+    # parts of x2_bar and of the elevator command that those terms make (the rest is -k1 S1, -k3 S3).
+    *(Signal(f"{n}_output_{u}", unit, f"the DSC's {what} term: the {n} network's output (dsc-nominal: the "
+             f"nominal model's; 0 for other kinds)", aux=f"A_OUT_{n.upper()}") for n, u, unit, what in _TERMS),
+    *(Signal(f"{n}_true_{u}", unit, f"{what} of the simulated plant at the state (what the {n} network stands for)",
+             computed=f"true_term:{k}") for k, (n, u, unit, what) in enumerate(_TERMS)),
+    *(Signal(f"{n}_error_{u}", unit, f"{n}_output_{u} - {n}_true_{u}: the approximation error",
+             computed=f"diff:{n}_output_{u},{n}_true_{u}") for n, u, unit, what in _TERMS),
+    Signal("z3_rate_rad_s2", "rad/s^2", "z3' = (x3_bar - z3) / tau3, the filtered virtual control's rate (DSC kinds)",
+           aux="A_Z3_DOT"),
+    Signal("virtual_pitch_angle_terms_rad", "rad", "the part of x2_bar the terms make: -gf1 + g1 gamma_d' "
+           "(the rest, -k1 S1, is feedback)", computed="terms:gf1_output_rad,g1_output_s,flight_path_angle_ref_rate_rad_s"),
+    Signal("elevator_cmd_terms_rad", "rad", "the part of the elevator command the terms make: -gf3 + g3 z3' "
+           "(the rest, -k3 S3, is feedback)", computed="terms:gf3_output_rad,g3_output_s2,z3_rate_rad_s2"),
 )
 
 # The 16-slot scratch space of one right-hand-side evaluation (no allocation in the core).

@@ -35,9 +35,17 @@ OLD_CTRL_SCALARS = ("K1 K2 K3 TAU2 TAU3 K_H GAMMA_GF1 GAMMA_G1 GAMMA_GF3 GAMMA_G
 # Appended since (the actuator models and dsc-nn-cf: docs/actuators-and-saturation.md).
 NEW_CTRL_SCALARS = ("ELEV_MODEL THR_MODEL ELEV_WN ELEV_ZETA THR_WN THR_ZETA CF_THETA_RANGE CF_Q_MAX CF_A_MAX "
                     "K_AW").split()
-NEW_AUX = ("A_ELEV_RATE", "A_THR_CMD_RATE", "A_XI1", "A_XI2", "A_XI3")
+NEW_AUX = ("A_ELEV_RATE", "A_THR_CMD_RATE", "A_XI1", "A_XI2", "A_XI3", "A_OUT_GF1", "A_OUT_G1", "A_OUT_GF3",
+           "A_OUT_G3", "A_Z3_DOT")
+_TERMS = (("gf1", "rad"), ("g1", "s"), ("gf3", "rad"), ("g3", "s2"))
 NEW_COLUMNS = {"elevator_rate_rad_s": "A_ELEV_RATE", "throttle_cmd_rate_1_s": "A_THR_CMD_RATE", "xi1_rad": "A_XI1",
-               "xi2_rad": "A_XI2", "xi3_rad_s": "A_XI3"}
+               "xi2_rad": "A_XI2", "xi3_rad_s": "A_XI3",
+               **{f"{n}_output_{u}": f"A_OUT_{n.upper()}" for n, u in _TERMS},
+               **{f"{n}_true_{u}": f"true_term:{k}" for k, (n, u) in enumerate(_TERMS)},
+               **{f"{n}_error_{u}": f"diff:{n}_output_{u},{n}_true_{u}" for n, u in _TERMS},
+               "z3_rate_rad_s2": "A_Z3_DOT",
+               "virtual_pitch_angle_terms_rad": "terms:gf1_output_rad,g1_output_s,flight_path_angle_ref_rate_rad_s",
+               "elevator_cmd_terms_rad": "terms:gf3_output_rad,g3_output_s2,z3_rate_rad_s2"}
 OLD_INTS_IN_C = ("N_GF1", "N_G1", "N_GF3", "N_G3", "PROF_H", "PROF_V", "NOISE_OFF", "NOISE_N")
 OLD_AUX = ("A_ELEV A_ELEV_CMD A_THR_CMD A_THR_CMD_RAW A_GAMMA_D A_GAMMA_D_DOT A_S1 A_S2 A_S3 A_X2BAR A_X3BAR "
            "A_H_CMD A_V_CMD A_V_ERR A_ELEV_SAT A_THR_SAT").split()
@@ -94,11 +102,11 @@ def test_c_holds_the_same_parameters_and_no_integers():
 
 
 def test_aux_slots_and_the_recorded_columns_are_the_ones_before():
-    assert L.N_AUX == 26 and sorted(getattr(L, a) for a in OLD_AUX) + list(range(L.A_MEAS0, L.A_MEAS0 + 5)) == sorted(
-        range(21))
-    assert sorted(getattr(L, a) for a in NEW_AUX) == list(range(21, 26))  # appended
+    assert L.N_AUX == 21 + len(NEW_AUX) and sorted(getattr(L, a) for a in OLD_AUX) + list(
+        range(L.A_MEAS0, L.A_MEAS0 + 5)) == sorted(range(21))
+    assert sorted(getattr(L, a) for a in NEW_AUX) == list(range(21, L.N_AUX))  # appended
     assert list(columns.COLUMNS) == list(OLD_COLUMNS) + list(NEW_COLUMNS)
-    assert core.N_COLS == 46
+    assert core.N_COLS == core.COL_TRUE + 4 and core.COL_TRUE == core.COL_MACH + 1
     for name, src in {**OLD_COLUMNS, **NEW_COLUMNS}.items():
         got = columns._SOURCE[name]
         if src == "time":
@@ -106,15 +114,21 @@ def test_aux_slots_and_the_recorded_columns_are_the_ones_before():
         elif src == "mach":
             assert got == core.COL_MACH
         elif src == "sum":
-            assert got == ("flight_path_angle_rad", "angle_of_attack_rad")
+            assert got == ("sum", "flight_path_angle_rad", "angle_of_attack_rad")
+        elif src.startswith(("diff:", "terms:")):
+            kind, _, args = src.partition(":")
+            assert got == (kind, *args.split(","))
         elif src.startswith("weight_norm:"):
             assert got == core.COL_WNORM + int(src[-1])
+        elif src.startswith("true_term:"):
+            assert got == core.COL_TRUE + int(src[-1])
         elif src.startswith("A_"):
             base, _, k = src.partition("+")
             assert got == core.COL_AUX + core.OUT_AUX.index(getattr(L, base) + int(k or 0)), name
         else:
             assert got == core.COL_STATE + core.OUT_STATE.index(OLD_STATE[src]), name
-    assert {u for u, _ in columns.COLUMNS.values()} <= {"s", "ft", "ft/s", "rad", "rad/s", "1", "1/s", "ft*s"}
+    assert {u for u, _ in columns.COLUMNS.values()} <= {"s", "ft", "ft/s", "rad", "rad/s", "1", "1/s", "ft*s", "s^2",
+                                                       "rad/s^2"}
 
 
 def test_build_problem_packs_c_y0_and_the_integer_sizes(winged_cone):

@@ -20,7 +20,8 @@ from hsavctl.errors import InputError
 from hsavctl.vehicle import layout as P
 from hsavctl.vehicle.trim import Trim, TrimError, trim
 
-__all__ = ["STATES", "INPUTS", "OUTPUTS", "LinearModel", "plant_matrices", "linear_model", "linearize"]
+__all__ = ["STATES", "INPUTS", "OUTPUTS", "LinearModel", "TransferFunction", "plant_matrices", "linear_model",
+           "linearize"]
 
 STATES = ("velocity_ft_s", "flight_path_angle_rad", "altitude_ft", "angle_of_attack_rad", "pitch_rate_rad_s",
           "throttle", "throttle_rate_1_s")
@@ -34,6 +35,21 @@ INPUT_SCALE = np.array([math.radians(0.1), 0.01])
 OUTPUT_SCALE = STATE_SCALE[:5]
 
 ZERO_CHANNELS = (("altitude_ft", "elevator_rad"), ("flight_path_angle_rad", "elevator_rad"))
+
+# The model with the PI autothrottle closed (LinearModel.hold_velocity): its integrator state and
+# the velocity reference that replaces the throttle command as an input.
+PI_STATE = "velocity_error_integral_s"
+PI_INPUT = "velocity_ref_ft_s"
+_MODE_GROUPS = {"velocity_ft_s": "phugoid / height", "flight_path_angle_rad": "phugoid / height",
+                "altitude_ft": "phugoid / height", "angle_of_attack_rad": "short period",
+                "pitch_rate_rad_s": "short period", "throttle": "engine", "throttle_rate_1_s": "engine",
+                PI_STATE: "autothrottle"}
+
+# A mode is removed from a channel (LinearModel.transfer_function(minimal=True)) when it is not
+# controllable from the input or not observable at the output: a singular value of the scaled
+# model's controllability or observability staircase below RANK_RTOL times the largest
+# (analysis/modes.py), i.e. a pole cancelled by a zero to that relative accuracy.
+CANCELLATION_RTOL = M.RANK_RTOL
 
 
 class ControlExtraMissing(InputError):
@@ -63,15 +79,83 @@ class LinearModel:
     states: tuple[str, ...] = STATES
     inputs: tuple[str, ...] = INPUTS
     outputs: tuple[str, ...] = OUTPUTS
+    state_scale: tuple[float, ...] = tuple(STATE_SCALE)
+    input_scale: tuple[float, ...] = tuple(INPUT_SCALE)
+    velocity_loop: dict = field(default_factory=dict)
+    """The PI autothrottle closed around the plant (kp, ki_1_s, error_scale_ft_s), or {} for the bare plant."""
 
     @cached_property
     def _scaled(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        return M.scaled(self.A, self.B, self.C, STATE_SCALE, INPUT_SCALE, OUTPUT_SCALE)
+        return M.scaled(self.A, self.B, self.C, np.array(self.state_scale), np.array(self.input_scale),
+                        OUTPUT_SCALE)
 
     @cached_property
     def modes(self) -> list[M.Mode]:
-        """The seven eigenvalues named short period, phugoid, height mode, engine."""
+        """The eigenvalues, named: for the plant, short period, phugoid, height mode and engine; with
+        the velocity held, by the group of states each lives on most (phugoid / height, short
+        period, engine, autothrottle)."""
+        if self.velocity_loop:
+            return M.grouped_modes(self.A, list(self.states), _MODE_GROUPS, np.array(self.state_scale))
         return M.plant_modes(self.A, list(self.states), STATE_SCALE)
+
+    def hold_velocity(self, kp: float = 0.6, ki_1_s: float = 0.8, error_scale_ft_s: float = 5.0) -> "LinearModel":
+        """This plant with only the PI autothrottle closed: beta_c = beta_trim + kp e + ki int(e),
+        e = (V_d - V) / error_scale_ft_s (the velocity loop of every DSC kind, docs/design-choices.md;
+        the defaults are the paper's gains and hsavctl's error unit). The states gain
+        ``velocity_error_integral_s`` (int e), the input ``throttle_cmd`` becomes ``velocity_ref_ft_s``
+        (V_d), so that altitude / elevator is the response with the velocity held.
+
+        Raises:
+            InputError: the model is not the bare plant, or a gain is negative or the scale not positive.
+        """
+        if self.velocity_loop or self.inputs != INPUTS:
+            raise InputError("hold_velocity: the velocity loop is already closed")
+        for name, v, ok in (("kp", kp, kp >= 0), ("ki_1_s", ki_1_s, ki_1_s >= 0),
+                            ("error_scale_ft_s", error_scale_ft_s, error_scale_ft_s > 0)):
+            if not (math.isfinite(v) and ok):
+                raise InputError(f"hold_velocity: {name} = {v} is not a valid gain")
+        n = self.A.shape[0]
+        iv = self.states.index("velocity_ft_s")
+        b_e, b_t = self.B[:, [0]], self.B[:, [1]]
+        e_row = np.zeros((1, n))
+        e_row[0, iv] = -1.0 / error_scale_ft_s  # e = (V_d - V) / scale, in deviations
+        a = np.block([[self.A + b_t @ (kp * e_row), ki_1_s * b_t], [e_row, np.zeros((1, 1))]])
+        b = np.block([[b_e, b_t * (kp / error_scale_ft_s)], [np.zeros((1, 1)), np.full((1, 1), 1.0 / error_scale_ft_s)]])
+        c = np.hstack([self.C, np.zeros((self.C.shape[0], 1))])
+        return LinearModel(a, b, c, self.D.copy(), self.trim, self.vehicle, dict(self.uncertainty),
+                           (*self.states, PI_STATE), (self.inputs[0], PI_INPUT), self.outputs,
+                           (*self.state_scale, 1.0), (self.input_scale[0], 10.0),
+                           {"kp": kp, "ki_1_s": ki_1_s, "error_scale_ft_s": error_scale_ft_s})
+
+    def transfer_function(self, output: str, input: str, minimal: bool = True) -> "TransferFunction":  # noqa: A002
+        """The SISO channel ``output`` / ``input`` as poles, zeros and gain.
+
+        With ``minimal`` (the default) the modes that the input does not move or the output does not
+        see are removed (the Kalman decomposition of the scaled channel, :data:`CANCELLATION_RTOL`):
+        their poles cancel exactly against zeros, as the engine's pair does in altitude / elevator
+        (thrust does not depend on the elevator). Without it, every eigenvalue of A is a pole and the
+        cancelling zeros are kept.
+
+        Raises:
+            InputError: an unknown output or input name.
+        """
+        if output not in self.outputs:
+            raise InputError(f"transfer_function: no output {output!r}; outputs: {', '.join(self.outputs)}")
+        if input not in self.inputs:
+            raise InputError(f"transfer_function: no input {input!r}; inputs: {', '.join(self.inputs)}")
+        a, b, c = self._scaled
+        i, j = self.outputs.index(output), self.inputs.index(input)
+        bj, ci = b[:, [j]], c[[i], :]
+        am = M.minimal(a, bj, ci)[0] if minimal else a
+        poles = np.sort_complex(np.array([M._clean(complex(p)) for p in np.linalg.eigvals(am)]))
+        zs = M.siso_zeros(a, bj, ci, output, input, reduce=minimal)
+        zeros = np.sort_complex(np.array([z.value for z in zs.zeros], dtype=complex))
+        removed = _removed(np.linalg.eigvals(self.A), poles)
+        # The gain k of G(s) = k prod(s - z) / prod(s - p), from G at a point away from every root.
+        s0 = complex(1.0 + 2.0 * max([1.0, *np.abs(poles), *np.abs(zeros)]), 1.0)
+        g0 = (self.C[i] @ np.linalg.solve(s0 * np.eye(self.A.shape[0]) - self.A, self.B[:, j]) + self.D[i, j])
+        gain = complex(g0 * np.prod(s0 - poles) / np.prod(s0 - zeros)).real if zs.relative_degree else 0.0
+        return TransferFunction(output, input, poles, zeros, gain, removed, CANCELLATION_RTOL if minimal else 0.0)
 
     @property
     def eigenvalues(self) -> np.ndarray:
@@ -115,7 +199,40 @@ class LinearModel:
             "modes": [m.as_dict() for m in self.modes],
             "zeros": [z.as_dict() for z in self.channel_zeros],
             "controllability_rank": ctrb, "observability_rank": obsv,
+            **({"velocity_loop": self.velocity_loop} if self.velocity_loop else {}),
         }
+
+    def operating_point(self) -> dict:
+        """Where the model holds: the flight condition, vehicle, uncertainty and velocity loop."""
+        tr = self.trim
+        return {"altitude_ft": tr.altitude_ft, "velocity_ft_s": tr.velocity_ft_s,
+                "flight_path_angle_rad": tr.flight_path_angle_rad, "vehicle": self.vehicle,
+                "uncertainty": dict(self.uncertainty), "velocity_loop": dict(self.velocity_loop)}
+
+    def save_mat(self, path: Path) -> None:
+        """A MATLAB file (``scipy.io.savemat``, format 5), written atomically, for ``load``: the
+        matrices ``A``, ``B``, ``C``, ``D``; the names ``state_names``, ``input_names``,
+        ``output_names`` (cell arrays of char); ``trim`` (struct: alpha_rad, throttle, elevator_rad and
+        the condition); ``operating_point`` (struct: altitude_ft, velocity_ft_s, flight_path_angle_rad,
+        vehicle, uncertainty, velocity_loop) and ``eigenvalues`` (complex column). In MATLAB:
+        ``m = load('cruise.mat'); sys = ss(m.A, m.B, m.C, m.D, 'StateName', m.state_names, ...)``."""
+        from scipy.io import savemat
+
+        from hsavctl.io.atomic import atomic_path
+
+        def cell(names):
+            out = np.empty((len(names), 1), dtype=object)
+            out[:, 0] = list(names)
+            return out
+
+        op = self.operating_point()
+        op["uncertainty"] = {k: float(v) for k, v in op["uncertainty"].items()} or np.zeros((0, 0))
+        op["velocity_loop"] = op["velocity_loop"] or np.zeros((0, 0))
+        with atomic_path(Path(path)) as tmp, open(tmp, "wb") as fh:
+            savemat(fh, {"A": self.A, "B": self.B, "C": self.C, "D": self.D, "state_names": cell(self.states),
+                         "input_names": cell(self.inputs), "output_names": cell(self.outputs),
+                         "trim": self.trim.as_dict(), "operating_point": op,
+                         "eigenvalues": self.eigenvalues.reshape(-1, 1)}, format="5", oned_as="column")
 
     def save_npz(self, path: Path) -> None:
         """A, B, C, D, the names and the trim in one ``.npz``, written atomically."""
@@ -128,6 +245,50 @@ class LinearModel:
                      inputs=np.array(self.inputs), outputs=np.array(self.outputs),
                      eigenvalues=self.eigenvalues, trim_json=np.array(json.dumps(self.trim.as_dict())),
                      vehicle=np.array(self.vehicle))
+
+
+def _removed(all_poles: np.ndarray, kept: np.ndarray) -> np.ndarray:
+    """The eigenvalues of ``all_poles`` left over after matching each of ``kept`` to its nearest."""
+    left = list(np.asarray(all_poles, dtype=complex))
+    for p in kept:
+        left.pop(int(np.argmin([abs(q - p) for q in left])))
+    return np.sort_complex(np.array([M._clean(complex(q)) for q in left], dtype=complex))
+
+
+@dataclass(frozen=True)
+class TransferFunction:
+    """G(s) = gain prod(s - zeros) / prod(s - poles) of one channel, in the units of its names
+    (``altitude_ft`` / ``elevator_rad``: ft per rad)."""
+
+    output: str
+    input: str
+    poles: np.ndarray
+    zeros: np.ndarray
+    gain: float
+    removed_poles: np.ndarray
+    """Eigenvalues of A not in this channel (cancelled by zeros), for ``minimal=True``."""
+    tolerance: float
+    """Relative singular-value tolerance under which a mode counted as cancelled (0: none removed)."""
+
+    @property
+    def numerator(self) -> np.ndarray:
+        """Coefficients in s, highest power first (``scipy.signal.freqs(num, den)``, MATLAB ``tf``)."""
+        return self.gain * np.real(np.poly(self.zeros)) if self.zeros.size else np.array([self.gain])
+
+    @property
+    def denominator(self) -> np.ndarray:
+        return np.real(np.poly(self.poles))
+
+    def __call__(self, s: complex | np.ndarray) -> complex | np.ndarray:
+        """G(s) at ``s`` (e.g. 1j * omega)."""
+        s = np.asarray(s, dtype=complex)
+        num = np.prod(s[..., None] - self.zeros, axis=-1) if self.zeros.size else np.ones_like(s)
+        return self.gain * num / np.prod(s[..., None] - self.poles, axis=-1)
+
+    def as_dict(self) -> dict:
+        pair = lambda zs: [[float(z.real), float(z.imag)] for z in zs]  # noqa: E731
+        return {"output": self.output, "input": self.input, "poles": pair(self.poles), "zeros": pair(self.zeros),
+                "gain": self.gain, "removed_poles": pair(self.removed_poles), "tolerance": self.tolerance}
 
 
 def linear_model(p: np.ndarray, tr: Trim, *, vehicle: str = "", uncertainty: dict | None = None) -> LinearModel:

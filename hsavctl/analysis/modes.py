@@ -148,11 +148,14 @@ def minimal(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np
     return qo.T @ a1 @ qo, qo.T @ b1, c1 @ qo
 
 
-def siso_zeros(a: np.ndarray, b: np.ndarray, c: np.ndarray, output: str, input_: str) -> ZeroSet:
-    """Transmission zeros of one channel (b: n x 1, c: 1 x n, D = 0) of a scaled model."""
+def siso_zeros(a: np.ndarray, b: np.ndarray, c: np.ndarray, output: str, input_: str, *,
+               reduce: bool = True) -> ZeroSet:
+    """Transmission zeros of one channel (b: n x 1, c: 1 x n, D = 0) of a scaled model; with
+    ``reduce=False`` the invariant zeros of the model as given, which include a zero at every
+    uncontrollable or unobservable pole (the decoupling zeros)."""
     from scipy.linalg import eigvals
 
-    am, bm, cm = minimal(a, b, c)
+    am, bm, cm = minimal(a, b, c) if reduce else (a, b, c)
     n = am.shape[0]
     if n == 0:
         return ZeroSet(output, input_, (), 0, None, ())

@@ -48,7 +48,8 @@ def _print_plant(lm) -> None:
     tr = lm.trim
     typer.echo(f"{lm.vehicle} linearised at {tr.altitude_ft:.1f} ft, {tr.velocity_ft_s:.2f} ft/s, flight-path "
                f"angle {math.degrees(tr.flight_path_angle_rad):.3f} deg"
-               + (f", uncertainty {lm.uncertainty}" if lm.uncertainty else ""))
+               + (f", uncertainty {lm.uncertainty}" if lm.uncertainty else "")
+               + (f", velocity held by the PI autothrottle {lm.velocity_loop}" if lm.velocity_loop else ""))
     typer.echo(f"  trim: alpha {math.degrees(tr.alpha_rad):.4f} deg, throttle {tr.throttle:.5f}, "
                f"elevator {math.degrees(tr.elevator_rad):.4f} deg")
     typer.echo(f"  states  {', '.join(lm.states)}\n  inputs  {', '.join(lm.inputs)}\n"
@@ -59,6 +60,10 @@ def _print_plant(lm) -> None:
                           + (" (RHP)" if z.right_half_plane else "") for z in zs.zeros) or "none"
         typer.echo(f"  zeros of {zs.output} / {zs.input}: {zeros}  [minimal order {zs.minimal_order}, "
                    f"relative degree {zs.relative_degree}]")
+    tf = lm.transfer_function("altitude_ft", "elevator_rad", minimal=True)
+    roots = lambda zs: ", ".join(f"{z.real:.6g}" + (f"{z.imag:+.6g}j" if z.imag else "") for z in zs) or "none"  # noqa: E731
+    typer.echo(f"  minimal altitude_ft / elevator_rad: gain {tf.gain:.6g}, poles {roots(tf.poles)}; zeros "
+               f"{roots(tf.zeros)}; cancelled {roots(tf.removed_poles)}")
     ctrb, obsv = lm.ranks
     typer.echo(f"  controllability rank {ctrb} of {len(lm.states)}, observability rank {obsv} of {len(lm.states)}")
 
@@ -79,6 +84,35 @@ def _print_closed_loop(cl) -> None:
     typer.echo(f"  largest derivative at the linearisation point: d/dt {worst[0]} = {worst[1]:.3g}")
 
 
+OUT_FORMATS = (".mat", ".npz")  # --out: MATLAB (LinearModel.save_mat) or numpy (save_npz), by the suffix
+
+
+def _check_out(out: Path | None) -> None:
+    if out is not None and out.suffix not in OUT_FORMATS:
+        raise InputError(f"--out {out}: the file must end in .mat (MATLAB) or .npz (numpy)")
+
+
+def _held_at_scenario(scenario: Path, adaptive: bool, given: tuple, out: Path | None):
+    """The plant at ``scenario``'s initial condition with that scenario's PI autothrottle closed."""
+    from hsavctl.analysis.linear import linearize
+    from hsavctl.config.loader import load_scenario_and_vehicle
+
+    if adaptive:
+        raise InputError("--adaptive: not with --hold-velocity (only the velocity loop is closed)")
+    for value, flag in zip(given, ("--altitude-ft", "--velocity-ft-s")):
+        if value is not None:
+            raise InputError(f"{flag}: not with --scenario (the scenario's initial condition is used)")
+    _check_out(out)
+    scen, veh = load_scenario_and_vehicle(scenario)
+    loop = getattr(scen.controller, "velocity", None)
+    if loop is None or not hasattr(loop, "kp"):
+        raise InputError(f"--hold-velocity: controller kind {scen.controller.kind} has no PI velocity loop")
+    ini = scen.initial
+    lm = linearize(ini.altitude_ft, ini.velocity_ft_s, ini.flight_path_angle_deg, vehicle=veh,
+                   uncertainty=scen.uncertainty)
+    return lm.hold_velocity(loop.kp, loop.ki, loop.error_scale_ft_s)
+
+
 def linearize_cmd(
     altitude_ft: Optional[float] = typer.Option(None, "--altitude-ft", help="Altitude h [ft]."),
     velocity_ft_s: Optional[float] = typer.Option(None, "--velocity-ft-s", help="Velocity V [ft/s]."),
@@ -90,8 +124,13 @@ def linearize_cmd(
                                             "its trim instead (network weights frozen at their initial values)."),
     adaptive: bool = typer.Option(False, "--adaptive", help="With --scenario: keep the network weights as "
                                   "states, the update laws linearised too."),
+    hold_velocity: bool = typer.Option(False, "--hold-velocity", help="Close only the PI autothrottle around the "
+                                       "plant (kp 0.6, ki 0.8 1/s, error unit 5 ft/s; with --scenario, that "
+                                       "scenario's velocity loop at its initial condition): inputs elevator_rad "
+                                       "and velocity_ref_ft_s."),
     as_json: bool = typer.Option(False, "--json", help="Print JSON instead of tables."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Also write A, B, C, D and the names to this .npz."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Also write A, B, C, D, the names, the trim and the "
+                                       "operating point to this file: .mat (MATLAB, scipy.io.savemat) or .npz."),
 ) -> None:
     """Linearise the plant at its trim: A, B, C, D, the modes (short period, phugoid, height mode,
     engine), the zeros of altitude and flight-path angle to the elevator, and the ranks. With
@@ -99,7 +138,9 @@ def linearize_cmd(
 
     Exit codes: 0 done; 2 bad input or no trim at the condition."""
     with handle_errors():
-        if scenario is not None:
+        if scenario is not None and hold_velocity:
+            lm = _held_at_scenario(scenario, adaptive, (altitude_ft, velocity_ft_s), out)
+        elif scenario is not None:
             from hsavctl.analysis.closed_loop import linearize_closed_loop
             from hsavctl.config.loader import load_scenario_and_vehicle
 
@@ -115,20 +156,22 @@ def linearize_cmd(
             else:
                 _print_closed_loop(cl)
             return
-        if adaptive:
-            raise InputError("--adaptive: only with --scenario")
-        if altitude_ft is None or velocity_ft_s is None:
-            raise InputError("give --altitude-ft and --velocity-ft-s (or --scenario FILE for a closed loop)")
-        if out is not None and out.suffix != ".npz":
-            raise InputError(f"--out {out}: the file must end in .npz")
-        from hsavctl.analysis.linear import linearize
+        else:
+            if adaptive:
+                raise InputError("--adaptive: only with --scenario")
+            if altitude_ft is None or velocity_ft_s is None:
+                raise InputError("give --altitude-ft and --velocity-ft-s (or --scenario FILE for a closed loop)")
+            _check_out(out)
+            from hsavctl.analysis.linear import linearize
 
-        lm = linearize(altitude_ft, velocity_ft_s, flight_path_angle_deg, vehicle=vehicle,
-                       uncertainty=_uncertainty(uncertainty))
+            lm = linearize(altitude_ft, velocity_ft_s, flight_path_angle_deg, vehicle=vehicle,
+                           uncertainty=_uncertainty(uncertainty))
+            if hold_velocity:
+                lm = lm.hold_velocity()
         if out is not None:
             if not out.parent.is_dir():
                 raise InputError(f"--out {out}: no folder {out.parent}")
-            lm.save_npz(out)
+            (lm.save_mat if out.suffix == ".mat" else lm.save_npz)(out)
     if as_json:
         typer.echo(json.dumps(lm.as_dict(), indent=2))
     else:

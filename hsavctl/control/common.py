@@ -61,3 +61,14 @@ def report_surfaces(aux: np.ndarray, s1: float, s2: float, s3: float, x2_bar: fl
     aux[L.A_S3] = s3
     aux[L.A_X2BAR] = x2_bar
     aux[L.A_X3BAR] = x3_bar
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def report_terms(aux: np.ndarray, gf1: float, g1: float, gf3: float, g3: float, z3_dot: float) -> None:
+    """The four terms the DSC used for f1/g1, 1/g1, f3/g3, 1/g3 and z3', as signals (stores only:
+    the law's arithmetic is untouched)."""
+    aux[L.A_OUT_GF1] = gf1
+    aux[L.A_OUT_G1] = g1
+    aux[L.A_OUT_GF3] = gf3
+    aux[L.A_OUT_G3] = g3
+    aux[L.A_Z3_DOT] = z3_dot

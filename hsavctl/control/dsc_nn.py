@@ -11,7 +11,7 @@ from numba import njit
 
 from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
 from hsavctl.control import layout as L
-from hsavctl.control.common import guidance, pi_throttle, report_surfaces
+from hsavctl.control.common import guidance, pi_throttle, report_surfaces, report_terms
 from hsavctl.control.rbf import rbf_eval_update
 from hsavctl.numba_cache import INTERNAL
 from hsavctl.sim.records import Sizes
@@ -91,6 +91,7 @@ def dsc_elevator(networks: bool, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray
     dy[L.Z2] = z2_dot
     dy[L.Z3] = z3_dot
     report_surfaces(aux, s1, s2, s3, x2_bar, x3_bar)
+    report_terms(aux, gf1, g1, gf3, g3, z3_dot)
     return elevator
 
 

@@ -16,7 +16,7 @@ from numba import njit
 from hsavctl import numba_link  # noqa: F401  (each library runs its own linked copies)
 from hsavctl.control import actuators
 from hsavctl.control import layout as L
-from hsavctl.control.common import guidance, report_surfaces, saturate
+from hsavctl.control.common import guidance, report_surfaces, report_terms, saturate
 from hsavctl.control.dsc_nn import DscData, network_inputs
 from hsavctl.control.rbf import rbf_eval_update
 from hsavctl.vehicle.layout import BETA, H, N_PARAMS, V
@@ -84,6 +84,7 @@ def cf_elevator(ext: int, y: np.ndarray, c: np.ndarray, c_gf1: np.ndarray, c_g1:
     aux[L.A_XI2] = xi2
     aux[L.A_XI3] = xi3
     report_surfaces(aux, s1, s2, s3, x2_bar, x3_bar)
+    report_terms(aux, gf1, g1, gf3, g3, z3_dot)
     return elevator
 
 

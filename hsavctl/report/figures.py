@@ -8,7 +8,9 @@
 
 The stepped output is altitude for an altitude step (paper Fig. 1) and velocity for a velocity
 step (paper Fig. 2); changes are relative to the first sample. ``figure-internals.png`` shows the
-DSC surfaces S1-S3, the velocity error and the norms of the four RBF networks' weights.
+DSC surfaces S1-S3, the velocity error and the norms of the four RBF networks' weights (drawn for
+the kinds with those signals: the weights only with networks). ``figure-networks.png`` (kinds with
+networks) sets each network against the plant's function it stands for.
 
 Reading a run is :mod:`hsavctl.report.run_data`, the matplotlib canvas and style
 :mod:`hsavctl.report.canvas`; their names are importable from here too.
@@ -29,12 +31,14 @@ from hsavctl.report.canvas import (INSTALL_HINT, MAX_POINTS, PAPER_RC, decimate,
 from hsavctl.report.run_data import REQUIRED_COLUMNS, RunData, is_run_dir, load_run
 
 __all__ = ["RunData", "load_run", "is_run_dir", "matplotlib_api", "paper_style", "response_figure",
-           "internals_figure", "save_figure", "write_run_figures", "RESPONSE_PNG", "INTERNALS_PNG",
+           "internals_figure", "networks_figure", "controller_kind", "save_figure", "write_run_figures", "RESPONSE_PNG",
+           "INTERNALS_PNG", "NETWORKS_PNG",
            # re-exported from run_data and canvas
            "REQUIRED_COLUMNS", "INSTALL_HINT", "MAX_POINTS", "PAPER_RC", "decimate", "new_figure"]
 
 RESPONSE_PNG = "figure-response.png"
 INTERNALS_PNG = "figure-internals.png"
+NETWORKS_PNG = "figure-networks.png"
 
 ACTUAL_COLOUR, REFERENCE_COLOUR, COMMAND_COLOUR = "C0", "C3", "0.45"
 
@@ -136,6 +140,68 @@ def response_layout(primary: str) -> tuple[tuple[str, str], ...]:
 
 
 INTERNALS_LAYOUT = (("s1", "s2"), ("s3", "verr"), ("w_gamma", "w_pitch"))
+SURFACES_LAYOUT = INTERNALS_LAYOUT[:2]  # a kind without networks (dsc-nominal, backstepping): no weight panels
+
+# Which figures a controller kind has signals for (declarations.KINDS): the surfaces S1-S3 (the DSC
+# steps and backstepping), the networks' weights and outputs (the kinds with networks).
+SURFACE_KINDS = ("dsc-nn", "dsc-nn-cf", "dsc-nominal", "backstepping")
+NETWORK_KINDS = ("dsc-nn", "dsc-nn-cf")
+
+
+def _relative_error(net: str, unit: str):
+    def values(r: RunData):
+        err, true = f"{net}_error_{unit}", f"{net}_true_{unit}"
+        if not r.has(err, true):
+            return None
+        return np.abs(r.columns[err]) / np.maximum(np.abs(r.columns[true]), 1e-300)
+    return values
+
+
+def _share(terms: str, total: str):
+    """|terms part| / (|terms part| + |feedback part|), the feedback part being total - terms."""
+    def values(r: RunData):
+        if not r.has(terms, total):
+            return None
+        t = np.abs(r.columns[terms])
+        fb = np.abs(r.columns[total] - r.columns[terms])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(t + fb > 0.0, t / (t + fb), np.nan)
+    return values
+
+
+def _feedback(terms: str, total: str, scale: float = 1.0):
+    return lambda r: (r.columns[total] - r.columns[terms]) * scale if r.has(terms, total) else None
+
+
+NETWORK_PANELS: dict[str, Panel] = {
+    "gf1": Panel(r"gf1 network vs the plant's $f_1/g_1$", r"$f_1/g_1$ [deg]", (
+        Series("actual", r"network $\hat W_{gf1}^T\xi$", _col("gf1_output_rad", DEG)),
+        Series("reference", r"plant $f_1/g_1$", _col("gf1_true_rad", DEG)))),
+    "g1": Panel(r"g1 network vs the plant's $1/g_1$", r"$1/g_1$ [s]", (
+        Series("actual", r"network $\hat W_{g1}^T\xi$", _col("g1_output_s")),
+        Series("reference", r"plant $1/g_1$", _col("g1_true_s")))),
+    "gf3": Panel(r"gf3 network vs the plant's $f_3/g_3$", r"$f_3/g_3$ [deg]", (
+        Series("actual", r"network $\hat W_{gf3}^T\xi$", _col("gf3_output_rad", DEG)),
+        Series("reference", r"plant $f_3/g_3$", _col("gf3_true_rad", DEG)))),
+    "g3": Panel(r"g3 network vs the plant's $1/g_3$", r"$1/g_3$ [s$^2$]", (
+        Series("actual", r"network $\hat W_{g3}^T\xi$", _col("g3_output_s2")),
+        Series("reference", r"plant $1/g_3$", _col("g3_true_s2")))),
+    "x2_split": Panel(r"Virtual control $\bar x_2$: networks vs feedback", r"[deg]", (
+        Series("actual", r"networks $-\hat{gf}_1 + \hat g_1 \dot\gamma_d$", _col("virtual_pitch_angle_terms_rad", DEG)),
+        Series("reference", r"feedback $-k_1 S_1$", _feedback("virtual_pitch_angle_terms_rad",
+                                                               "virtual_pitch_angle_rad", DEG)))),
+    "elev_split": Panel(r"Elevator command: networks vs feedback", r"[deg]", (
+        Series("actual", r"networks $-\hat{gf}_3 + \hat g_3 \dot z_3$", _col("elevator_cmd_terms_rad", DEG)),
+        Series("reference", r"feedback $-k_3 S_3$", _feedback("elevator_cmd_terms_rad", "elevator_cmd_rad", DEG)))),
+    "rel_error": Panel("Relative approximation error |network - plant| / |plant|", "[-]", (
+        Series("actual", "gf1", _relative_error("gf1", "rad")),
+        Series("reference", "g1", _relative_error("g1", "s")),
+        Series("command", "gf3", _relative_error("gf3", "rad"))), log_when_wide=True),
+    "share": Panel("Share of the control from the networks", r"|networks| / (|networks| + |feedback|)", (
+        Series("actual", r"in $\bar x_2$", _share("virtual_pitch_angle_terms_rad", "virtual_pitch_angle_rad")),
+        Series("reference", "in the elevator", _share("elevator_cmd_terms_rad", "elevator_cmd_rad")))),
+}
+NETWORKS_LAYOUT = (("gf1", "g1"), ("gf3", "g3"), ("x2_split", "elev_split"), ("rel_error", "share"))
 
 _SINGLE_STYLE = {
     "actual": dict(color=ACTUAL_COLOUR, linestyle="-", linewidth=1.6, zorder=3),
@@ -256,14 +322,33 @@ def response_figure(runs: Sequence[RunData], *, labels: Sequence[str] | None = N
     return fig
 
 
+def controller_kind(run: RunData) -> str:
+    """The run's ``controller.kind`` from its scenario.yaml ("" when unknown)."""
+    ctl = run.scenario.get("controller")
+    return str(ctl.get("kind") or "") if isinstance(ctl, dict) else ""
+
+
 def internals_figure(run: RunData, *, title: str | None = None):
-    """The DSC internals of one run: surfaces S1-S3, velocity error, RBF weight norms."""
-    return _grid_figure(INTERNALS_LAYOUT, INTERNAL_PANELS, [run], [ACTUAL_COLOUR],
+    """The DSC internals of one run: surfaces S1-S3, velocity error and, for the kinds with networks,
+    the RBF weight norms."""
+    layout = INTERNALS_LAYOUT if controller_kind(run) in NETWORK_KINDS else SURFACES_LAYOUT
+    return _grid_figure(layout, INTERNAL_PANELS, [run], [ACTUAL_COLOUR],
                         title or f"{run.scenario_name}: DSC internals", _status_note(run).strip())
 
 
+def networks_figure(run: RunData, *, title: str | None = None):
+    """The networks judged (docs/design-choices.md): each network's output against the simulated
+    plant's function it stands for along the trajectory, x2_bar and the elevator command split into
+    the networks' part and the feedback part, the relative approximation error and the networks'
+    share of the control."""
+    return _grid_figure(NETWORKS_LAYOUT, NETWORK_PANELS, [run], [ACTUAL_COLOUR],
+                        title or f"{run.scenario_name}: the networks against the plant", _status_note(run).strip())
+
+
 def write_run_figures(run_dir: Path, out_dir: Path | None = None) -> list[Path]:
-    """Draw and write ``figure-response.png`` and ``figure-internals.png`` of ``run_dir``.
+    """Draw and write ``figure-response.png`` of ``run_dir`` and the figures its controller kind has
+    signals for: ``figure-internals.png`` (the kinds with DSC surfaces) and ``figure-networks.png``
+    (the kinds with networks).
 
     Args:
         run_dir: a run directory written by ``hsavctl run``.
@@ -281,5 +366,9 @@ def write_run_figures(run_dir: Path, out_dir: Path | None = None) -> list[Path]:
     written = []
     with paper_style():
         written.append(save_figure(response_figure([run]), out_dir / RESPONSE_PNG))
-        written.append(save_figure(internals_figure(run), out_dir / INTERNALS_PNG))
+        kind = controller_kind(run)
+        if kind in SURFACE_KINDS:
+            written.append(save_figure(internals_figure(run), out_dir / INTERNALS_PNG))
+        if kind in NETWORK_KINDS and run.has("gf1_output_rad"):  # runs written before these columns have none
+            written.append(save_figure(networks_figure(run), out_dir / NETWORKS_PNG))
     return written

@@ -21,11 +21,20 @@ def _source(sg) -> int | tuple[str, str] | None:
     if sg.aux is not None:
         return core.COL_AUX + core.OUT_AUX.index(getattr(L, sg.aux))
     kind, _, arg = sg.computed.partition(":")
-    if kind == "sum":
-        a, b = arg.split(",")
-        return (a, b)
+    if kind in _DERIVED:
+        return (kind, *arg.split(","))
     rows = {"time": core.COL_TIME, "mach": core.COL_MACH}
-    return rows[kind] if kind in rows else core.COL_WNORM + int(arg)
+    if kind in rows:
+        return rows[kind]
+    return (core.COL_TRUE if kind == "true_term" else core.COL_WNORM) + int(arg)
+
+
+# Columns Python derives from others (declarations.SIGNALS ``computed="<kind>:a,b[,c]"``).
+_DERIVED = {
+    "sum": lambda a, b: a + b,
+    "diff": lambda a, b: a - b,
+    "terms": lambda f, g, rate: g * rate - f,  # -f + g * rate: a DSC step's part made of its two terms
+}
 
 
 _SOURCE = {sg.column: _source(sg) for sg in SIGNALS if sg.column}
@@ -34,7 +43,7 @@ _SOURCE = {sg.column: _source(sg) for sg in SIGNALS if sg.column}
 def name_columns(rows: np.ndarray) -> dict[str, np.ndarray]:
     """The named columns of the core's output (N_COLS x rows; each a contiguous float64 view)."""
     cols = {name: rows[idx] for name, idx in _SOURCE.items() if isinstance(idx, int)}  # views: no copy
-    for name, idx in _SOURCE.items():
+    for name, idx in _SOURCE.items():  # in declaration order: a derived column follows its sources
         if not isinstance(idx, int):
-            cols[name] = cols[idx[0]] + cols[idx[1]]
+            cols[name] = _DERIVED[idx[0]](*(cols[a] for a in idx[1:]))
     return {name: cols[name] for name in COLUMNS}

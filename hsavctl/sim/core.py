@@ -5,7 +5,7 @@ recorder (:mod:`.recorder`). This module gathers their public names in one place
 
 from hsavctl.sim.integrators import (E_ALPHA_MAX, E_H_MAX, E_H_MIN, E_V_MAX, E_V_MIN, N_ENVELOPE,  # noqa: F401
                                      simulate)
-from hsavctl.sim.recorder import (COL_AUX, COL_MACH, COL_STATE, COL_TIME, COL_WNORM, N_COLS,  # noqa: F401
+from hsavctl.sim.recorder import (COL_AUX, COL_MACH, COL_STATE, COL_TIME, COL_TRUE, COL_WNORM, N_COLS,  # noqa: F401
                                   OUT_AUX, OUT_STATE, ROW_BLOCK)
 from hsavctl.sim.rhs import (MEAS_STATE, N_INPUT, U_ELEV_DELTA, U_H_CMD, U_NOISE_IDX, U_THR_DELTA,  # noqa: F401
                              U_V_CMD, closed_loop_rhs, command_filter, profile_value, rhs_of, variant)

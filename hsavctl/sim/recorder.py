@@ -1,5 +1,5 @@
 """The output recorder: one row per output time (time, the recorded states, the auxiliary signals,
-the networks' weight norms, Mach), gathered in row blocks and written column-major."""
+the networks' weight norms, Mach, the plant's f1/g1, 1/g1, f3/g3 and 1/g3), gathered in row blocks and written column-major."""
 
 from __future__ import annotations
 
@@ -13,11 +13,11 @@ from hsavctl.control import layout as L
 from hsavctl.declarations import SIGNALS
 from hsavctl.numba_cache import INTERNAL
 from hsavctl.sim.records import Sizes
-from hsavctl.vehicle.layout import H, V
-from hsavctl.vehicle.model import speed_of_sound
+from hsavctl.vehicle.layout import ALPHA, BETA, GAMMA, H, Q, V
+from hsavctl.vehicle.model import speed_of_sound, strict_feedback_terms
 
 # Output row: time, the recorded states (in the state's order), the recorded auxiliary signals
-# (in their slots' order), four weight norms, Mach: what declarations.SIGNALS records. The
+# (in their slots' order), four weight norms, Mach, the plant's four strict-feedback terms: what declarations.SIGNALS records. The
 # command filters' higher derivatives and the delay and actuator states are not recorded (at
 # 600 s and 1 kHz each row costs 4.8 MB).
 OUT_STATE = L.STATE.recorded(SIGNALS)
@@ -27,7 +27,8 @@ COL_STATE = 1  # row COL_STATE + r holds state OUT_STATE[r]
 COL_AUX = COL_STATE + len(OUT_STATE)  # row COL_AUX + r holds auxiliary signal OUT_AUX[r]
 COL_WNORM = COL_AUX + len(OUT_AUX)
 COL_MACH = COL_WNORM + 4
-N_COLS = COL_MACH + 1
+COL_TRUE = COL_MACH + 1  # the simulated plant's f1/g1, 1/g1, f3/g3, 1/g3 at the state (declarations "true_term")
+N_COLS = COL_TRUE + 4
 
 ROW_BLOCK = 32  # rows gathered row by row before they go to the column-major output together
 
@@ -56,6 +57,13 @@ def _record(blk: np.ndarray, out: np.ndarray, i: int, t: float, y: np.ndarray, a
         row[COL_WNORM + k] = math.sqrt(acc)
         o += nk
     row[COL_MACH] = y[V] / speed_of_sound(y[H], p)
+    terms = row[COL_TRUE:COL_TRUE + 4]
+    strict_feedback_terms(y[GAMMA], y[GAMMA] + y[ALPHA], y[Q], y[V], y[H], y[BETA], p, terms)
+    f1, g1, f3, g3 = terms[0], terms[1], terms[2], terms[3]
+    terms[0] = f1 / g1
+    terms[1] = 1.0 / g1
+    terms[2] = f3 / g3
+    terms[3] = 1.0 / g3
     if i % ROW_BLOCK == ROW_BLOCK - 1:
         first = i + 1 - ROW_BLOCK
         _flush(blk, out, first, i + 1 - first)  # m not a literal: one _flush for both callers
