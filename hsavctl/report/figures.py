@@ -31,7 +31,7 @@ from hsavctl.report.canvas import (INSTALL_HINT, MAX_POINTS, PAPER_RC, decimate,
 from hsavctl.report.run_data import REQUIRED_COLUMNS, RunData, is_run_dir, load_run
 
 __all__ = ["RunData", "load_run", "is_run_dir", "matplotlib_api", "paper_style", "response_figure",
-           "internals_figure", "networks_figure", "controller_kind", "save_figure", "write_run_figures", "RESPONSE_PNG",
+           "internals_figure", "networks_figure", "controller_kind", "paper_note", "save_figure", "write_run_figures", "RESPONSE_PNG",
            "INTERNALS_PNG", "NETWORKS_PNG",
            # re-exported from run_data and canvas
            "REQUIRED_COLUMNS", "INSTALL_HINT", "MAX_POINTS", "PAPER_RC", "decimate", "new_figure"]
@@ -148,21 +148,25 @@ SURFACE_KINDS = ("dsc-nn", "dsc-nn-cf", "dsc-nominal", "backstepping")
 NETWORK_KINDS = ("dsc-nn", "dsc-nn-cf")
 
 
+REL_ERROR_FLOOR = 1e-6  # the relative error panel's floor (at trim the fit is exact: 1e-16)
+
+
 def _relative_error(net: str, unit: str):
     def values(r: RunData):
         err, true = f"{net}_error_{unit}", f"{net}_true_{unit}"
         if not r.has(err, true):
             return None
-        return np.abs(r.columns[err]) / np.maximum(np.abs(r.columns[true]), 1e-300)
+        return np.maximum(np.abs(r.columns[err]) / np.maximum(np.abs(r.columns[true]), 1e-300), REL_ERROR_FLOOR)
     return values
 
 
 def _share(terms: str, total: str):
-    """|terms part| / (|terms part| + |feedback part|), the feedback part being total - terms."""
+    """|change of the terms part| / (|its change| + |feedback part|): the terms part's change from
+    the first sample (at trim it holds the trim value, and the feedback part total - terms is 0)."""
     def values(r: RunData):
         if not r.has(terms, total):
             return None
-        t = np.abs(r.columns[terms])
+        t = np.abs(r.columns[terms] - r.columns[terms][0])
         fb = np.abs(r.columns[total] - r.columns[terms])
         with np.errstate(invalid="ignore", divide="ignore"):
             return np.where(t + fb > 0.0, t / (t + fb), np.nan)
@@ -193,11 +197,13 @@ NETWORK_PANELS: dict[str, Panel] = {
     "elev_split": Panel(r"Elevator command: networks vs feedback", r"[deg]", (
         Series("actual", r"networks $-\hat{gf}_3 + \hat g_3 \dot z_3$", _col("elevator_cmd_terms_rad", DEG)),
         Series("reference", r"feedback $-k_3 S_3$", _feedback("elevator_cmd_terms_rad", "elevator_cmd_rad", DEG)))),
-    "rel_error": Panel("Relative approximation error |network - plant| / |plant|", "[-]", (
+    "rel_error": Panel("Relative approximation error |network - plant| / |plant| (floor 1e-6)", "[-]", (
         Series("actual", "gf1", _relative_error("gf1", "rad")),
         Series("reference", "g1", _relative_error("g1", "s")),
-        Series("command", "gf3", _relative_error("gf3", "rad"))), log_when_wide=True),
-    "share": Panel("Share of the control from the networks", r"|networks| / (|networks| + |feedback|)", (
+        Series("command", "gf3", _relative_error("gf3", "rad")),
+        Series("other", "g3", _relative_error("g3", "s2"))), log_when_wide=True),
+    "share": Panel("Networks' share of the control's change from trim",
+                   r"|$\Delta$networks| / (|$\Delta$networks| + |feedback|)", (
         Series("actual", r"in $\bar x_2$", _share("virtual_pitch_angle_terms_rad", "virtual_pitch_angle_rad")),
         Series("reference", "in the elevator", _share("elevator_cmd_terms_rad", "elevator_cmd_rad")))),
 }
@@ -207,11 +213,13 @@ _SINGLE_STYLE = {
     "actual": dict(color=ACTUAL_COLOUR, linestyle="-", linewidth=1.6, zorder=3),
     "reference": dict(color=REFERENCE_COLOUR, linestyle="--", linewidth=1.4, zorder=4),  # on top: tracking hides it
     "command": dict(color=COMMAND_COLOUR, linestyle=":", linewidth=1.2, zorder=1),
+    "other": dict(color="C2", linestyle="-.", linewidth=1.2, zorder=2),
 }
 _OVERLAY_STYLE = {  # colour per run; the role shows in the line style
     "actual": dict(linestyle="-", linewidth=1.5, zorder=3),
     "reference": dict(linestyle="--", linewidth=1.1, alpha=0.9, zorder=4),
     "command": dict(linestyle=":", linewidth=1.0, alpha=0.8, zorder=1),
+    "other": dict(linestyle="-.", linewidth=1.0, alpha=0.8, zorder=2),
 }
 
 
@@ -283,6 +291,22 @@ def _grid_figure(layout, panels: dict[str, Panel], runs: Sequence[RunData], colo
     return fig
 
 
+PAPER_FIG2_THROTTLE_MAX = 2.5  # the throttle's peak in the paper's Fig. 2 (read from the figure)
+
+
+def paper_note(run: RunData) -> str:
+    """What this run shows differently from the paper's figure of its layout, with where it is
+    explained ("" when nothing is known to differ): the throttle of a velocity step (paper Fig. 2)."""
+    if stepped_output(run) != "velocity" or "throttle" not in run.columns:
+        return ""
+    peak = float(np.nanmax(run.columns["throttle"]))
+    vel = (run.scenario.get("controller") or {}).get("velocity") if isinstance(run.scenario.get("controller"), dict) else None
+    scale = vel.get("error_scale_ft_s") if isinstance(vel, dict) else None
+    unit = f"PI error in units of {scale:g} ft/s" if isinstance(scale, (int, float)) else "this run's PI error"
+    return (f"Differs from the paper's Fig. 2: its throttle reaches about {PAPER_FIG2_THROTTLE_MAX:g}, here {peak:.2f} "
+            f"({unit}).\nWhy: docs/differences-from-the-paper.md; the paper's unit: scenarios/fig2-paper-throttle.yaml")
+
+
 def response_figure(runs: Sequence[RunData], *, labels: Sequence[str] | None = None, title: str | None = None):
     """The closed-loop response (see the module docstring) of one run, or of several overlaid.
 
@@ -300,9 +324,11 @@ def response_figure(runs: Sequence[RunData], *, labels: Sequence[str] | None = N
     fig_no = "Fig. 2" if primary == "velocity" else "Fig. 1"
     if len(runs) == 1:
         run = runs[0]
+        note = paper_note(run)
         return _grid_figure(response_layout(primary), PANELS, runs, [ACTUAL_COLOUR],
                             title or f"{run.scenario_name}: closed-loop response",
-                            (run.description or f"layout of the paper's {fig_no}") + _status_note(run))
+                            (run.description or f"layout of the paper's {fig_no}") + _status_note(run)
+                            + (f"\n{note}" if note else ""))
     colours = [f"C{i % 10}" for i in range(len(runs))]
     names = {r.scenario_name for r in runs}
     default_title = (f"{names.pop()}: {len(runs)} runs compared" if len(names) == 1
