@@ -202,4 +202,4 @@ def test_cli_table_and_bad_input(hsavctl):
     r = hsavctl("linearize", "--altitude-ft", "110000")
     assert r.returncode == 2 and "--velocity-ft-s" in r.stderr
     r = hsavctl("linearize", "--altitude-ft", "110000", "--velocity-ft-s", "15060", "--out", "m.txt")
-    assert r.returncode == 2 and r.stderr.strip() == "error: --out m.txt: the file must end in .npz"
+    assert r.returncode == 2 and r.stderr.strip() == "error: --out m.txt: the file must end in .mat (MATLAB) or .npz (numpy)"
