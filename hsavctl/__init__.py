@@ -17,6 +17,10 @@ from hsavctl.numba_cache import cache_root, set_numba_cache_dir as _set_numba_ca
 
 __version__ = "0.1.0"
 
+import logging as _logging  # noqa: E402
+
+_logging.getLogger("hsavctl").addHandler(_logging.NullHandler())  # the application configures the rest (hsavctl/logs.py)
+
 _set_numba_cache_dir(__version__)  # before numba is imported: see hsavctl/numba_cache.py
 
 

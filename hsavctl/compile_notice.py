@@ -3,13 +3,15 @@
 The first run with a new hsavctl (or an empty cache) compiles for 5-20 s; later runs load the
 compiled code from the cache in well under a second and say nothing. numba broadcasts a
 ``numba:compile`` event for every real compilation and none for a load from its cache, so a
-listener on that event prints exactly when compiling happens.
+listener on that event prints exactly when compiling happens. The same listener adds up the time
+spent compiling (:func:`compile_seconds`), so that a run's wall time can leave it out.
 """
 
 from __future__ import annotations
 
 import sys
 import threading
+import time
 
 MESSAGE = ("hsavctl: compiling the simulation core (first run with this version or cache; "
            "takes 5-20 s, later runs load it from the cache)")
@@ -17,6 +19,24 @@ MESSAGE = ("hsavctl: compiling the simulation core (first run with this version 
 _lock = threading.Lock()
 _installed = False
 _said = False
+PRINT = True  # print the notice on stderr too (hsavctl.logs.configure turns it off when a handler shows it)
+_compile_s = 0.0  # seconds spent in outermost numba compilations since install(), all threads
+_local = threading.local()  # per thread: depth of nested compilations and the outermost start
+
+
+def compile_seconds() -> float:
+    """Seconds spent compiling numba code in this process since :func:`install` (0 before)."""
+    with _lock:
+        return _compile_s
+
+
+def _log_compiling() -> None:
+    """The notice: on stderr, and as a record of logger ``hsavctl.compile``."""
+    import logging
+
+    logging.getLogger("hsavctl.compile").info(MESSAGE)
+    if PRINT:
+        print(MESSAGE, file=sys.stderr, flush=True)
 
 
 def install() -> None:
@@ -30,12 +50,21 @@ def install() -> None:
         class _Notice(event.Listener):
             def on_start(self, ev) -> None:
                 global _said
+                depth = getattr(_local, "depth", 0)
+                if depth == 0:
+                    _local.start = time.perf_counter()
+                _local.depth = depth + 1
                 if not _said:
                     _said = True
-                    print(MESSAGE, file=sys.stderr, flush=True)
+                    _log_compiling()
 
             def on_end(self, ev) -> None:
-                pass
+                global _compile_s
+                _local.depth = getattr(_local, "depth", 1) - 1
+                if _local.depth == 0:
+                    elapsed = time.perf_counter() - _local.start
+                    with _lock:
+                        _compile_s += elapsed
 
         event.register("numba:compile", _Notice())
         _installed = True

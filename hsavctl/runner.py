@@ -6,12 +6,13 @@ a Run to a complete run folder (:func:`write_run`, through :mod:`hsavctl.io.run_
 from __future__ import annotations
 
 import importlib
+import logging
 import threading
 import time
 import traceback
 from pathlib import Path
 
-from hsavctl import __version__
+from hsavctl import __version__, logs
 from hsavctl.config.loader import resolved_yaml, scenario_hash
 from hsavctl.config.schema import Scenario
 from hsavctl.errors import TrimError
@@ -54,16 +55,28 @@ def simulate(scenario: Scenario, vehicle: Vehicle) -> Run:
     from hsavctl import compile_notice
 
     compile_notice.install()
+    importlib.import_module("hsavctl.sim.driver")  # loaded before the clock starts: imports are not the run's time
+    importlib.import_module("hsavctl.sim.metrics")
+    t_start = time.perf_counter()
+    c_start = compile_notice.compile_seconds()
+    with logs.collect() as collected:
+        run = _simulate(scenario, vehicle, t_start, c_start)
+    run.log = collected.lines
+    return run
+
+
+def _simulate(scenario: Scenario, vehicle: Vehicle, t_start: float, c_start: float) -> Run:
+    """:func:`simulate`'s work; its facts (:func:`hsavctl.logs.fact`) are the run's run.log."""
+    from hsavctl import compile_notice
     from hsavctl.sim.columns import COLUMNS
     from hsavctl.sim.driver import simulate_scenario
     from hsavctl.sim.metrics import compute_metrics
 
-    t_start = time.perf_counter()
     s_hash = scenario_hash(scenario, vehicle)
     details = {"scenario_name": scenario.name, "hsavctl_version": __version__, "scenario_hash": s_hash,
                "created_utc": RF.utc_now()}
-    log = [RF.log_line("INFO", "hsavctl_version", __version__), RF.log_line("INFO", "scenario_name", scenario.name),
-           RF.log_line("INFO", "scenario_hash", s_hash)]
+    for key, value in (("hsavctl_version", __version__), ("scenario_name", scenario.name), ("scenario_hash", s_hash)):
+        _fact(key, value)
     units = {k: v[0] for k, v in COLUMNS.items()}
     descriptions = {k: v[1] for k, v in COLUMNS.items()}
     try:
@@ -72,10 +85,10 @@ def simulate(scenario: Scenario, vehicle: Vehicle) -> Run:
         raise
     except Exception as exc:  # a bug or a numerical failure: record it as the run's outcome
         reason = f"{type(exc).__name__}: {exc}"
-        log.append(RF.log_line("ERROR", "simulation_failed", reason))
-        log += [f"    {line}" for line in traceback.format_exc().rstrip().splitlines()]
+        _fact("simulation_failed", reason, level=logging.ERROR,
+              trailer=traceback.format_exc().rstrip().splitlines())
         return Run(scenario=scenario, vehicle=vehicle, status=RunStatus.FAILED, reason=reason, metrics={},
-                   trim={}, columns={}, units=units, descriptions=descriptions, details=details, log=log)
+                   trim={}, columns={}, units=units, descriptions=descriptions, details=details)
     trim = result.trim.as_dict()
     integrator = {"steps": result.steps, **{k: v for k, v in result.info.items() if k != "network_fit_relative_rms"},
                   "simulation_wall_time_s": result.sim_wall_time_s}
@@ -84,18 +97,29 @@ def simulate(scenario: Scenario, vehicle: Vehicle) -> Run:
     if "network_fit_relative_rms" in result.info:
         details["network_fit_relative_rms"] = result.info["network_fit_relative_rms"]
     for key in ("alpha_rad", "throttle", "elevator_rad"):
-        log.append(RF.log_line("INFO", f"trim.{key}", trim[key]))
+        _fact(f"trim.{key}", trim[key])
     for key, value in integrator.items():
-        log.append(RF.log_line("INFO", f"integrator.{key}", value))
-    log += [RF.log_line("INFO", "status", result.status), RF.log_line("INFO", "reason", result.reason or "-"),
-            RF.log_line("INFO", "stop_time_s", result.stop_time_s)]
+        _fact(f"integrator.{key}", value)
+    _fact("status", result.status, level=logging.INFO if result.status == "ok" else logging.WARNING)
+    _fact("reason", result.reason or "-")
+    _fact("stop_time_s", result.stop_time_s)
+    compile_s = compile_notice.compile_seconds() - c_start
+    details["compile_time_s"] = compile_s
+    _fact("compile_time_s", compile_s)
     metrics = compute_metrics(result.columns, elevator_saturated_s=result.elevator_saturated_s,
                               throttle_saturated_s=result.throttle_saturated_s,
-                              wall_time_s=time.perf_counter() - t_start)
+                              wall_time_s=time.perf_counter() - t_start - compile_s)
     metrics = {k: float(v) for k, v in metrics.items()}
     return Run(scenario=scenario, vehicle=vehicle, status=RunStatus(result.status), reason=result.reason,
                metrics=metrics, trim=trim, columns=result.columns, units=units, descriptions=descriptions,
-               details=details, log=log)
+               details=details)
+
+
+_LOG = logs.get_logger("run")
+
+
+def _fact(key: str, value, *, level: int = logging.INFO, trailer=()) -> None:
+    logs.fact(_LOG, level, key, value, trailer=trailer)
 
 
 def write_run(run: Run, out_root: Path, *, run_id: str | None = None, recording: bool | None = None,
@@ -128,8 +152,10 @@ def write_run(run: Run, out_root: Path, *, run_id: str | None = None, recording:
         writers.append((RF.RECORDING, lambda work: _recording(run, work, rid, scen_yaml, want_ts, recording_writer)))
     summary = {"scenario_name": scenario.name, "run_id": rid, **run.summary}
     summary = {k: summary[k] for k in _SUMMARY_ORDER if k in summary} | summary
+    with logs.collect() as collected:
+        _fact("run_id", rid)
     RF.write_run_folder(final, summary=summary, scenario_yaml=scen_yaml, vehicle_yaml=resolved_yaml(run.vehicle),
-                        log=[*run.log, RF.log_line("INFO", "run_id", rid)], writers=writers)
+                        log=[*run.log, *collected.lines], writers=writers)
     run.path = final
     run.details["run_id"] = rid
     return final
@@ -179,16 +205,21 @@ def execute(scenario: Scenario, vehicle: Vehicle, *, out_root: Path, run_id: str
     want_rec = scenario.outputs.recording if recording is None else recording
     if want_rec and recording_writer is None:
         start_preload()
-    try:
-        run = simulate(scenario, vehicle)
-    except TrimError as exc:  # checked before a CLI run; inside a sweep it is the run's failure
-        run = Run(scenario=scenario, vehicle=vehicle, status=RunStatus.FAILED, reason=f"TrimError: {exc}",
-                  metrics={}, trim={}, columns={}, units={},
-                  details={"scenario_name": scenario.name, "hsavctl_version": __version__,
-                           "scenario_hash": scenario_hash(scenario, vehicle), "created_utc": RF.utc_now()},
-                  log=[RF.log_line("ERROR", "trim_failed", str(exc))])
-    folder = write_run(run, out_root, run_id=run_id, recording=recording, timeseries=timeseries,
-                       recording_writer=recording_writer)
+    with logs.run_id(run_id or scenario.name):
+        try:
+            run = simulate(scenario, vehicle)
+        except TrimError as exc:  # checked before a CLI run; inside a sweep it is the run's failure
+            with logs.collect() as collected:
+                _fact("trim_failed", str(exc), level=logging.ERROR)
+            run = Run(scenario=scenario, vehicle=vehicle, status=RunStatus.FAILED, reason=f"TrimError: {exc}",
+                      metrics={}, trim={}, columns={}, units={},
+                      details={"scenario_name": scenario.name, "hsavctl_version": __version__,
+                               "scenario_hash": scenario_hash(scenario, vehicle), "created_utc": RF.utc_now()},
+                      log=collected.lines)
+        folder = write_run(run, out_root, run_id=run_id, recording=recording, timeseries=timeseries,
+                           recording_writer=recording_writer)
+        logs.event(_LOG, logging.INFO, "run %s: %s%s -> %s", run_id or scenario.name, run.status.value,
+                   f" ({run.reason})" if run.reason else "", folder, status=run.status.value, folder=str(folder))
     return RF.read_summary(folder)
 
 

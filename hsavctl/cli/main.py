@@ -4,6 +4,7 @@ heavy libraries are imported inside the commands so that ``hsavctl --help`` stay
 from __future__ import annotations
 
 import importlib
+from typing import Optional
 
 import typer
 
@@ -29,8 +30,23 @@ def _version(value: bool) -> None:
 
 @app.callback()
 def _main(version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
-                                       help="Print the version and exit.")) -> None:
+                                       help="Print the version and exit."),
+          verbose: int = typer.Option(0, "--verbose", "-v", count=True,
+                                      help="Log more on stderr: -v the events (INFO), -vv DEBUG."),
+          quiet: bool = typer.Option(False, "--quiet", "-q", help="Log only errors on stderr."),
+          log_level: Optional[str] = typer.Option(None, "--log-level", help="Log level on stderr: DEBUG, INFO, "
+                                                  "WARNING (the default), ERROR or CRITICAL; overrides -v and -q."),
+          log_format: str = typer.Option("text", "--log-format", help="Log records as text, or json: one JSON "
+                                         "object per line (for CI log collectors).")) -> None:
     """hsavctl: scenarios in YAML, closed-loop runs to Parquet and Rerun, sweeps."""
+    from hsavctl import logs
+
+    level = log_level.upper() if log_level else ("ERROR" if quiet else ("WARNING", "INFO", "DEBUG")[min(verbose, 2)])
+    if level not in logs.LEVELS:
+        raise typer.BadParameter(f"{log_level!r}: expected one of {', '.join(logs.LEVELS)}", param_hint="--log-level")
+    if log_format not in logs.FORMATS:
+        raise typer.BadParameter(f"{log_format!r}: expected text or json", param_hint="--log-format")
+    logs.configure(level, log_format)
 
 
 for _name in COMMAND_MODULES:

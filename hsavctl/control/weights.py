@@ -6,15 +6,18 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import logging
 import math
 import os
 import re
 import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from hsavctl import logs
 from hsavctl.config.schema import Networks
 from hsavctl.control.rbf import diagonal_centres, grid_centres, least_squares_weights, sobol_centres
 from hsavctl.control.sobol import scrambled_sobol
@@ -46,13 +49,21 @@ def build_networks(cfg: Networks, nominal_p: np.ndarray, tr: Trim) -> NetworkSet
     if hit is None:
         hit = _load(key)
         if hit is None:
+            t0 = time.perf_counter()
             hit = _build_networks(cfg, nominal_p, tr)
             _store(key, hit)
+            logs.event(_LOG, logging.INFO, "networks fitted in %.2f s (stored in the cache %s)",
+                       time.perf_counter() - t0, _cache_dir(), cached=False, fit_s=time.perf_counter() - t0)
+        else:
+            logs.event(_LOG, logging.INFO, "networks loaded from the cache %s", _cache_dir(), cached=True)
         _MEMO[key] = hit
+    else:
+        logs.event(_LOG, logging.DEBUG, "networks reused from this process's memory", cached=True)
     return hit
 
 
 _MEMO: dict[str, NetworkSet] = {}
+_LOG = logs.get_logger("networks")
 
 
 def _cache_dir() -> Path:

@@ -25,6 +25,7 @@ import errno
 import fcntl
 import hashlib
 import json
+import logging
 import math
 import os
 import shutil
@@ -34,6 +35,9 @@ from pathlib import Path
 from typing import Any
 
 from hsavctl.errors import OutputError, RunFolderError
+from hsavctl.logs import collect, fact, get_logger, run_log_line
+
+_LOG = get_logger("run")
 
 __all__ = ["TIMESERIES", "RECORDING", "SUMMARY", "SCENARIO", "VEHICLE", "LOG", "utc_now", "log_line",
            "write_run_folder", "partial_dir", "replace_dir", "check_replaceable", "is_replaceable_run_dir", "file_check",
@@ -55,21 +59,9 @@ def utc_now() -> str:
     return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="milliseconds")
 
 
-def _plain(value: Any) -> str:
-    """A value as plain text: numbers as Python writes them (``3043.19``, not ``np.float64(...)``)."""
-    if isinstance(value, bool) or value is None:
-        return str(value).lower() if isinstance(value, bool) else "null"
-    if hasattr(value, "item") and not isinstance(value, (str, bytes)):  # numpy scalars
-        value = value.item()
-    if isinstance(value, float):
-        return repr(value) if math.isfinite(value) else ("nan" if math.isnan(value) else
-                                                          "inf" if value > 0 else "-inf")
-    return str(value)
-
-
 def log_line(level: str, key: str, value: Any, *, when: str | None = None) -> str:
-    """One fact of run.log: ``<UTC time> <LEVEL> <key> = <value>``."""
-    return f"{when or utc_now()} {level} {key} = {_plain(value)}"
+    """One fact of run.log: ``<UTC time> <LEVEL> <key> = <value>`` (:func:`hsavctl.logs.run_log_line`)."""
+    return run_log_line(when or utc_now(), level, key, value)
 
 
 def _json_safe(value: Any) -> Any:
@@ -101,14 +93,14 @@ def write_run_folder(final: Path, *, summary: dict, scenario_yaml: str, vehicle_
     """
     final = Path(final)
     work = partial_dir(final)
-    lines = list(log)
     try:
         (work / SCENARIO).write_text(scenario_yaml, encoding="utf-8")
         (work / VEHICLE).write_text(vehicle_yaml, encoding="utf-8")
-        for name, write in writers:
-            write(work)
-            lines.append(log_line("INFO", "wrote", name))
-        (work / LOG).write_text("\n".join(lines) + "\n", encoding="utf-8")
+        with collect() as wrote:
+            for name, write in writers:
+                write(work)
+                fact(_LOG, logging.INFO, "wrote", name)
+        (work / LOG).write_text("\n".join([*log, *wrote.lines]) + "\n", encoding="utf-8")
         names = sorted(p.name for p in work.iterdir())
         summary = {**summary, "files": names + [SUMMARY], "file_checks": {n: file_check(work / n) for n in names}}
         summary = _json_safe(summary)

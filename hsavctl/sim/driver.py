@@ -258,6 +258,7 @@ def _pack(layout, x) -> tuple[np.ndarray, dict[str, int]]:
 def run_problem(prob: CoreProblem, *, max_steps: int = 0,
                 max_wall_time_s: float | None = None) -> tuple[np.ndarray, int, np.ndarray, float]:
     """Run the compiled core; returns (output (N_COLS x rows), status code, stats, wall time [s]).
+    The wall time leaves out the time numba spent compiling meanwhile (compile_notice.compile_seconds).
 
     The core runs on a thread (it releases the GIL) while this one waits in steps of 50 ms: past
     ``max_wall_time_s``, or when a signal's handler raises here (Ctrl-C's KeyboardInterrupt, or
@@ -275,7 +276,10 @@ def run_problem(prob: CoreProblem, *, max_steps: int = 0,
     def call() -> None:
         result.append(core.simulate(prob.law, settings, arrays, out, stop))
 
+    from hsavctl.compile_notice import compile_seconds
+
     t0 = time.perf_counter()
+    c0 = compile_seconds()
     deadline = t0 + max_wall_time_s if max_wall_time_s is not None else math.inf
     worker = threading.Thread(target=call, name="hsavctl-core", daemon=True)
     worker.start()
@@ -288,7 +292,7 @@ def run_problem(prob: CoreProblem, *, max_steps: int = 0,
         stop[0] = 1
         worker.join()
         raise
-    wall = time.perf_counter() - t0
+    wall = time.perf_counter() - t0 - (compile_seconds() - c0)  # numba's compile is not the simulation's time
     if not result:  # the core raised (a bug): run it here to raise the same error
         call()
     stats = result[0]

@@ -44,7 +44,8 @@ METRICS: dict[str, Metric] = {
     "elevator_rate_rms_deg_s": Metric("deg/s", "RMS of the elevator deflection's rate of change"),
     "elevator_saturated_s": Metric("s", "time the elevator command spent beyond its limits"),
     "throttle_saturated_s": Metric("s", "time the throttle command spent beyond its limits"),
-    "wall_time_s": Metric("s", "wall time of the compiled simulation"),
+    "wall_time_s": Metric("s", "wall time of the compiled simulation, without numba's compilation (summary.json "
+                          "compile_time_s)"),
 }
 
 

@@ -14,6 +14,7 @@ The sweep loop itself (resume bookkeeping, execution, summary.parquet and manife
 from __future__ import annotations
 
 import contextlib
+import logging
 import os
 import signal
 import sys
@@ -24,7 +25,10 @@ from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
+from hsavctl import logs
 from hsavctl.errors import HsavError, InputError, OutputError
+
+_LOG = logs.get_logger("sweep")
 
 __all__ = ["PIN_THREADS", "CRASH_HOOK", "RunTask", "RunResult", "run_task", "LocalExecutor",
            "DaskExecutor", "SweepInterrupted", "SweepError"]
@@ -282,6 +286,9 @@ class LocalExecutor:
                         failures = slot.failures
                         slot.close()
                         if lost is not None:
+                            logs.event(_LOG, logging.WARNING, "sweep worker died (%s) holding run %s: recorded as "
+                                       "failed, a new worker takes the remaining runs", _exit_text(code), lost.run_id,
+                                       run_id=lost.run_id)
                             yield _died(lost, _exit_text(code))
                         if failures >= _STARTUP_FAILURES:
                             raise SweepError(f"sweep workers die while starting ({_exit_text(code)}); "

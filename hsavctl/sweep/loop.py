@@ -5,16 +5,20 @@ from __future__ import annotations
 
 import contextlib
 import datetime as _dt
+import logging
 import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from hsavctl import logs
 from hsavctl.errors import InputError, OutputError
 from hsavctl.sweep.executors import UNWRITABLE, RunResult, RunTask, SweepInterrupted
 
 __all__ = ["Progress", "SweepOutcome", "run_sweep"]
+
+_LOG = logs.get_logger("sweep")
 
 
 @dataclass
@@ -182,6 +186,9 @@ def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: boo
                 tasks.append(RunTask(run.index, run.run_id, run.scenario.model_dump(mode="json"),
                                      vehicle_data[run.scenario.vehicle], runs_abs, recording))
         progress.started = time.monotonic()
+        logs.event(_LOG, logging.INFO, "sweep %s: %d runs, %d to compute, %d reused%s", sweep.name, progress.total,
+                   len(tasks), progress.reused, f" (resumed; {stale} leftovers of killed runs removed)" if resume else "",
+                   sweep=sweep.name, runs=progress.total, to_compute=len(tasks), reused=progress.reused, resumed=resume)
         if on_progress:
             on_progress(progress)
         run_wall_s = sim_wall_s = 0.0
@@ -198,6 +205,8 @@ def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: boo
                         "simulation_wall_time_s") or 0.0
                     progress.add(result.status)
                     progress.last = result
+                    logs.event(_LOG, logging.INFO, "run %s: %s (%d of %d)", result.run_id, result.status, progress.done,
+                               progress.total, run_id=result.run_id, status=result.status, done=progress.done)
                     if on_progress:
                         on_progress(progress)
         except KeyboardInterrupt:
@@ -212,6 +221,8 @@ def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: boo
         by_status = {k: sum(1 for r in rows if r["status"] == k) for k in ("ok", "diverged", "failed")}
         pass_rate = rate.rate if n else 1.0
         wall_s = time.monotonic() - t0
+        logs.event(_LOG, logging.INFO, "sweep %s: %d of %d runs pass (%.1f %%)", sweep.name, passed, n,
+                   100.0 * pass_rate, sweep=sweep.name, passed=passed, runs=n, pass_rate=pass_rate)
         outcome = SweepOutcome(sweep_dir=sweep_dir, runs=n, passed=passed, pass_rate=pass_rate,
                                interval_95=interval, require_pass_rate=sweep.require_pass_rate,
                                by_status=by_status, reused=progress.reused, computed=progress.computed,

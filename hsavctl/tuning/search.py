@@ -17,6 +17,7 @@ its missing runs (its sweep folder is resumed).
 
 from __future__ import annotations
 
+import logging
 import math
 import pickle
 import re
@@ -25,6 +26,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from hsavctl import logs
 from hsavctl.io.atomic import atomic_path
 from hsavctl.tuning.generation import run_generation
 from hsavctl.tuning.plan import TunePlan
@@ -34,6 +36,7 @@ __all__ = ["HISTORY", "STATE", "SearchResult", "search", "read_history"]
 HISTORY = "history.parquet"
 STATE = "state"
 _STATE_FILE = re.compile(r"^g(\d{4,})\.pkl$")
+_LOG = logs.get_logger("tune")
 
 
 @dataclass
@@ -126,6 +129,9 @@ def search(plan: TunePlan, *, tune_dir: Path, executor, resume: bool,
     opt = plan.tune.optimizer
     restored = _restore(tune_dir) if resume else None
     es, start, rows = restored if restored else (_new_es(plan), 0, [])
+    if restored:
+        logs.event(_LOG, logging.INFO, "tune %s: resumed after generation %d", plan.tune.name, start - 1,
+                   tune=plan.tune.name, resumed_from_generation=start)
     walls: list[float] = []
     computed = 0
     g = start
@@ -150,6 +156,10 @@ def search(plan: TunePlan, *, tune_dir: Path, executor, resume: bool,
         _save_state(tune_dir / STATE / f"g{g:04d}.pkl", es)
         computed += manifest["counts"]["computed"]
         walls.append(time.monotonic() - t0)
+        best = min(costs)
+        logs.event(_LOG, logging.INFO, "tune %s: generation %d of 0-%d: best cost %.6g, %.1f s", plan.tune.name, g,
+                   opt.generations - 1, best, walls[-1], tune=plan.tune.name, generation=g, best_cost=best,
+                   wall_s=walls[-1])
         if on_generation:
             on_generation(g, new, walls[-1])
         g += 1
