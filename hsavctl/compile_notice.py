@@ -19,7 +19,6 @@ MESSAGE = ("hsavctl: compiling the simulation core (first run with this version 
 _lock = threading.Lock()
 _installed = False
 _said = False
-PRINT = True  # print the notice on stderr too (hsavctl.logs.configure turns it off when a handler shows it)
 _compile_s = 0.0  # seconds spent in outermost numba compilations since install(), all threads
 _local = threading.local()  # per thread: depth of nested compilations and the outermost start
 
@@ -34,8 +33,10 @@ def _log_compiling() -> None:
     """The notice: on stderr, and as a record of logger ``hsavctl.compile``."""
     import logging
 
+    from hsavctl import logs
+
     logging.getLogger("hsavctl.compile").info(MESSAGE)
-    if PRINT:
+    if logs.PRINT_COMPILE_NOTICE:
         print(MESSAGE, file=sys.stderr, flush=True)
 
 

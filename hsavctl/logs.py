@@ -170,13 +170,14 @@ class TextFormatter(logging.Formatter):
 
 
 _CLI_HANDLER: logging.Handler | None = None
+PRINT_COMPILE_NOTICE = True  # hsavctl/compile_notice.py prints its notice on stderr too (configure decides)
 
 
 def configure(level: str = "WARNING", fmt: str = "text", stream=None) -> logging.Handler:
     """What the CLI does: one handler on the ``hsavctl`` logger, writing to ``stream`` (stderr) at
     ``level`` in ``fmt`` (``text``, or ``json``: one object per line). Replaces the handler an
     earlier call installed; the compile notice is then printed only through it."""
-    global _CLI_HANDLER
+    global _CLI_HANDLER, PRINT_COMPILE_NOTICE
     if level not in LEVELS:
         raise ValueError(f"log level {level!r}: expected one of {', '.join(LEVELS)}")
     if fmt not in FORMATS:
@@ -189,7 +190,5 @@ def configure(level: str = "WARNING", fmt: str = "text", stream=None) -> logging
     logger.addHandler(handler)
     logger.setLevel(level)
     _CLI_HANDLER = handler
-    from hsavctl import compile_notice
-
-    compile_notice.PRINT = fmt == "text" and level == "WARNING"  # else the handler shows it, or -q hides it
+    PRINT_COMPILE_NOTICE = fmt == "text" and level == "WARNING"  # else the handler shows it, or -q hides it
     return handler
