@@ -50,8 +50,9 @@ class Signal:
     ``column`` is the Parquet column (its name carries its unit, ``unit`` says it again); None: an
     auxiliary slot that is not recorded. Exactly one source: ``aux`` declares the slot ``A_*`` that
     the right-hand side writes; ``state`` records a state of ``STATE``; ``computed`` is one the
-    recorder computes (``time``, ``mach``, ``weight_norm``) or, ``sum:a,b``, a column that Python
-    derives from two others. ``rerun``: also logged in the Rerun recording as ``/signals/<column>``
+    recorder computes (``time``, ``mach``, ``weight_norm:k``, ``true_term:k``) or a column that Python
+    derives from others declared before it (``sum:a,b``, ``diff:a,b``, ``terms:f,g,rate`` = g rate - f;
+    sim/columns.py). ``rerun``: also logged in the Rerun recording as ``/signals/<column>``
     (the paper's panels are styled in hsavctl/io/recording.py)."""
 
     column: str | None

@@ -18,7 +18,8 @@ def report(
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Folder for the figures "
                                        "(default: the run or sweep folder itself)."),
 ) -> None:
-    """Draw a run's figures in the paper's layout (figure-response.png, figure-internals.png), or a
+    """Draw a run's figures in the paper's layout (figure-response.png; figure-internals.png and
+    figure-networks.png for the controller kinds with those signals), or a
     sweep's envelope.png, histograms.png and report.md (pass rate, percentiles, worst runs), or an
     envelope folder's heat maps (envelope-<quantity>.png, untrimmed points crossed out).
 

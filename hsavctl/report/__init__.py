@@ -1,7 +1,7 @@
 """Figures and Markdown reports of runs and sweeps (the optional ``report`` extra: matplotlib).
 
 * :mod:`hsavctl.report.figures`: the paper's layout of a run (figure-response.png,
-  figure-internals.png); :mod:`~hsavctl.report.run_data` reads a run directory,
+  figure-internals.png, figure-networks.png); :mod:`~hsavctl.report.run_data` reads a run directory,
   :mod:`~hsavctl.report.canvas` holds the matplotlib canvas and style.
 * :mod:`hsavctl.report.sweep_report`: a sweep's report.md; :mod:`~hsavctl.report.sweep_data` reads
   the sweep and computes its numbers, :mod:`~hsavctl.report.sweep_figures` draws envelope.png and
