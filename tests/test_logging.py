@@ -3,6 +3,7 @@ NullHandler, the CLI configures -v/-q/--log-level/--log-format, run.log is the s
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import re
@@ -26,6 +27,21 @@ class _Keep(logging.Handler):
         self.records.append(record)
 
 
+@contextlib.contextmanager
+def _records(level: int):
+    """What a library user's handler on the ``hsavctl`` logger at ``level`` receives."""
+    logger = logging.getLogger("hsavctl")
+    keep = _Keep()
+    logger.addHandler(keep)
+    old = logger.level
+    logger.setLevel(level)
+    try:
+        yield keep
+    finally:
+        logger.removeHandler(keep)
+        logger.setLevel(old)
+
+
 @pytest.fixture
 def short_fig1():
     return hsavctl.load_scenario(REPO / "scenarios/fig1-altitude-step.yaml", {"simulation.duration_s": 1})
@@ -39,16 +55,8 @@ def test_the_package_installs_only_a_null_handler():
 
 
 def test_a_library_users_handler_receives_a_runs_records(short_fig1):
-    logger = logging.getLogger("hsavctl")
-    keep = _Keep()
-    logger.addHandler(keep)
-    old = logger.level
-    logger.setLevel(logging.INFO)
-    try:
+    with _records(logging.INFO) as keep:
         run = hsavctl.simulate(short_fig1)
-    finally:
-        logger.removeHandler(keep)
-        logger.setLevel(old)
     facts = {r.fact: r.fact_value for r in keep.records if getattr(r, "fact", None)}
     assert facts["status"] == "ok" and facts["scenario_name"] == "fig1-altitude-step"
     assert facts["trim.alpha_rad"] == run.trim["alpha_rad"]
@@ -61,16 +69,8 @@ def test_a_library_users_handler_receives_a_runs_records(short_fig1):
 
 
 def test_run_log_keeps_every_fact_when_the_application_is_quiet(short_fig1):
-    logger = logging.getLogger("hsavctl")
-    keep = _Keep()
-    logger.addHandler(keep)
-    old = logger.level
-    logger.setLevel(logging.ERROR)
-    try:
+    with _records(logging.ERROR) as keep:
         run = hsavctl.simulate(short_fig1)
-    finally:
-        logger.removeHandler(keep)
-        logger.setLevel(old)
     assert keep.records == []
     keys = [line.split(" ", 3)[2] for line in run.log]
     assert keys[:3] == ["hsavctl_version", "scenario_name", "scenario_hash"]
@@ -108,16 +108,8 @@ def test_a_sweeps_records_carry_the_run_id(tmp_path, monkeypatch):
     sweep_text = sweep_text.replace("samples: 8", "samples: 2").replace("duration_s=15", "duration_s=1")
     (tmp_path / "s.yaml").write_text(sweep_text)
     monkeypatch.chdir(tmp_path)
-    logger = logging.getLogger("hsavctl")
-    keep = _Keep()
-    logger.addHandler(keep)
-    old = logger.level
-    logger.setLevel(logging.INFO)
-    try:
+    with _records(logging.INFO) as keep:
         sweep = hsavctl.run_sweep("s.yaml", "results", workers=1)
-    finally:
-        logger.removeHandler(keep)
-        logger.setLevel(old)
     ids = {row["run_id"] for row in sweep.summary.to_pylist()}
     done = [r for r in keep.records if r.name == "hsavctl.sweep" and getattr(r, "run_id", None)]
     assert {r.run_id for r in done} == ids

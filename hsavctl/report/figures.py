@@ -177,19 +177,20 @@ def _feedback(terms: str, total: str, scale: float = 1.0):
     return lambda r: (r.columns[total] - r.columns[terms]) * scale if r.has(terms, total) else None
 
 
+# network: (what it stands for, its column suffix, the axis's unit, the factor to it)
+_NETWORK_TERMS = {"gf1": (r"f_1/g_1", "rad", "deg", DEG), "g1": (r"1/g_1", "s", "s", 1.0),
+                  "gf3": (r"f_3/g_3", "rad", "deg", DEG), "g3": (r"1/g_3", "s2", "s$^2$", 1.0)}
+
+
+def _network_panel(net: str) -> Panel:
+    what, suffix, unit, factor = _NETWORK_TERMS[net]
+    return Panel(rf"{net} network vs the plant's ${what}$", rf"${what}$ [{unit}]", (
+        Series("actual", rf"network $\hat W_{{{net}}}^T\xi$", _col(f"{net}_output_{suffix}", factor)),
+        Series("reference", rf"plant ${what}$", _col(f"{net}_true_{suffix}", factor))))
+
+
 NETWORK_PANELS: dict[str, Panel] = {
-    "gf1": Panel(r"gf1 network vs the plant's $f_1/g_1$", r"$f_1/g_1$ [deg]", (
-        Series("actual", r"network $\hat W_{gf1}^T\xi$", _col("gf1_output_rad", DEG)),
-        Series("reference", r"plant $f_1/g_1$", _col("gf1_true_rad", DEG)))),
-    "g1": Panel(r"g1 network vs the plant's $1/g_1$", r"$1/g_1$ [s]", (
-        Series("actual", r"network $\hat W_{g1}^T\xi$", _col("g1_output_s")),
-        Series("reference", r"plant $1/g_1$", _col("g1_true_s")))),
-    "gf3": Panel(r"gf3 network vs the plant's $f_3/g_3$", r"$f_3/g_3$ [deg]", (
-        Series("actual", r"network $\hat W_{gf3}^T\xi$", _col("gf3_output_rad", DEG)),
-        Series("reference", r"plant $f_3/g_3$", _col("gf3_true_rad", DEG)))),
-    "g3": Panel(r"g3 network vs the plant's $1/g_3$", r"$1/g_3$ [s$^2$]", (
-        Series("actual", r"network $\hat W_{g3}^T\xi$", _col("g3_output_s2")),
-        Series("reference", r"plant $1/g_3$", _col("g3_true_s2")))),
+    **{net: _network_panel(net) for net in _NETWORK_TERMS},
     "x2_split": Panel(r"Virtual control $\bar x_2$: networks vs feedback", r"[deg]", (
         Series("actual", r"networks $-\hat{gf}_1 + \hat g_1 \dot\gamma_d$", _col("virtual_pitch_angle_terms_rad", DEG)),
         Series("reference", r"feedback $-k_1 S_1$", _feedback("virtual_pitch_angle_terms_rad",
