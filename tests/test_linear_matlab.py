@@ -45,6 +45,16 @@ def test_the_minimal_altitude_elevator_channel_drops_exactly_the_engine(cruise):
     assert np.polyval(tf.numerator, s) / np.polyval(tf.denominator, s) == pytest.approx(tf(s), rel=1e-9)
 
 
+def test_the_json_form_holds_the_minimal_channels(cruise):
+    import json
+
+    d = json.loads(json.dumps(cruise.as_dict()))
+    (tf,) = [t for t in d["transfer_functions"] if (t["output"], t["input"]) == ("altitude_ft", "elevator_rad")]
+    want = cruise.transfer_function("altitude_ft", "elevator_rad")
+    assert tf["poles"] == [[p.real, p.imag] for p in want.poles] and tf["gain"] == want.gain
+    assert len(tf["removed_poles"]) == 2 and tf["tolerance"] == CANCELLATION_RTOL
+
+
 def test_transfer_function_names_the_signals_it_knows(cruise):
     with pytest.raises(InputError, match=r"^transfer_function: no output 'mach'; outputs: velocity_ft_s, "):
         cruise.transfer_function("mach", "elevator_rad")

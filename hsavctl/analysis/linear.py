@@ -147,9 +147,12 @@ class LinearModel:
         i, j = self.outputs.index(output), self.inputs.index(input)
         bj, ci = b[:, [j]], c[[i], :]
         am = M.minimal(a, bj, ci)[0] if minimal else a
-        poles = np.sort_complex(np.array([M._clean(complex(p)) for p in np.linalg.eigvals(am)]))
+        # Roots below ZERO_EIG_RTOL of ||A|| (scaled) are at the origin (the height mode's in level flight).
+        origin = M.ZERO_EIG_RTOL * max(np.linalg.norm(a, 2), 1e-300)
+        at_origin = lambda r: 0j if abs(r) < origin else r  # noqa: E731
+        poles = np.sort_complex(np.array([at_origin(M._clean(complex(p))) for p in np.linalg.eigvals(am)]))
         zs = M.siso_zeros(a, bj, ci, output, input, reduce=minimal)
-        zeros = np.sort_complex(np.array([z.value for z in zs.zeros], dtype=complex))
+        zeros = np.sort_complex(np.array([at_origin(z.value) for z in zs.zeros], dtype=complex))
         removed = _removed(np.linalg.eigvals(self.A), poles)
         # The gain k of G(s) = k prod(s - z) / prod(s - p), from G at a point away from every root.
         s0 = complex(1.0 + 2.0 * max([1.0, *np.abs(poles), *np.abs(zeros)]), 1.0)
@@ -188,7 +191,8 @@ class LinearModel:
                           outputs=list(self.outputs), name=f"{self.vehicle or 'plant'} at trim")
 
     def as_dict(self) -> dict:
-        """The JSON form: names, matrices as nested lists, trim, modes, zeros, ranks."""
+        """The JSON form: names, matrices as nested lists, trim, modes, zeros, ranks and the minimal
+        transfer functions of altitude and flight-path angle to the elevator."""
         ctrb, obsv = self.ranks
         return {
             "vehicle": self.vehicle,
@@ -199,6 +203,7 @@ class LinearModel:
             "modes": [m.as_dict() for m in self.modes],
             "zeros": [z.as_dict() for z in self.channel_zeros],
             "controllability_rank": ctrb, "observability_rank": obsv,
+            "transfer_functions": [self.transfer_function(o, i).as_dict() for o, i in ZERO_CHANNELS],
             **({"velocity_loop": self.velocity_loop} if self.velocity_loop else {}),
         }
 
