@@ -22,7 +22,7 @@ from hsavctl.declare import Entry, Layout, Signal, aux_constants
 from hsavctl.sim import columns, core, driver
 from hsavctl.vehicle import layout as P
 
-UNITS = {"s", "ft", "ft/s", "ft/s^2", "ft/s^3", "rad", "rad/s", "1", "1/s", "ft*s"}  # of the columns
+UNITS = {"s", "s^2", "ft", "ft/s", "ft/s^2", "ft/s^3", "rad", "rad/s", "rad/s^2", "1", "1/s", "ft*s"}  # of the columns
 # The integers a law needs per run are in its record Sizes (sim/records.py), never in c.
 INTS_NOT_IN_C = ("N_GF1", "N_G1", "N_GF3", "N_G3", "PROF_H", "PROF_V", "NOISE_OFF", "NOISE_N")
 
@@ -87,8 +87,9 @@ def test_the_aux_slots_are_contiguous_and_the_columns_are_the_declarations():
             assert src == core.COL_STATE + core.OUT_STATE.index(L.STATE.offset[s.state]), s.column
         elif s.aux is not None:
             assert src == core.COL_AUX + core.OUT_AUX.index(getattr(L, s.aux)), s.column
-        elif s.computed.startswith("sum:"):
-            assert src == tuple(s.computed[4:].split(",")), s.column
+        elif s.computed.startswith(("sum:", "diff:", "terms:")):
+            kind, _, args = s.computed.partition(":")
+            assert src == (kind, *args.split(",")), s.column
     assert core.N_COLS == len({v for v in columns._SOURCE.values() if isinstance(v, int)})
 
 

@@ -8,7 +8,9 @@
 
 The stepped output is altitude for an altitude step (paper Fig. 1) and velocity for a velocity
 step (paper Fig. 2); changes are relative to the first sample. ``figure-internals.png`` shows the
-DSC surfaces S1-S3, the velocity error and the norms of the four RBF networks' weights.
+DSC surfaces S1-S3, the velocity error and the norms of the four RBF networks' weights (drawn for
+the kinds with those signals: the weights only with networks). ``figure-networks.png`` (kinds with
+networks) sets each network against the plant's function it stands for.
 
 Reading a run is :mod:`hsavctl.report.run_data`, the matplotlib canvas and style
 :mod:`hsavctl.report.canvas`; their names are importable from here too.
@@ -29,12 +31,14 @@ from hsavctl.report.canvas import (INSTALL_HINT, MAX_POINTS, PAPER_RC, decimate,
 from hsavctl.report.run_data import REQUIRED_COLUMNS, RunData, is_run_dir, load_run
 
 __all__ = ["RunData", "load_run", "is_run_dir", "matplotlib_api", "paper_style", "response_figure",
-           "internals_figure", "save_figure", "write_run_figures", "RESPONSE_PNG", "INTERNALS_PNG",
+           "internals_figure", "networks_figure", "controller_kind", "paper_note", "save_figure", "write_run_figures", "RESPONSE_PNG",
+           "INTERNALS_PNG", "NETWORKS_PNG",
            # re-exported from run_data and canvas
            "REQUIRED_COLUMNS", "INSTALL_HINT", "MAX_POINTS", "PAPER_RC", "decimate", "new_figure"]
 
 RESPONSE_PNG = "figure-response.png"
 INTERNALS_PNG = "figure-internals.png"
+NETWORKS_PNG = "figure-networks.png"
 
 ACTUAL_COLOUR, REFERENCE_COLOUR, COMMAND_COLOUR = "C0", "C3", "0.45"
 
@@ -136,16 +140,87 @@ def response_layout(primary: str) -> tuple[tuple[str, str], ...]:
 
 
 INTERNALS_LAYOUT = (("s1", "s2"), ("s3", "verr"), ("w_gamma", "w_pitch"))
+SURFACES_LAYOUT = INTERNALS_LAYOUT[:2]  # a kind without networks (dsc-nominal, backstepping): no weight panels
+
+# Which figures a controller kind has signals for (declarations.KINDS): the surfaces S1-S3 (the DSC
+# steps and backstepping), the networks' weights and outputs (the kinds with networks).
+SURFACE_KINDS = ("dsc-nn", "dsc-nn-cf", "dsc-nominal", "backstepping")
+NETWORK_KINDS = ("dsc-nn", "dsc-nn-cf")
+
+
+REL_ERROR_FLOOR = 1e-6  # the relative error panel's floor (at trim the fit is exact: 1e-16)
+
+
+def _relative_error(net: str, unit: str):
+    def values(r: RunData):
+        err, true = f"{net}_error_{unit}", f"{net}_true_{unit}"
+        if not r.has(err, true):
+            return None
+        return np.maximum(np.abs(r.columns[err]) / np.maximum(np.abs(r.columns[true]), 1e-300), REL_ERROR_FLOOR)
+    return values
+
+
+def _share(terms: str, total: str):
+    """|change of the terms part| / (|its change| + |feedback part|): the terms part's change from
+    the first sample (at trim it holds the trim value, and the feedback part total - terms is 0)."""
+    def values(r: RunData):
+        if not r.has(terms, total):
+            return None
+        t = np.abs(r.columns[terms] - r.columns[terms][0])
+        fb = np.abs(r.columns[total] - r.columns[terms])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(t + fb > 0.0, t / (t + fb), np.nan)
+    return values
+
+
+def _feedback(terms: str, total: str, scale: float = 1.0):
+    return lambda r: (r.columns[total] - r.columns[terms]) * scale if r.has(terms, total) else None
+
+
+# network: (what it stands for, its column suffix, the axis's unit, the factor to it)
+_NETWORK_TERMS = {"gf1": (r"f_1/g_1", "rad", "deg", DEG), "g1": (r"1/g_1", "s", "s", 1.0),
+                  "gf3": (r"f_3/g_3", "rad", "deg", DEG), "g3": (r"1/g_3", "s2", "s$^2$", 1.0)}
+
+
+def _network_panel(net: str) -> Panel:
+    what, suffix, unit, factor = _NETWORK_TERMS[net]
+    return Panel(rf"{net} network vs the plant's ${what}$", rf"${what}$ [{unit}]", (
+        Series("actual", rf"network $\hat W_{{{net}}}^T\xi$", _col(f"{net}_output_{suffix}", factor)),
+        Series("reference", rf"plant ${what}$", _col(f"{net}_true_{suffix}", factor))))
+
+
+NETWORK_PANELS: dict[str, Panel] = {
+    **{net: _network_panel(net) for net in _NETWORK_TERMS},
+    "x2_split": Panel(r"Virtual control $\bar x_2$: networks vs feedback", r"[deg]", (
+        Series("actual", r"networks $-\hat{gf}_1 + \hat g_1 \dot\gamma_d$", _col("virtual_pitch_angle_terms_rad", DEG)),
+        Series("reference", r"feedback $-k_1 S_1$", _feedback("virtual_pitch_angle_terms_rad",
+                                                               "virtual_pitch_angle_rad", DEG)))),
+    "elev_split": Panel(r"Elevator command: networks vs feedback", r"[deg]", (
+        Series("actual", r"networks $-\hat{gf}_3 + \hat g_3 \dot z_3$", _col("elevator_cmd_terms_rad", DEG)),
+        Series("reference", r"feedback $-k_3 S_3$", _feedback("elevator_cmd_terms_rad", "elevator_cmd_rad", DEG)))),
+    "rel_error": Panel("Relative approximation error |network - plant| / |plant| (floor 1e-6)", "[-]", (
+        Series("actual", "gf1", _relative_error("gf1", "rad")),
+        Series("reference", "g1", _relative_error("g1", "s")),
+        Series("command", "gf3", _relative_error("gf3", "rad")),
+        Series("other", "g3", _relative_error("g3", "s2"))), log_when_wide=True),
+    "share": Panel("Networks' share of the control's change from trim",
+                   r"|$\Delta$networks| / (|$\Delta$networks| + |feedback|)", (
+        Series("actual", r"in $\bar x_2$", _share("virtual_pitch_angle_terms_rad", "virtual_pitch_angle_rad")),
+        Series("reference", "in the elevator", _share("elevator_cmd_terms_rad", "elevator_cmd_rad")))),
+}
+NETWORKS_LAYOUT = (("gf1", "g1"), ("gf3", "g3"), ("x2_split", "elev_split"), ("rel_error", "share"))
 
 _SINGLE_STYLE = {
     "actual": dict(color=ACTUAL_COLOUR, linestyle="-", linewidth=1.6, zorder=3),
     "reference": dict(color=REFERENCE_COLOUR, linestyle="--", linewidth=1.4, zorder=4),  # on top: tracking hides it
     "command": dict(color=COMMAND_COLOUR, linestyle=":", linewidth=1.2, zorder=1),
+    "other": dict(color="C2", linestyle="-.", linewidth=1.2, zorder=2),
 }
 _OVERLAY_STYLE = {  # colour per run; the role shows in the line style
     "actual": dict(linestyle="-", linewidth=1.5, zorder=3),
     "reference": dict(linestyle="--", linewidth=1.1, alpha=0.9, zorder=4),
     "command": dict(linestyle=":", linewidth=1.0, alpha=0.8, zorder=1),
+    "other": dict(linestyle="-.", linewidth=1.0, alpha=0.8, zorder=2),
 }
 
 
@@ -217,6 +292,22 @@ def _grid_figure(layout, panels: dict[str, Panel], runs: Sequence[RunData], colo
     return fig
 
 
+PAPER_FIG2_THROTTLE_MAX = 2.5  # the throttle's peak in the paper's Fig. 2 (read from the figure)
+
+
+def paper_note(run: RunData) -> str:
+    """What this run shows differently from the paper's figure of its layout, with where it is
+    explained ("" when nothing is known to differ): the throttle of a velocity step (paper Fig. 2)."""
+    if stepped_output(run) != "velocity" or "throttle" not in run.columns:
+        return ""
+    peak = float(np.nanmax(run.columns["throttle"]))
+    vel = (run.scenario.get("controller") or {}).get("velocity") if isinstance(run.scenario.get("controller"), dict) else None
+    scale = vel.get("error_scale_ft_s") if isinstance(vel, dict) else None
+    unit = f"PI error in units of {scale:g} ft/s" if isinstance(scale, (int, float)) else "this run's PI error"
+    return (f"Differs from the paper's Fig. 2: its throttle reaches about {PAPER_FIG2_THROTTLE_MAX:g}, here {peak:.2f} "
+            f"({unit}).\nWhy: docs/differences-from-the-paper.md; the paper's unit: scenarios/fig2-paper-throttle.yaml")
+
+
 def response_figure(runs: Sequence[RunData], *, labels: Sequence[str] | None = None, title: str | None = None):
     """The closed-loop response (see the module docstring) of one run, or of several overlaid.
 
@@ -234,9 +325,11 @@ def response_figure(runs: Sequence[RunData], *, labels: Sequence[str] | None = N
     fig_no = "Fig. 2" if primary == "velocity" else "Fig. 1"
     if len(runs) == 1:
         run = runs[0]
+        note = paper_note(run)
         return _grid_figure(response_layout(primary), PANELS, runs, [ACTUAL_COLOUR],
                             title or f"{run.scenario_name}: closed-loop response",
-                            (run.description or f"layout of the paper's {fig_no}") + _status_note(run))
+                            (run.description or f"layout of the paper's {fig_no}") + _status_note(run)
+                            + (f"\n{note}" if note else ""))
     colours = [f"C{i % 10}" for i in range(len(runs))]
     names = {r.scenario_name for r in runs}
     default_title = (f"{names.pop()}: {len(runs)} runs compared" if len(names) == 1
@@ -256,14 +349,33 @@ def response_figure(runs: Sequence[RunData], *, labels: Sequence[str] | None = N
     return fig
 
 
+def controller_kind(run: RunData) -> str:
+    """The run's ``controller.kind`` from its scenario.yaml ("" when unknown)."""
+    ctl = run.scenario.get("controller")
+    return str(ctl.get("kind") or "") if isinstance(ctl, dict) else ""
+
+
 def internals_figure(run: RunData, *, title: str | None = None):
-    """The DSC internals of one run: surfaces S1-S3, velocity error, RBF weight norms."""
-    return _grid_figure(INTERNALS_LAYOUT, INTERNAL_PANELS, [run], [ACTUAL_COLOUR],
+    """The DSC internals of one run: surfaces S1-S3, velocity error and, for the kinds with networks,
+    the RBF weight norms."""
+    layout = INTERNALS_LAYOUT if controller_kind(run) in NETWORK_KINDS else SURFACES_LAYOUT
+    return _grid_figure(layout, INTERNAL_PANELS, [run], [ACTUAL_COLOUR],
                         title or f"{run.scenario_name}: DSC internals", _status_note(run).strip())
 
 
+def networks_figure(run: RunData, *, title: str | None = None):
+    """The networks judged (docs/design-choices.md): each network's output against the simulated
+    plant's function it stands for along the trajectory, x2_bar and the elevator command split into
+    the networks' part and the feedback part, the relative approximation error and the networks'
+    share of the control."""
+    return _grid_figure(NETWORKS_LAYOUT, NETWORK_PANELS, [run], [ACTUAL_COLOUR],
+                        title or f"{run.scenario_name}: the networks against the plant", _status_note(run).strip())
+
+
 def write_run_figures(run_dir: Path, out_dir: Path | None = None) -> list[Path]:
-    """Draw and write ``figure-response.png`` and ``figure-internals.png`` of ``run_dir``.
+    """Draw and write ``figure-response.png`` of ``run_dir`` and the figures its controller kind has
+    signals for: ``figure-internals.png`` (the kinds with DSC surfaces) and ``figure-networks.png``
+    (the kinds with networks).
 
     Args:
         run_dir: a run directory written by ``hsavctl run``.
@@ -281,5 +393,9 @@ def write_run_figures(run_dir: Path, out_dir: Path | None = None) -> list[Path]:
     written = []
     with paper_style():
         written.append(save_figure(response_figure([run]), out_dir / RESPONSE_PNG))
-        written.append(save_figure(internals_figure(run), out_dir / INTERNALS_PNG))
+        kind = controller_kind(run)
+        if kind in SURFACE_KINDS:
+            written.append(save_figure(internals_figure(run), out_dir / INTERNALS_PNG))
+        if kind in NETWORK_KINDS and run.has("gf1_output_rad"):  # runs written before these columns have none
+            written.append(save_figure(networks_figure(run), out_dir / NETWORKS_PNG))
     return written

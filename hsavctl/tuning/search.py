@@ -15,6 +15,7 @@ only its missing runs (its sweep folder is resumed).
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Callable
@@ -22,6 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from hsavctl.errors import RunFolderError
+from hsavctl import logs
 from hsavctl.io.atomic import atomic_path
 from hsavctl.tuning.generation import run_generation
 from hsavctl.tuning.plan import TunePlan
@@ -30,6 +32,7 @@ __all__ = ["HISTORY", "SearchResult", "search", "read_history"]
 
 HISTORY = "history.parquet"
 _REQUIRED = ("generation", "candidate", "cost")
+_LOG = logs.get_logger("tune")
 
 
 @dataclass
@@ -149,6 +152,9 @@ def search(plan: TunePlan, *, tune_dir: Path, executor, resume: bool,
         es, start, rows = _replay(plan, read_history(tune_dir / HISTORY), tune_dir / HISTORY)
     else:
         es, start, rows = _new_es(plan), 0, []
+    if resume:
+        logs.event(_LOG, logging.INFO, "tune %s: resumed after generation %d", plan.tune.name, start - 1,
+                   tune=plan.tune.name, resumed_from_generation=start)
     walls: list[float] = []
     computed = 0
     g = start
@@ -172,6 +178,10 @@ def search(plan: TunePlan, *, tune_dir: Path, executor, resume: bool,
         _write_history(tune_dir / HISTORY, plan, rows)
         computed += manifest["counts"]["computed"]
         walls.append(time.monotonic() - t0)
+        best = min(costs)
+        logs.event(_LOG, logging.INFO, "tune %s: generation %d of 0-%d: best cost %.6g, %.1f s", plan.tune.name, g,
+                   opt.generations - 1, best, walls[-1], tune=plan.tune.name, generation=g, best_cost=best,
+                   wall_s=walls[-1])
         if on_generation:
             on_generation(g, new, walls[-1])
         g += 1
