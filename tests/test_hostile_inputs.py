@@ -130,6 +130,19 @@ def test_linearize_out_refuses_a_file_it_did_not_write(tmp_path, target):
     assert out.is_symlink() == (target == "a link") and out.is_fifo() == (target == "a FIFO")
 
 
+def test_linearize_out_refuses_a_users_mat_and_replaces_its_own(tmp_path):
+    from scipy.io import loadmat, savemat
+
+    savemat(tmp_path / "mine.mat", {"A": np.eye(2)})
+    before = snapshot(tmp_path)
+    assert_input_error(cli("linearize", *AT_CRUISE, "--out", "mine.mat", cwd=tmp_path), "mine.mat")
+    assert snapshot(tmp_path) == before
+    for _ in range(2):
+        res = cli("linearize", *AT_CRUISE, "--out", "lm.mat", cwd=tmp_path)
+        assert res.returncode == 0, res.stderr
+    assert loadmat(tmp_path / "lm.mat")["A"].shape == (7, 7)
+
+
 def test_linearize_out_replaces_its_own_npz(tmp_path):
     for _ in range(2):
         res = cli("linearize", *AT_CRUISE, "--out", "lm.npz", cwd=tmp_path)

@@ -62,7 +62,7 @@ def report_surfaces(aux: np.ndarray, s1: float, s2: float, s3: float, x2_bar: fl
     aux[L.A_X3BAR] = x3_bar
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@compiled(inline=True)
 def report_terms(aux: np.ndarray, gf1: float, g1: float, gf3: float, g3: float, z3_dot: float) -> None:
     """The four terms the DSC used for f1/g1, 1/g1, f3/g3, 1/g3 and z3', as signals (stores only:
     the law's arithmetic is untouched)."""

@@ -82,10 +82,8 @@ def thrust_coefficient(beta: float, p: np.ndarray) -> float:
     return ct0 + ct1 * beta
 
 
-# fastmath=False is set, not left to the default: a numba function without flags of its own takes
-# those of the function that first compiles it, and the cache keeps that version (its key ignores
-# the flags). Set, the model has strict IEEE arithmetic whichever of trim, the network fit or the
-# core compiles it first (docs/architecture.md, reproducibility of the last bits).
+# Strict IEEE arithmetic whichever of trim, the network fit or the core compiles it first
+# (hsavctl/jit.py; docs/architecture.md, reproducibility of the last bits).
 @compiled("strict", called_from="python", cache=_CACHE)
 def plant_derivatives(x: np.ndarray, elevator_rad: float, throttle_cmd: float, p: np.ndarray,
                       dx: np.ndarray) -> None:
