@@ -34,6 +34,7 @@ _EXPORTS = {
     "linearize_closed_loop": "hsavctl.analysis", "ClosedLoopModel": "hsavctl.analysis",
     "envelope": "hsavctl.analysis", "EnvelopeResult": "hsavctl.analysis",
     "tune": "hsavctl.tuning", "TuneOutcome": "hsavctl.tuning.run",
+    "falsify": "hsavctl.falsification", "FalsifyOutcome": "hsavctl.falsification.run",
 }
 __all__ = ["__version__", "cache_root", *_EXPORTS]
 

@@ -18,7 +18,7 @@ app = typer.Typer(
 )
 
 COMMAND_MODULES = ("run", "trim", "validate", "inspect", "view", "sweep", "report",
-                   "linearize", "envelope", "tune")
+                   "linearize", "envelope", "tune", "falsify")
 
 
 def _version(value: bool) -> None:

@@ -1,0 +1,25 @@
+# dsc-nn-cf (the DSC with command-filtered saturation compensation) behind the 50 rad/s, +-20 deg,
+# 60 deg/s elevator of scenarios/fig1-rate-limited.yaml, searched over the robustness study's box
+# for the vehicle of smallest margin against the Fig. 1 requirements.
+#   hsavctl falsify scenarios/falsify/rate-limited-cf.yaml --workers 2
+# Results: docs/falsification.md.
+name: rate-limited-cf-falsify
+description: dsc-nn-cf behind the 60 deg/s elevator on the worst vehicle of the robustness study's box
+base: ../fig1-rate-limited.yaml
+overrides:
+  - outputs.recording=false
+search:
+  uncertainty.mass: {low: -0.1, high: 0.1}
+  uncertainty.pitch_inertia: {low: -0.1, high: 0.1}
+  uncertainty.c_l: {low: -0.1, high: 0.1}
+  uncertainty.c_d: {low: -0.1, high: 0.1}
+  uncertainty.c_m_alpha: {low: -0.1, high: 0.1}
+  uncertainty.c_e: {low: -0.1, high: 0.1}
+  uncertainty.density: {low: -0.15, high: 0.15}
+criteria:                                   # the Fig. 1 requirements, as in the robustness study
+  altitude_final_error_ft: {max: 20}
+  altitude_overshoot_pct: {max: 5}
+  elevator_max_abs_after_1s_deg: {max: 5}
+  velocity_max_abs_error_ft_s: {max: 25}
+optimizer: {restarts: bipop, budget: 300, sigma0: 0.3, seed: 2025}
+baseline: {enabled: true, seed: 2000}
