@@ -253,7 +253,7 @@ def test_falsify_folder_holds_history_worst_report_and_summary(reference):
     rows = history(folder)
     assert [(r["method"], r["run"]) for r in rows] == [("search", k) for k in range(1, 9)] + [
         ("baseline", k) for k in range(1, 9)]
-    assert [r["batch"] for r in rows] == [0] * 4 + [1] * 4 + [0] * 4 + [1] * 4
+    assert [r["batch"] for r in rows] == [0] * 4 + [1] * 4 + [0] * 8  # the baseline: one batch
     for r in rows:
         assert -0.05 <= r["uncertainty.mass"] <= 0.05 and -0.05 <= r["uncertainty.c_l"] <= 0.05
         assert r["uncertainty.mass"] == pytest.approx(-0.05 + 0.1 * r["u.uncertainty.mass"], abs=1e-15)
@@ -329,6 +329,17 @@ def test_resume_after_sigkill_gives_the_uninterrupted_result(reference, tmp_path
     assert (out / "worst.yaml").read_text() == (folder / "worst.yaml").read_text()
     ref = json.loads((folder / "falsify.json").read_text())
     assert {k: summary[k] for k in ("search", "baseline", "worst")} == {k: ref[k] for k in ("search", "baseline", "worst")}
+
+
+def test_dask_executor_gives_the_same_history_as_local(reference, tmp_path):
+    pytest.importorskip("distributed")
+    folder, _ = reference
+    tiny(tmp_path)
+    result = hsavctl("falsify", "falsify.yaml", "--executor", "dask", "--workers", "2", cwd=tmp_path)
+    assert result.returncode in (0, 1), result.stderr
+    out = tmp_path / "results" / "tiny"
+    assert json.loads((out / "falsify.json").read_text())["executor"]["kind"] == "dask"
+    assert pq.read_table(out / "history.parquet").equals(pq.read_table(folder / "history.parquet"))
 
 
 def test_a_resumed_search_needs_the_same_file(reference, tmp_path):

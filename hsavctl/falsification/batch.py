@@ -27,23 +27,19 @@ def _sweep_plan(plan: FalsifyPlan, label: str, vehicles: Sequence[Mapping[str, f
     import yaml
 
     from hsavctl.config.loader import scenario_hash
-    from hsavctl.sweep.expand import RunSpec, SweepPlan
+    from hsavctl.sweep.expand import RunSpec, SweepPlan, unique_runs
     from hsavctl.sweep.schema import Parameter, Sweep
 
     f = plan.falsify
     axes = {n: Parameter(values=[v[n] for v in vehicles]) for n in plan.names}
     sweep = Sweep(name=label, base=str(plan.base_path), method="grid", parameters=axes,
                   overrides=list(f.overrides), criteria=dict(f.criteria))
-    runs, first, duplicates, ids = [], {}, {}, []
+    specs = []
     for index, values in enumerate(vehicles):
         scenario = plan.scenario(values)
-        run_id = scenario_hash(scenario, plan.vehicle)  # the sweep worker checks it with the vehicle
-        ids.append(run_id)
-        if run_id in first:
-            duplicates.setdefault(run_id, []).append(index)
-            continue
-        first[run_id] = index
-        runs.append(RunSpec(index=index, sample=None, values=dict(values), scenario=scenario, run_id=run_id))
+        specs.append(RunSpec(index=index, sample=None, values=dict(values), scenario=scenario,
+                             run_id=scenario_hash(scenario, plan.vehicle)))  # the worker checks it
+    runs, duplicates, ids = unique_runs(specs)
     text = yaml.safe_dump({"falsify": f.name, "batch": label, "vehicles": [dict(v) for v in vehicles]},
                           sort_keys=False)
     sweep_plan = SweepPlan(sweep=sweep, path=plan.path, text=text, base_path=plan.base_path, runs=tuple(runs),

@@ -24,8 +24,8 @@ from hsavctl.config.schema import Scenario
 from hsavctl.falsification.margin import default_scale
 from hsavctl.falsification.schema import Falsify
 from hsavctl.sim.metrics import unknown_metric
-from hsavctl.sweep.expand import _fail, _setting, load_base, probe_values
-from hsavctl.tuning.plan import RUN_OUTPUTS, _value_at, from_unit, to_unit
+from hsavctl.sweep.expand import _fail, _setting, load_base
+from hsavctl.tuning.plan import RUN_OUTPUTS, from_unit, numeric_key, to_unit
 
 __all__ = ["FalsifyPlan", "load_falsify", "default_population"]
 
@@ -96,13 +96,8 @@ def load_falsify(path: Path | str) -> FalsifyPlan:
                                                              display=display, lines=lines)
     base = base_scenario.model_dump(mode="json")
     for name, r in falsify.search.items():
-        key = f"search.{name}"
-        probe_values(base_data, key, name, [r.low, r.high], display=display, lines=lines,
-                     base_dir=base_path.parent)
-        value = _value_at(base, name)
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            _fail(display, lines, key, f"the base scenario has no number here (found {value!r}); "
-                  "search a numeric scenario key")
+        numeric_key(base_data, base, f"search.{name}", name, [r.low, r.high], display=display, lines=lines,
+                    base_dir=base_path.parent, verb="search")
     for metric in falsify.criteria:
         if (reason := unknown_metric(metric)) is not None:
             _fail(display, lines, f"criteria.{metric}", reason)

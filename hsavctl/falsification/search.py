@@ -26,7 +26,8 @@ pycma's stop conditions are met; the search ends at the budget (a generation cut
 its first candidates only), or after the batch of the first failure with ``stop_at_first``.
 
 Baseline sample ``s`` is ``default_rng(SeedSequence(baseline seed, spawn_key=(s,))).uniform(0, 1,
-d)`` in normalised coordinates (log keys are drawn log-uniformly), run in batches of ``lambda0``.
+d)`` in normalised coordinates (log keys are drawn log-uniformly), run in batches of ``lambda0``
+with ``stop_at_first``, else of :data:`BASELINE_BATCH`.
 """
 
 from __future__ import annotations
@@ -239,10 +240,16 @@ def baseline_point(seed: int, sample: int, dimension: int) -> list[float]:
     return rng.uniform(0.0, 1.0, dimension).tolist()
 
 
+BASELINE_BATCH = 100
+"""Runs per baseline batch without ``stop_at_first`` (with it: ``population``, to stop as early as
+the search); a batch starts its workers afresh, so fewer batches cost less."""
+
+
 def baseline(plan: FalsifyPlan, history: History) -> None:
-    """Uniform samples of the box, ``optimizer.budget`` of them in batches of the first population."""
+    """Uniform samples of the box, ``optimizer.budget`` of them, in batches (see BASELINE_BATCH)."""
     opt = plan.falsify.optimizer
-    d, size = len(plan.names), plan.population
+    d = len(plan.names)
+    size = plan.population if opt.stop_at_first else BASELINE_BATCH
     seed = plan.baseline_seed
     for batch, start in enumerate(range(0, opt.budget, size)):
         samples = range(start, min(start + size, opt.budget))

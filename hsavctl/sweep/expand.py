@@ -47,7 +47,7 @@ from hsavctl.sweep.memory import sweep_memory_problem
 from hsavctl.sweep.schema import SAMPLED_METHODS, Sweep
 
 __all__ = ["RunSpec", "SweepPlan", "metric_names", "grid_points", "draw_samples", "expand_points",
-           "load_base", "probe_values", "load_sweep"]
+           "load_base", "probe_values", "unique_runs", "load_sweep"]
 
 SWEEP_EMPTY_HINT = "a sweep needs at least 'name', 'base', 'method' and 'parameters'"
 
@@ -341,6 +341,19 @@ def _expand(sweep: Sweep, base_data: dict, base_dir: Path, display: str, lines: 
                                    suffix=f" (in run {index}: {_describe_values(values)})")
         yield RunSpec(index=index, sample=sample, values=values, scenario=scenario,
                       run_id=scenario_hash(scenario, vehicle)), vehicle
+
+
+def unique_runs(specs: Sequence[RunSpec]) -> tuple[list[RunSpec], dict[str, list[int]], list[str]]:
+    """``(runs, duplicates, ids)`` of runs in index order: the first of identical runs (the same
+    run_id), run_id -> the indices of the later ones, and every run's id in order."""
+    runs, first, duplicates = [], set(), {}
+    for spec in specs:
+        if spec.run_id in first:
+            duplicates.setdefault(spec.run_id, []).append(spec.index)
+            continue
+        first.add(spec.run_id)
+        runs.append(spec)
+    return runs, duplicates, [spec.run_id for spec in specs]
 
 
 def load_sweep(path: Path | str) -> SweepPlan:

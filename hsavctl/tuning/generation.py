@@ -87,7 +87,7 @@ def _sweep_plan(plan: TunePlan, generation: int, candidates: Sequence[Mapping[st
     import yaml
 
     from hsavctl.config.loader import scenario_hash
-    from hsavctl.sweep.expand import RunSpec, SweepPlan, draw_samples
+    from hsavctl.sweep.expand import RunSpec, SweepPlan, draw_samples, unique_runs
     from hsavctl.sweep.schema import Parameter
 
     per = plan.tune.vehicles.per_generation
@@ -96,19 +96,13 @@ def _sweep_plan(plan: TunePlan, generation: int, candidates: Sequence[Mapping[st
     draws = draw_samples(vehicles)
     gains_axes = {n: Parameter(values=[c[n] for c in candidates]) for n in plan.names}
     sweep = vehicles.model_copy(update={"parameters": {**gains_axes, **vehicles.parameters}})
-    runs, first, duplicates, ids = [], {}, {}, []
+    specs = []
     for c, gains in enumerate(candidates):
         for s, draw in enumerate(draws):
-            index = c * per + s
             scenario = plan.scenario(gains, draw, extra=RUN_OUTPUTS)
-            run_id = scenario_hash(scenario, plan.vehicle)  # the sweep worker checks it with the vehicle
-            ids.append(run_id)
-            if run_id in first:
-                duplicates.setdefault(run_id, []).append(index)
-                continue
-            first[run_id] = index
-            runs.append(RunSpec(index=index, sample=s, values={**gains, **draw}, scenario=scenario,
-                                run_id=run_id))
+            specs.append(RunSpec(index=c * per + s, sample=s, values={**gains, **draw}, scenario=scenario,
+                                 run_id=scenario_hash(scenario, plan.vehicle)))  # the worker checks it
+    runs, duplicates, ids = unique_runs(specs)
     text = yaml.safe_dump({"tune": plan.tune.name, "generation": generation, "vehicles_seed": seed,
                            "candidates": [dict(c) for c in candidates]}, sort_keys=False)
     sweep_plan = SweepPlan(sweep=sweep, path=plan.path, text=text, base_path=plan.base_path,

@@ -26,7 +26,7 @@ from hsavctl.sweep.schema import Sweep
 from hsavctl.tuning.memory import tune_memory_problem
 from hsavctl.tuning.schema import Tune
 
-__all__ = ["TunePlan", "load_tune", "to_unit", "from_unit", "RUN_OUTPUTS"]
+__all__ = ["TunePlan", "load_tune", "to_unit", "from_unit", "numeric_key", "RUN_OUTPUTS"]
 
 TUNE_EMPTY_HINT = ("a tune file needs at least 'name', 'base', 'parameters', 'vehicles', 'objective' "
                    "and 'optimizer'")
@@ -99,6 +99,19 @@ def _value_at(data: Any, dotted: str) -> Any:
     return data
 
 
+def numeric_key(base_data: dict, base: dict, key: str, name: str, bounds: Sequence[float], *, display: str,
+                lines: LineMap, base_dir: Path, verb: str) -> float:
+    """The base scenario's number at scenario key ``name``, after checking that ``name`` set to each
+    of ``bounds`` makes a valid scenario; an error names the line of ``key`` (``verb``: what the
+    file does with the key, for the message)."""
+    probe_values(base_data, key, name, bounds, display=display, lines=lines, base_dir=base_dir)
+    value = _value_at(base, name)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        _fail(display, lines, key, f"the base scenario has no number here (found {value!r}); "
+              f"{verb} a numeric scenario key")
+    return float(value)
+
+
 def _check_metrics(tune: Tune, display: str, lines: LineMap) -> None:
     keys = [f"objective.metrics.{m}" for m in tune.objective.metrics]
     keys += [f"objective.criteria.{m}" for m in tune.objective.criteria]
@@ -132,16 +145,12 @@ def load_tune(path: Path | str) -> TunePlan:
     start: dict[str, float] = {}
     for name, gain in tune.parameters.items():
         key = f"parameters.{name}"
-        probe_values(base_data, key, name, [gain.low, gain.high], display=display, lines=lines,
-                     base_dir=base_path.parent)
-        value = _value_at(base, name)
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            _fail(display, lines, key, f"the base scenario has no number here (found {value!r}); "
-                  "tune a numeric scenario key")
+        value = numeric_key(base_data, base, key, name, [gain.low, gain.high], display=display, lines=lines,
+                            base_dir=base_path.parent, verb="tune")
         if not gain.low <= value <= gain.high:
             _fail(display, lines, key, f"the base scenario's value {value} is outside [low, high] = "
                   f"[{gain.low}, {gain.high}]; the search starts from it")
-        start[name] = float(value)
+        start[name] = value
 
     for name, p in tune.vehicles.parameters.items():
         key = f"vehicles.parameters.{name}"

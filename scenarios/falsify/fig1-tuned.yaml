@@ -22,5 +22,5 @@ criteria:                                   # the Fig. 1 requirements, as in the
   altitude_overshoot_pct: {max: 5}
   elevator_max_abs_after_1s_deg: {max: 5}
   velocity_max_abs_error_ft_s: {max: 25}
-optimizer: {restarts: bipop, budget: 300, sigma0: 0.3, seed: 2025}
+optimizer: {restarts: bipop, budget: 200, sigma0: 0.3, seed: 2025}
 baseline: {enabled: true, seed: 2000}
