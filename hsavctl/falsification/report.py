@@ -4,7 +4,7 @@
   baseline, the first failure of each marked; below, every run's margin;
 * ``vehicles.png``: the worst vehicles of each method against the box, as parallel coordinates:
   one axis per searched key, from its ``low`` (bottom) to its ``high`` (top), in the normalised
-  coordinate the search uses (log keys on a log scale), one line per vehicle coloured by its margin;
+  coordinate the search uses (log keys on a log scale), one line per vehicle coloured by its margin (red fails, blue passes);
 * ``worst-response.png``: the worst run (``worst/``) in the layout of the paper's Fig. 1.
 """
 
@@ -43,7 +43,7 @@ def _margin_figure(rows: list[dict]):
         ax_all.plot(runs, [r["margin"] for r in rs], ".", color=colour, ms=3, alpha=0.6, label=method)
     for ax in (ax_best, ax_all):
         ax.axhline(0.0, color="k", lw=0.8, ls="--")
-        ax.legend(loc="upper right", fontsize=7)
+        ax.legend(loc="best", fontsize=7)
     ax_best.set_ylabel("smallest margin so far [-]")
     ax_all.set_ylabel("margin of each run [-]\n(< 0: fails, <= -1: did not finish)")
     ax_all.set_xlabel("runs")
@@ -53,7 +53,7 @@ def _margin_figure(rows: list[dict]):
 def _vehicles_figure(plan: FalsifyPlan, rows: list[dict]):
     from matplotlib import colormaps
     from matplotlib.cm import ScalarMappable
-    from matplotlib.colors import Normalize
+    from matplotlib.colors import TwoSlopeNorm
 
     names = plan.names
     fig, axes = new_figure(1, 1, width_in=max(5.0, 1.6 * len(names) + 2.0), height_in=4.5)
@@ -62,7 +62,7 @@ def _vehicles_figure(plan: FalsifyPlan, rows: list[dict]):
     for method in _COLOURS:
         worst += sorted((r for r in rows if r["method"] == method), key=lambda r: (r["margin"], r["run"]))[:WORST_LINES]
     margins = [r["margin"] for r in worst]
-    norm = Normalize(vmin=min(margins + [-0.1]), vmax=max(margins + [0.1]))
+    norm = TwoSlopeNorm(0.0, vmin=min(margins + [-0.1]), vmax=max(margins + [0.1]))  # 0: white
     cmap = colormaps["coolwarm_r"]
     xs = list(range(len(names)))
     for r in sorted(worst, key=lambda r: -r["margin"]):  # the worst drawn last, on top
