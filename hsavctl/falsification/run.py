@@ -85,8 +85,8 @@ def write_worst(plan: FalsifyPlan, row: dict, falsify_dir: Path):
     values = {n: row[n] for n in plan.names}
     scenario = plan.scenario(values, extra=())
     scenario = scenario.model_copy(update={"name": f"{scenario.name}-worst"[:120],
-                                           "description": f"{scenario.description} (the worst vehicle "
-                                           f"found by {plan.falsify.name})"})
+                                           "description": f"{scenario.name} on the worst vehicle found by "
+                                           f"hsavctl falsify {plan.falsify.name}"})
     local = plan.base_path.parent / scenario.vehicle
     if local.is_file():  # a vehicle file beside the base scenario: keep it reachable from here
         scenario = scenario.model_copy(update={"vehicle": str(local.resolve())})
