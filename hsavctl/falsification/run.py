@@ -194,10 +194,11 @@ def falsify(path: Path | str, *, out: Path | str = "results", executor="local", 
 
 
 def _report(falsify_dir: Path, plan: FalsifyPlan, rows: list[dict], worst_dir: Path) -> list[str] | str:
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError:
-        return "skipped: the figures need matplotlib (pip install 'hsavctl[report]')"
-    from hsavctl.falsification.report import write_report
+    from hsavctl.tuning.run import write_figures
 
-    return [str(p.relative_to(falsify_dir)) for p in write_report(falsify_dir / "report", plan, rows, worst_dir)]
+    def write() -> list[Path]:
+        from hsavctl.falsification.report import write_report
+
+        return write_report(falsify_dir / "report", plan, rows, worst_dir)
+
+    return write_figures(falsify_dir, write)

@@ -23,7 +23,7 @@ from pathlib import Path
 from hsavctl.errors import InputError
 from hsavctl.tuning.plan import TunePlan, load_tune
 
-__all__ = ["TuneOutcome", "tune", "make_executor", "SUMMARY"]
+__all__ = ["TuneOutcome", "tune", "make_executor", "write_figures", "SUMMARY"]
 
 SUMMARY = "tune.json"
 TUNE_FILE = "tune.yaml"
@@ -148,11 +148,19 @@ def tune(path: Path | str, *, out: Path | str = "results", executor="local", wor
     return TuneOutcome(tune_dir=tune_dir, summary=summary)
 
 
-def _report(tune_dir: Path, plan: TunePlan, rows: list[dict], validation: dict) -> list[str] | str:
+def write_figures(folder: Path, write: Callable[[], list[Path]]) -> list[str] | str:
+    """The figures ``write()`` draws, as paths relative to ``folder``, or why none were drawn."""
     try:
         import matplotlib  # noqa: F401
     except ImportError:
         return "skipped: the figures need matplotlib (pip install 'hsavctl[report]')"
-    from hsavctl.tuning.report import write_report
+    return [str(p.relative_to(folder)) for p in write()]
 
-    return [str(p.relative_to(tune_dir)) for p in write_report(tune_dir / "report", plan, rows, validation)]
+
+def _report(tune_dir: Path, plan: TunePlan, rows: list[dict], validation: dict) -> list[str] | str:
+    def write() -> list[Path]:
+        from hsavctl.tuning.report import write_report
+
+        return write_report(tune_dir / "report", plan, rows, validation)
+
+    return write_figures(tune_dir, write)
