@@ -30,6 +30,8 @@ from hsavctl.sweep.folder import PassRate as PassRate
 from hsavctl.sweep.results import SweepResults as SweepResults
 from hsavctl.tuning import tune as tune
 from hsavctl.tuning.run import TuneOutcome as TuneOutcome
+from hsavctl.falsification import falsify as falsify
+from hsavctl.falsification.run import FalsifyOutcome as FalsifyOutcome
 from hsavctl.vehicle.params import Vehicle as Vehicle
 from hsavctl.vehicle.trim import Trim as Trim
 

@@ -13,7 +13,7 @@ import sys
 import pytest
 
 import hsavctl
-from conftest import REPO, run_hsavctl
+from conftest import REPO, run_hsavctl, run_hsavctl_process
 
 RUN_LOG_LINE = re.compile(r"^\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}\+00:00 (INFO|WARNING|ERROR) [a-z_.]+ = [^=]*$")
 
@@ -78,7 +78,9 @@ def test_run_log_keeps_every_fact_when_the_application_is_quiet(short_fig1):
 
 
 def test_log_format_json_prints_one_object_per_line_and_run_log_is_unchanged_in_form(tmp_path):
-    r = run_hsavctl("--log-format", "json", "-v", "run", str(REPO / "scenarios/fig1-altitude-step.yaml"), "--out",
+    # A process of its own: what the entry point prints, the network fit's record included (a
+    # process that fitted before reuses its fit and says so only at DEBUG).
+    r = run_hsavctl_process("--log-format", "json", "-v", "run", str(REPO / "scenarios/fig1-altitude-step.yaml"), "--out",
                     "out", "--no-recording", "--set", "simulation.duration_s=1", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     records = [json.loads(line) for line in r.stderr.splitlines()]  # every line is one JSON object

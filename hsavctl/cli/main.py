@@ -19,7 +19,7 @@ app = typer.Typer(
 )
 
 COMMAND_MODULES = ("run", "trim", "validate", "inspect", "view", "sweep", "report",
-                   "linearize", "envelope", "tune", "vehicles")
+                   "linearize", "envelope", "tune", "vehicles", "falsify")
 
 
 def _version(value: bool) -> None:
