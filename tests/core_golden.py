@@ -138,10 +138,10 @@ def dump(path: str, linearize_first: bool = False) -> None:
     runs = compute()
     name, base, overrides = PROBE
     runs[name] = record(simulate_scenario(*load_scenario_and_vehicle(REPO / "scenarios" / base, overrides)))
-    variants = {}  # the right-hand side each run compiles and its integrator
+    variants = {}  # each run's controller kind, the right-hand side it compiles and its integrator
     for case, scen, veh in cases():
         prob = build_problem(scen, veh)
-        variants[case] = [variant(prob.law, prob.ctrl), scen.simulation.integrator]
+        variants[case] = [scen.controller.kind, variant(prob.law, prob.ctrl), scen.simulation.integrator]
     if not linearize_first:
         _linearize()
     Path(path).write_text(json.dumps({"target": target(), "runs": runs, "variants": variants}, allow_nan=True))
@@ -232,6 +232,8 @@ def add_tolerances(name: str, run: dict, peer: dict) -> None:
     for column, col in run["columns"].items():
         spread = relative_spread(col["samples"], peer["columns"][column]["samples"])
         col["tol"] = max(tolerance_floor(column), TOL_FACTOR * spread)
+    # a run that diverges stops when round-off has grown past the envelope: the peer shows how early
+    run["stop_time_tol_s"] = max(1e-6, TOL_FACTOR * abs(run["stop_time_s"] - peer["stop_time_s"]))
 
 
 def peer_runs() -> dict:

@@ -61,7 +61,7 @@ def within_tolerance(got: dict, want: dict, name: str) -> None:
         span = np.nanmax(np.abs(b)) if np.isfinite(b).any() else 1.0
         np.testing.assert_allclose(a, b, rtol=0, atol=w["tol"] * max(span, 1e-9), equal_nan=True,
                                    err_msg=f"{name}: {c}")
-    assert math.isclose(got["stop_time_s"], want["stop_time_s"], abs_tol=1e-6), name
+    assert abs(got["stop_time_s"] - want["stop_time_s"]) <= want["stop_time_tol_s"], name
 
 
 def test_every_run_matches_bit_for_bit_where_the_target_is_the_recordings(cold_cache):

@@ -10,19 +10,18 @@ import pyarrow.parquet as pq
 import pytest
 
 import core_golden as G
-from hsavctl.control import laws
+from hsavctl.declarations import KINDS
 from hsavctl.sim.rhs import PARTS
 
 pytestmark = pytest.mark.compile
 
 
 def test_the_runs_reach_every_kind_integrator_and_optional_part(cold_cache):
-    variants = cold_cache.first["variants"]
-    modules = {rhs.split("_sensors")[0].split("_profiles")[0].split("_actuators")[0] for rhs, _ in variants.values()}
-    assert modules == {name.rsplit(".", 1)[-1] for name in laws.LAWS.values()}
+    variants = cold_cache.first["variants"].values()  # (kind, right-hand side, integrator) of each run
+    assert {kind for kind, _, _ in variants} == {kind.name for kind in KINDS}
     for part in PARTS:
-        assert any(part in rhs for rhs, _ in variants.values()), part
-    assert {integrator for _, integrator in variants.values()} == {"tsit5", "dopri5", "rk4"}
+        assert any(part in rhs for _, rhs, _ in variants), part
+    assert {integrator for _, _, integrator in variants} == {"tsit5", "dopri5", "rk4"}
 
 
 def test_a_first_run_equals_the_cached_run_bit_for_bit(cold_cache):
