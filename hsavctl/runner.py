@@ -5,10 +5,12 @@ a Run to a complete run folder (:func:`write_run`, through :mod:`hsavctl.io.run_
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import threading
 import time
 import traceback
+from collections.abc import Callable
 from pathlib import Path
 
 from hsavctl import __version__
@@ -99,13 +101,16 @@ def simulate(scenario: Scenario, vehicle: Vehicle) -> Run:
 
 
 def write_run(run: Run, out_root: Path, *, run_id: str | None = None, recording: bool | None = None,
-              timeseries: bool | None = None, recording_writer=None) -> Path:
+              timeseries: bool | None = None, recording_writer=None, decimate: int = 1) -> Path:
     """Write ``run`` into ``out_root/<run_id or scenario name>/`` and return that folder.
 
     ``recording`` / ``timeseries`` override the scenario's ``outputs`` block when not None (a run
     without columns, a failed one, writes neither). ``recording_writer`` (a
     :class:`hsavctl.io.recording_worker.RecordingWriter`) writes the recording in a helper process
     that imported rerun while this one simulated; without it, or if it fails, it is written here.
+    ``decimate`` > 1 keeps every ``decimate``-th sample (and the last) of what is written, and
+    records the factor as ``timeseries_decimate`` in summary.json and the Parquet metadata; the
+    metrics are the run's own, computed on every sample.
     """
     scenario = run.scenario
     rid = run_id or scenario.name
@@ -116,17 +121,25 @@ def write_run(run: Run, out_root: Path, *, run_id: str | None = None, recording:
     meta = {"hsavctl_version": __version__, "scenario_yaml": scen_yaml, "scenario_hash": run.details.get("scenario_hash", ""),
             "status": run.status.value, "reason": run.reason, "created_utc": run.details.get("created_utc", ""),
             "run_id": rid}
+    series = run
+    if decimate > 1 and (want_ts or want_rec):
+        from hsavctl.sweep.outputs import DECIMATE_KEY, decimate_columns
+
+        series = dataclasses.replace(run, columns=decimate_columns(run.columns, decimate))
+        meta[DECIMATE_KEY] = str(decimate)
     writers = []
     if want_ts:
         def _timeseries(work: Path) -> None:
             from hsavctl.io.parquet import write_timeseries
 
-            write_timeseries(work / RF.TIMESERIES, run.columns, units=run.units, descriptions=run.descriptions,
+            write_timeseries(work / RF.TIMESERIES, series.columns, units=run.units, descriptions=run.descriptions,
                              metadata=meta)
         writers.append((RF.TIMESERIES, _timeseries))
     if want_rec:
-        writers.append((RF.RECORDING, lambda work: _recording(run, work, rid, scen_yaml, want_ts, recording_writer)))
+        writers.append((RF.RECORDING, lambda work: _recording(series, work, rid, scen_yaml, want_ts, recording_writer)))
     summary = {"scenario_name": scenario.name, "run_id": rid, **run.summary}
+    if series is not run:
+        summary[DECIMATE_KEY] = decimate
     summary = {k: summary[k] for k in _SUMMARY_ORDER if k in summary} | summary
     RF.write_run_folder(final, summary=summary, scenario_yaml=scen_yaml, vehicle_yaml=resolved_yaml(run.vehicle),
                         log=[*run.log, RF.log_line("INFO", "run_id", rid)], writers=writers)
@@ -173,9 +186,13 @@ def _recording(run: Run, work: Path, rid: str, scen_yaml: str, have_ts: bool, wr
 
 
 def execute(scenario: Scenario, vehicle: Vehicle, *, out_root: Path, run_id: str | None = None,
-            recording: bool | None = None, timeseries: bool | None = None, recording_writer=None) -> dict:
+            recording: bool | None = None, timeseries: bool | None = None, recording_writer=None,
+            keep_series: Callable[[Run], bool] | None = None, decimate: int = 1) -> dict:
     """Simulate ``scenario`` and write its run folder ``out_root/<run_id or name>/``; return the
-    summary (also written as summary.json). See :func:`simulate` and :func:`write_run`."""
+    summary (also written as summary.json). See :func:`simulate` and :func:`write_run`.
+
+    ``keep_series``, given the simulated run, says whether it writes its time series and recording
+    at all (a sweep's ``outputs.timeseries``, :mod:`hsavctl.sweep.outputs`)."""
     want_rec = scenario.outputs.recording if recording is None else recording
     if want_rec and recording_writer is None:
         start_preload()
@@ -187,8 +204,10 @@ def execute(scenario: Scenario, vehicle: Vehicle, *, out_root: Path, run_id: str
                   details={"scenario_name": scenario.name, "hsavctl_version": __version__,
                            "scenario_hash": scenario_hash(scenario, vehicle), "created_utc": RF.utc_now()},
                   log=[RF.log_line("ERROR", "trim_failed", str(exc))])
+    if keep_series is not None and not keep_series(run):
+        recording = timeseries = False
     folder = write_run(run, out_root, run_id=run_id, recording=recording, timeseries=timeseries,
-                       recording_writer=recording_writer)
+                       recording_writer=recording_writer, decimate=decimate)
     return RF.read_summary(folder)
 
 

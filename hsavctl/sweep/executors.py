@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from hsavctl.errors import HsavError, InputError, OutputError
+from hsavctl.sweep.outputs import OutputPolicy
 
 __all__ = ["PIN_THREADS", "CRASH_HOOK", "RunTask", "RunResult", "run_task", "LocalExecutor",
            "DaskExecutor", "SweepInterrupted", "SweepError"]
@@ -67,6 +68,8 @@ class RunTask:
     """Absolute folder receiving ``<run_id>/``."""
     recording: bool | None = None
     """False: no recording.rrd whatever the scenario says; None: as the scenario's outputs say."""
+    outputs: OutputPolicy | None = None
+    """Which runs keep their time series, decimated how (the sweep's ``outputs``); None: every run, whole."""
 
 
 @dataclass(frozen=True)
@@ -98,8 +101,10 @@ def run_task(task: RunTask) -> RunResult:
         if scenario_hash(scenario, vehicle) != task.run_id:
             raise RuntimeError(f"the scenario reached the worker with hash {scenario_hash(scenario, vehicle)}, "
                                f"not {task.run_id}; is the worker's hsavctl the same version?")
-        summary = execute(scenario, vehicle, out_root=Path(task.runs_dir),
-                          run_id=task.run_id, recording=task.recording)
+        policy = task.outputs
+        keep = None if policy is None else (lambda run: policy.keeps(run.status.value, run.metrics))
+        summary = execute(scenario, vehicle, out_root=Path(task.runs_dir), run_id=task.run_id,
+                          recording=task.recording, keep_series=keep, decimate=policy.decimate if policy else 1)
     except OutputError as exc:  # the folder cannot be written (a full disk): the sweep stops, not the run fails
         return RunResult(task.index, task.run_id, UNWRITABLE, str(exc), None, time.perf_counter() - t0, where)
     except Exception as exc:  # a bug: no run directory

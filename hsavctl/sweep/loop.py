@@ -139,8 +139,9 @@ def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: boo
         plan: the :class:`~hsavctl.sweep.expand.SweepPlan`.
         out: the folder receiving ``<sweep name>/``.
         executor: a :class:`LocalExecutor` or :class:`DaskExecutor`.
-        resume: reuse complete, verified run directories (and remove leftovers of killed runs);
-            without it the sweep's folder must not hold runs yet.
+        resume: reuse complete, verified run directories that hold what the sweep's ``outputs``
+            ask for (and remove leftovers of killed runs); without it the sweep's folder must not
+            hold runs yet.
         recording: False for no recording.rrd in any run; None as each scenario says.
         on_progress: called at the start and after every run with the counts.
 
@@ -154,8 +155,10 @@ def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: boo
     """
     from hsavctl.sweep import folder as S
     from hsavctl.sweep.expand import metric_names
+    from hsavctl.sweep.outputs import policy_of
 
     sweep = plan.sweep
+    policy = policy_of(sweep)
     _check_memory(plan, executor)
     sweep_dir = Path(out) / sweep.name
     runs_dir = sweep_dir / S.RUNS
@@ -188,13 +191,15 @@ def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: boo
                 continue
             queued.add(run.run_id)
             found = S.verify_run_dir(S.run_dir(sweep_dir, run.run_id), run.run_id) if resume else None
+            if found is not None and not policy.conforms(found, scenario_writes=run.scenario.outputs.timeseries):
+                found = None  # complete, but not what this sweep's outputs ask for: made again
             if found is not None:
                 summaries[run.run_id] = found
                 progress.add(found.get("status", "failed"))
                 progress.reused += 1
             else:
                 tasks.append(RunTask(run.index, run.run_id, run.scenario.model_dump(mode="json"),
-                                     vehicle_data[run.scenario.vehicle], runs_abs, recording))
+                                     vehicle_data[run.scenario.vehicle], runs_abs, recording, policy))
         progress.started = time.monotonic()
         if on_progress:
             on_progress(progress)
@@ -291,6 +296,7 @@ def _manifest(plan, executor, outcome: SweepOutcome, progress: Progress, metrics
         "vehicles": sweep.vehicles,
         "metrics": metrics,
         "criteria": {k: v.model_dump(exclude_none=True) for k, v in sweep.criteria.items()},
+        "outputs": {"timeseries": sweep.timeseries_policy, "decimate": sweep.outputs.decimate},
         "require_pass_rate": sweep.required_rate(None),
         "pass_rate": pass_rate,
         "pass_rate_wilson_95": list(interval),

@@ -13,7 +13,8 @@ from pydantic import Field, model_validator
 
 from hsavctl.config.schema import Strict
 
-__all__ = ["METHODS", "SAMPLED_METHODS", "Normal", "Parameter", "Criterion", "Better", "Sweep"]
+__all__ = ["METHODS", "SAMPLED_METHODS", "Normal", "Parameter", "Criterion", "Better", "SweepOutputs",
+           "StopWhen", "Sweep"]
 
 Method = Literal["grid", "random", "latin-hypercube", "sobol", "monte-carlo"]
 METHODS: tuple[str, ...] = ("grid", "random", "latin-hypercube", "sobol", "monte-carlo")
@@ -91,6 +92,37 @@ class Better(Strict):
         return self
 
 
+class SweepOutputs(Strict):
+    """Which runs keep their time series (:mod:`hsavctl.sweep.outputs`); summary.parquet always has every run."""
+
+    timeseries: Literal["all", "failed", "none"] | None = Field(
+        default=None,
+        description="Which runs write timeseries.parquet (and recording.rrd when the scenario records): all; "
+                    "failed (status not ok or a criterion violated); none. Default: failed for the sampled "
+                    "methods, all for grid")
+    decimate: int = Field(default=1, ge=1, le=1_000_000,
+                          description="Keep every N-th sample of a kept time series, and the last one [-]")
+
+
+class StopWhen(Strict):
+    """Stop a sweep early once its pass rate is known (:mod:`hsavctl.sweep.sequential`)."""
+
+    decided: bool = Field(default=False, description="Stop once the pass rate's confidence sequence lies wholly "
+                                                     "above or below require_pass_rate")
+    interval_width: float | None = Field(default=None, gt=0, lt=1,
+                                         description="Stop once the pass rate's confidence sequence is narrower "
+                                                     "than this [-]")
+    confidence: float = Field(default=0.95, gt=0, lt=1,
+                              description="Confidence of the sequence, valid at every look at once [-]")
+    min_runs: int = Field(default=1, ge=1, description="Never stop before this many runs (of each arm) [-]")
+
+    @model_validator(mode="after")
+    def _some_rule(self):
+        if not self.decided and self.interval_width is None:
+            raise ValueError("give 'decided: true', 'interval_width: W' or both")
+        return self
+
+
 class Sweep(Strict):
     """Many runs of one base scenario with some of its keys varied."""
 
@@ -124,6 +156,12 @@ class Sweep(Strict):
         default=1.0, description="Fraction of runs that must pass for exit code 0 [-]: one number (for "
                                  "every arm), or arm -> its rate")
     require: Better | None = Field(default=None, description="A paired gate: {better: A, than: B, level: 0.05}")
+    outputs: SweepOutputs = Field(default_factory=SweepOutputs,
+                                  description="What the runs write beyond their summaries: {timeseries: all | failed "
+                                              "| none, decimate: N}")
+    stop_when: StopWhen | None = Field(default=None,
+                                       description="Stop early once the pass rate is known: {decided: true} and/or "
+                                                   "{interval_width: W}")
 
     @model_validator(mode="after")
     def _rates(self):
@@ -132,6 +170,13 @@ class Sweep(Strict):
             if not 0.0 <= rate <= 1.0:
                 raise ValueError(f"require_pass_rate{'.' + arm if arm else ''}: must be between 0 and 1, got {rate}")
         return self
+
+    @property
+    def timeseries_policy(self) -> str:
+        """``outputs.timeseries``, its default filled in: ``failed`` for the sampled methods, ``all`` for grid."""
+        if self.outputs.timeseries is not None:
+            return self.outputs.timeseries
+        return "failed" if self.method in SAMPLED_METHODS else "all"
 
     @property
     def arm_names(self) -> list[str]:
