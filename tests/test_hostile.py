@@ -85,8 +85,9 @@ def write_sweep(folder: Path, name: str = "mini", samples: int = 2, extra: str =
     if not (folder / base).exists():
         write_scenario(folder, "base", file=base)
     path = folder / f"{name}.yaml"
+    # every run keeps its time series (a sampled sweep keeps only the failing runs' by default)
     path.write_text(f"name: {name}\nbase: {base}\nmethod: monte-carlo\nsamples: {samples}\nseed: 1\n"
-                    f"parameters:\n{parameters}{extra}")
+                    f"outputs: {{timeseries: all}}\nparameters:\n{parameters}{extra}")
     return path
 
 

@@ -10,6 +10,8 @@ seed: 20101
 overrides:                       # applied to every run before the parameters
   - simulation.duration_s=15
   - outputs.recording=false      # no recording.rrd: CI keeps only the time series and summaries
+outputs:
+  timeseries: all                # 8 short runs: keep every time series (docs/api.md queries them)
 parameters:
   uncertainty.mass: {uniform: [-0.05, 0.05]}
   uncertainty.c_l: {uniform: [-0.05, 0.05]}
