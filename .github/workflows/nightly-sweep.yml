@@ -1,6 +1,9 @@
 # Example: a nightly Monte-Carlo robustness sweep of Fig. 1 (1500 runs of 60 s). The job fails when
-# the pass rate is below the sweep's require_pass_rate (hsavctl exits 1) and uploads the summary
-# either way. A killed or timed-out job can be finished by re-running with --resume on the same
+# the pass rate is below the sweep's require_pass_rate (hsavctl exits 1) and reports either way:
+# --summary-md writes the pass rates, gates and worst runs to the job's step summary, --junit a
+# JUnit file that the test-report step turns into a check listing every failing vehicle with the
+# criteria it violated. The sweep folder holds only the failing runs' time series (a sampled
+# sweep's default, outputs.timeseries: failed), so all of it is uploaded. A killed or timed-out job can be finished by re-running with --resume on the same
 # folder (the cache steps keep results/ between attempts of the same workflow run).
 name: nightly-sweep
 
@@ -21,6 +24,9 @@ jobs:
   sweep:
     runs-on: ubuntu-latest
     timeout-minutes: 120
+    permissions:
+      contents: read
+      checks: write                 # the test-report step publishes a check
     env:
       SWEEP: ${{ github.event.inputs.sweep || 'scenarios/sweeps/fig1-monte-carlo.yaml' }}
       HSAVCTL_CACHE_DIR: ${{ github.workspace }}/.hsavctl-cache   # numba code and network fits, keyed by source hash
@@ -54,17 +60,19 @@ jobs:
       - name: Sweep
         id: sweep
         # --resume: a re-run attempt keeps the runs the previous attempt finished
-        run: hsavctl sweep "$SWEEP" --out results/nightly --workers "$(nproc)" --no-recording --resume
-
-      - name: Summary
-        if: always()
         run: |
           name=$(python -c "import sys, yaml; print(yaml.safe_load(open(sys.argv[1]))['name'])" "$SWEEP")
           echo "SWEEP_DIR=results/nightly/$name" >> "$GITHUB_ENV"
-          if [ -f "results/nightly/$name/summary.parquet" ]; then
-            hsavctl summarize "results/nightly/$name" --worst 10 | tee summary.txt
-            { echo '```'; cat summary.txt; echo '```'; } >> "$GITHUB_STEP_SUMMARY"
-          fi
+          hsavctl sweep "$SWEEP" --out results/nightly --workers "$(nproc)" --no-recording --resume \
+            --junit results/nightly/junit.xml --summary-md "$GITHUB_STEP_SUMMARY"
+
+      - name: Test report
+        if: always()
+        uses: mikepenz/action-junit-report@v4
+        with:
+          report_paths: results/nightly/junit.xml
+          check_name: nightly-sweep vehicles
+          include_passed: false
 
       - name: Save the runs for a re-run attempt
         if: always()
@@ -80,6 +88,5 @@ jobs:
           name: nightly-sweep-${{ github.run_id }}
           if-no-files-found: ignore
           path: |
-            ${{ env.SWEEP_DIR }}/summary.parquet
-            ${{ env.SWEEP_DIR }}/manifest.json
-            summary.txt
+            ${{ env.SWEEP_DIR }}
+            results/nightly/junit.xml

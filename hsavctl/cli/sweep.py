@@ -170,6 +170,12 @@ def sweep(
     dry_run: bool = typer.Option(False, "--dry-run", help="Print the runs that would be made; run and write nothing."),
     no_recording: bool = typer.Option(False, "--no-recording", help="Do not write recording.rrd in any run."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress; print only the result line."),
+    junit: Optional[Path] = typer.Option(None, "--junit", metavar="FILE",
+                                         help="Also write a JUnit XML file: a test case per run, each violated "
+                                              "criterion a failure."),
+    summary_md: Optional[Path] = typer.Option(None, "--summary-md", metavar="FILE",
+                                              help="Also write a Markdown summary (pass rates, gates, worst runs), "
+                                                   "e.g. to $GITHUB_STEP_SUMMARY."),
 ) -> None:
     """Run a sweep: many runs of a base scenario with keys varied (grid, random, monte-carlo, sobol,
     latin-hypercube), each judged by the sweep's criteria.
@@ -193,6 +199,10 @@ def sweep(
         if scheduler is not None and executor != "dask":
             raise InputError("--scheduler needs --executor dask")
         n = workers if workers is not None else (os.cpu_count() or 1)
+        from hsavctl.sweep.ci import check_output_file, write_ci_files
+
+        check_output_file(junit, "--junit")
+        check_output_file(summary_md, "--summary-md")
         if dry_run:
             _dry_run(sweep_file, console)
             return
@@ -208,6 +218,7 @@ def sweep(
         finally:
             if progress is not None:
                 progress.close()
+        write_ci_files(results, junit=junit, summary_md=summary_md)
     _headline(results, plan.sweep.name)
 
 

@@ -21,7 +21,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from hsavctl.errors import InputError
+from hsavctl.errors import InputError, OutputError
 from hsavctl.io.atomic import write_text_atomic
 
 __all__ = ["violations", "junit_xml", "summary_markdown", "check_output_file", "write_ci_files"]
@@ -184,10 +184,10 @@ def summary_markdown(results, *, worst: int = 10) -> str:
     criteria = results.criteria
     units = _units(results, list(criteria))
     lines = [f"## Sweep `{results.name}`: {'passed' if code == 0 else 'FAILED'}", ""]
+    reused = f" ({counts['reused']} reused from an earlier attempt)" if counts.get("reused") else ""
     lines.append(f"{counts.get('runs', results.summary.num_rows)} runs: {counts.get('ok', 0)} ok, "
-                 f"{counts.get('diverged', 0)} diverged, {counts.get('failed', 0)} failed "
-                 f"({counts.get('reused', 0)} reused from an earlier attempt). A run passes when its status is ok "
-                 "and it meets every criterion; intervals are Wilson 95 %.")
+                 f"{counts.get('diverged', 0)} diverged, {counts.get('failed', 0)} failed{reused}. A run passes "
+                 "when its status is ok and it meets every criterion; intervals are Wilson 95 %.")
     stopped = m.get("stopped")
     if isinstance(stopped, Mapping) and stopped.get("early"):
         lines.append(f"\nStopped early: {stopped.get('why')}.")
@@ -212,8 +212,9 @@ def summary_markdown(results, *, worst: int = 10) -> str:
                 lo, hi = p.interval_95
                 rows.append(([r.arm] if results.arms else []) + [
                     f"`{c}`", _bounds_text(criteria[c], units.get(c)), f"{p.successes} / {p.n}", f"{_pct(lo)} - {_pct(hi)}"])
+        arm_col = ["l"] if results.arms else []
         lines += ["### Criteria", "", markdown_table((["arm"] if results.arms else []) + [
-            "criterion", "bound", "violated", "95 % interval"], rows), ""]
+            "criterion", "bound", "violated", "95 % interval"], rows, arm_col + ["l", "l", "r", "r"]), ""]
     passes = _passes(criteria)
     failing = sum(1 for r in results.rows() if not passes(r))
     bad = [r for r in results.worst(worst) if not passes(r)]
@@ -222,11 +223,13 @@ def summary_markdown(results, *, worst: int = 10) -> str:
         header = ["run", *(["arm"] if results.arms else []), "status", *parameters, "violated"]
         rows = []
         for r in bad:
-            what = "; ".join(msg for _, msg in violations(r, criteria, units)) or (r.get("reason") or "")
+            why = [f"{r.get('status')}: {r.get('reason')}"] if r.get("status") != "ok" and r.get("reason") else []
+            what = "; ".join(why + [msg for _, msg in violations(r, criteria, units)])
             rows.append([f"`{r.get('run_id')}`", *([str(r.get("arm"))] if results.arms else []), str(r.get("status")),
                          *[fmt(r.get(p)) for p in parameters], what])
         lines += [f"### Worst runs ({len(bad)} of {failing} failing)",
-                  "", markdown_table(header, rows), ""]
+                  "", markdown_table(header, rows, ["l"] * (len(header) - len(parameters) - 1)
+                                     + ["r"] * len(parameters) + ["l"]), ""]
     else:
         lines += ["Every run passed.", ""]
     return "\n".join(lines)
@@ -254,8 +257,15 @@ def check_output_file(path: Path | None, option: str) -> None:
 
 
 def write_ci_files(results, *, junit: Path | None = None, summary_md: Path | None = None) -> None:
-    """Write the JUnit XML and the Markdown summary of a finished sweep (each atomically)."""
-    if junit is not None:
-        write_text_atomic(Path(junit), junit_xml(results))
-    if summary_md is not None:
-        write_text_atomic(Path(summary_md), summary_markdown(results))
+    """Write the JUnit XML and the Markdown summary of a finished sweep (each atomically).
+
+    Raises:
+        OutputError: a file cannot be written (a full disk, no permission).
+    """
+    for path, text in ((junit, junit_xml), (summary_md, summary_markdown)):
+        if path is None:
+            continue
+        try:
+            write_text_atomic(Path(path), text(results))
+        except OSError as exc:
+            raise OutputError(f"{path}: cannot write it: {exc.strerror or exc}") from None
