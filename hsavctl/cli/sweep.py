@@ -228,6 +228,13 @@ def _counts(by_status: dict, reused: int | None = None) -> str:
             f"{by_status.get('failed', 0)} failed{tail}")
 
 
+def _stopped_line(manifest: dict) -> None:
+    stopped = manifest.get("stopped") or {}
+    if stopped.get("early"):
+        typer.echo(f"  stopped early after {stopped['points_judged']} of {stopped['points']} "
+                   f"{'points' if manifest.get('arms') else 'runs'}: {stopped['why']}")
+
+
 def _headline(results, name: str) -> None:
     """The result of a finished sweep: one line without arms, a line per arm and per gate with them;
     exits with the gates' code (:func:`hsavctl.sweep.arms.exit_code`)."""
@@ -245,9 +252,11 @@ def _headline(results, name: str) -> None:
         verdict = "" if need is None else f" {'>=' if need.met else '<'} required {need.required:.1%}"
         typer.echo(f"{word}: {name}: {rate.runs} runs ({_counts(counts, counts['reused'])}), pass rate "
                    f"{rate.rate:.1%} (95% CI {lo:.1%}-{hi:.1%}){verdict} -> {results.path}")
+        _stopped_line(manifest)
         raise typer.Exit(code)
     typer.echo(f"{word}: {name}: {counts['runs']} runs in {len(results.arms)} arms on common vehicles "
                f"({_counts(counts, counts['reused'])}) -> {results.path}")
+    _stopped_line(manifest)
     by_arm = {g.arm: g for g in gates if g.kind == "pass_rate"}
     for r in results.per_arm():
         lo, hi = r.passed.interval_95

@@ -441,6 +441,10 @@ def stream_sweep(path: Path | str, *, whole: bool = True):
                          base_dir=base_dir)
 
     _check_criteria(sweep, display, lines)
+    from hsavctl.sweep.sequential import stop_problem
+
+    if (problem := stop_problem(sweep)) is not None:
+        _fail(display, lines, *problem)
 
     plan = SweepPlan(sweep=sweep, path=path, text=path.read_text(encoding="utf-8-sig"), base_path=base_path, runs=(),
                      requested=0, vehicle_set=tuple(vehicle_set) if vehicle_set is not None else None)

@@ -147,6 +147,9 @@ def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: boo
 
     Returns:
         The outcome; summary.parquet and manifest.json (last) are written atomically at the end.
+        With ``stop_when``, the sweep stops at the first point (in point order, all arms flown) at
+        which the rule holds (:mod:`hsavctl.sweep.sequential`): its runs in flight are abandoned,
+        and summary.parquet holds the points judged; manifest.json's ``stopped`` says why.
 
     Raises:
         InputError: runs already there and not ``resume``.
@@ -156,9 +159,13 @@ def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: boo
     from hsavctl.sweep import folder as S
     from hsavctl.sweep.expand import metric_names
     from hsavctl.sweep.outputs import policy_of
+    from hsavctl.sweep.sequential import StopRule
 
     sweep = plan.sweep
     policy = policy_of(sweep)
+    rule = StopRule.of(sweep)
+    counter = _prefix_counter(plan) if rule is not None else None
+    stop: dict | None = None
     _check_memory(plan, executor)
     sweep_dir = Path(out) / sweep.name
     runs_dir = sweep_dir / S.RUNS
@@ -197,15 +204,22 @@ def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: boo
                 summaries[run.run_id] = found
                 progress.add(found.get("status", "failed"))
                 progress.reused += 1
+                if counter is not None:
+                    counter.finish(run.run_id, policy.passes(found.get("status"), found.get("metrics") or {}))
             else:
                 tasks.append(RunTask(run.index, run.run_id, run.scenario.model_dump(mode="json"),
                                      vehicle_data[run.scenario.vehicle], runs_abs, recording, policy))
+        if counter is not None:
+            order = _point_order(plan)
+            if order is not None:
+                tasks.sort(key=lambda t: order[t.run_id])
+            stop = _look(rule, counter)
         progress.started = time.monotonic()
         if on_progress:
             on_progress(progress)
         run_wall_s = sim_wall_s = 0.0
         try:
-            with contextlib.closing(executor.map(tasks)) as results:
+            with contextlib.closing(executor.map(tasks if stop is None else [])) as results:
                 for result in results:
                     if result.status == UNWRITABLE:
                         raise OutputError(f"{result.reason}; the sweep stopped: {progress.done} of {progress.total} "
@@ -219,12 +233,20 @@ def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: boo
                     progress.last = result
                     if on_progress:
                         on_progress(progress)
+                    if counter is not None:
+                        s = summaries[result.run_id]
+                        counter.finish(result.run_id, policy.passes(s.get("status"), s.get("metrics") or {}))
+                        if (stop := _look(rule, counter)) is not None:
+                            break  # closing the map abandons the runs in flight
         except KeyboardInterrupt:
             raise SweepInterrupted(
                 f"interrupted: {progress.done} of {progress.total} runs are finished and kept in {runs_dir}; "
                 "run the same command with --resume to finish the sweep") from None
 
         columns, rows, metrics = S.summary_rows(plan, summaries, metric_names=metric_names())
+        if stop is not None:  # the runs the sequence judged: the finished prefix, in point order
+            judged = set(counter.points)
+            rows = [row for run, row in zip(plan.runs, rows) if run.pair_key in judged]
         n = len(rows)
         rate = S.pass_rate(rows, sweep.criteria)
         passed, interval = rate.passed, rate.interval_95
@@ -235,18 +257,64 @@ def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: boo
         outcome = SweepOutcome(sweep_dir=sweep_dir, runs=n, passed=passed, pass_rate=pass_rate,
                                interval_95=interval, require_pass_rate=sweep.required_rate(None),
                                by_status=by_status, reused=progress.reused, computed=progress.computed,
-                               duplicates=plan.requested - n, wall_s=wall_s, arms=tuple(arm_list),
+                               duplicates=plan.requested - len(plan.runs), wall_s=wall_s, arms=tuple(arm_list),
                                gates=tuple(gate_list))
         try:
             S.write_summary_table(sweep_dir / S.SUMMARY_TABLE, columns, rows, metric_names=metrics,
                                   metadata={"hsavctl_sweep": sweep.name, "sweep_yaml": plan.text})
-            S.write_manifest(sweep_dir / S.MANIFEST, _manifest(plan, executor, outcome, progress, metrics, rate, rows,
-                                                               stale, started_utc, run_wall_s, sim_wall_s))
+            manifest = _manifest(plan, executor, outcome, progress, metrics, rate, rows, stale, started_utc, run_wall_s,
+                                 sim_wall_s)
+            if rule is not None:
+                manifest["stopped"] = _stopped(rule, counter, stop)
+            S.write_manifest(sweep_dir / S.MANIFEST, manifest)
         except OSError as exc:  # e.g. a full disk: no summary that looks finished, --resume finishes
             S.remove_outputs(sweep_dir)
             raise OutputError(f"{sweep_dir}: cannot write the sweep's summary: {exc.strerror or exc}; free space and "
                               "run the same command with --resume") from None
     return outcome
+
+
+def _prefix_counter(plan):
+    """A :class:`~hsavctl.sweep.sequential.PrefixCounter` over the plan's points, in point order."""
+    from hsavctl.sweep.sequential import PrefixCounter
+
+    units: dict[int, list] = {}
+    for run in plan.runs:
+        units.setdefault(run.pair_key, []).append((run.arm, run.run_id))
+    return PrefixCounter(sorted(units.items()))
+
+
+def _point_order(plan) -> dict[str, tuple[int, int]] | None:
+    """run_id -> (point, arm position) with arms (so that the points finish in order), else None."""
+    if not plan.sweep.arms:
+        return None
+    names = plan.sweep.arm_names
+    order: dict[str, tuple[int, int]] = {}
+    for run in plan.runs:
+        order.setdefault(run.run_id, (run.pair_key, names.index(run.arm)))
+    return order
+
+
+def _look(rule, counter) -> dict | None:
+    """Move the prefix on point by point; the stop (why, sequences) at the first point the rule
+    is met, else None."""
+    while counter.advance():
+        why, seqs = rule.check(counter.counts)
+        if why is not None:
+            return {"why": why, "per_arm": seqs}
+    return None
+
+
+def _stopped(rule, counter, stop: dict | None) -> dict:
+    """manifest.json's ``stopped``: whether the sweep stopped early, why, and the sequences."""
+    from hsavctl.sweep.sequential import METHOD
+
+    total = counter.total
+    seqs = stop["per_arm"] if stop is not None else rule.check(counter.counts)[1]
+    return {"early": stop is not None and len(counter.points) < total, "why": stop["why"] if stop else None,
+            "points_judged": len(counter.points), "points": total, "method": METHOD,
+            "confidence": rule.confidence,
+            "per_arm": {("" if a is None else a): v for a, v in seqs.items()}}
 
 
 def _judge(plan, rows):
