@@ -113,3 +113,21 @@ def test_a_stop_rule_that_cannot_hold_exits_2(tmp_path, kw, extra, message):
     line = next(i for i, t in enumerate(text.splitlines(), 1) if t.startswith(key))
     assert res.stderr.startswith(f"error: sweep.yaml:{line}: {message}"), res.stderr
     assert not (tmp_path / "results").exists()
+
+
+def test_with_arms_the_sweep_stops_once_every_arm_is_decided(tmp_path):
+    """paper passes every run, unstable fails every run; after n points the sequence is
+    [(20 (n + 1))^(-1/n), 1] and [0, 1 - (20 (n + 1))^(-1/n)]: 0.2 is decided for paper at n = 3
+    and 0.8 for unstable at n = 3 (0.871 at n = 2, 0.768 at n = 3)."""
+    from test_sweep_arms import arms_text
+
+    write(tmp_path, arms_text(sampling="method: monte-carlo\nsamples: 8\nseed: 7",
+                              extra="require_pass_rate: {paper: 0.2, unstable: 0.8}\nstop_when: {decided: true}\n"))
+    res = sweep_cli(tmp_path, "sweep.yaml")
+    assert res.returncode == 1, res.stderr  # unstable's gate fails, decided
+    assert "stopped early after 3 of 8 points: paper: pass rate at least 23.2% >= required 20.0%; " \
+           "unstable: pass rate at most 76.8% < required 80.0%" in res.stdout
+    rows = pq.read_table(tmp_path / "results/arms/summary.parquet").to_pylist()
+    assert sorted((r["arm"], r["point"]) for r in rows) == [(a, p) for a in ("paper", "unstable") for p in range(3)]
+    assert [r["pass"] for r in rows if r["arm"] == "paper"] == [True] * 3
+    assert [r["status"] for r in rows if r["arm"] == "unstable"] == ["diverged"] * 3

@@ -190,7 +190,9 @@ def summary_markdown(results, *, worst: int = 10) -> str:
                  "when its status is ok and it meets every criterion; intervals are Wilson 95 %.")
     stopped = m.get("stopped")
     if isinstance(stopped, Mapping) and stopped.get("early"):
-        lines.append(f"\nStopped early: {stopped.get('why')}.")
+        lines.append(f"\nStopped early after {stopped.get('points_judged')} of {stopped.get('points')} "
+                     f"{'points' if results.arms else 'runs'}: {stopped.get('why')} ({stopped.get('method')}, "
+                     f"{stopped.get('confidence', 0.95):.0%}, valid at every look).")
     lines.append("")
     need = {g.arm: g for g in gates if g.kind == "pass_rate"}
     table = []
