@@ -74,9 +74,14 @@ def register(app: typer.Typer) -> None:
                 return
             from hsavctl.tuning.run import make_executor, tune
 
+            from hsavctl.sweep.executors import close_executor
+
             ex = make_executor(executor, workers, scheduler)
-            outcome = tune(tune_file, out=out, executor=ex, resume=resume,
-                           on_generation=_on_generation(plan.tune.optimizer.generations))
+            try:
+                outcome = tune(tune_file, out=out, executor=ex, resume=resume,
+                               on_generation=_on_generation(plan.tune.optimizer.generations))
+            finally:
+                close_executor(ex)  # the workers kept alive across the generations
             s = outcome.summary
             best = s["best"]
             typer.echo(f"{s['name']}: {s['generations']} generations, {s['counts']['runs']} runs, "

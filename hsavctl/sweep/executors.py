@@ -28,7 +28,7 @@ from hsavctl.errors import HsavError, InputError, OutputError
 from hsavctl.sweep.outputs import OutputPolicy
 
 __all__ = ["PIN_THREADS", "CRASH_HOOK", "RunTask", "RunResult", "run_task", "LocalExecutor",
-           "DaskExecutor", "SweepInterrupted", "SweepError"]
+           "DaskExecutor", "SweepInterrupted", "SweepError", "close_executor"]
 
 PIN_THREADS = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
                "NUMBA_NUM_THREADS": "1"}
@@ -222,14 +222,43 @@ class _Slot:
 
 
 class LocalExecutor:
-    """``workers`` processes on this machine (multiprocessing spawn context), each running many tasks."""
+    """``workers`` processes on this machine (multiprocessing spawn context), each running many tasks.
+
+    With ``keep_alive``, the processes that finish a :meth:`map` stay up, idle, for the next one
+    (a tune's generations: no new processes, imports and compiled-code loads per generation) until
+    :meth:`close` (or the ``with`` block ends); otherwise each :meth:`map` starts and stops its own.
+    """
 
     kind = "local"
 
-    def __init__(self, workers: int):
+    def __init__(self, workers: int, *, keep_alive: bool = False):
         if workers < 1:
             raise InputError(f"--workers {workers}: must be at least 1")
         self.workers = workers
+        self.keep_alive = keep_alive
+        self._idle: list[_Slot] = []
+
+    def __enter__(self) -> LocalExecutor:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Stop the processes kept alive between maps (none without ``keep_alive``)."""
+        idle, self._idle = self._idle, []
+        self._stop(idle, abort=False)
+
+    def _slots(self, ctx, wanted: int) -> list[_Slot]:
+        """The live idle processes of earlier maps, topped up with new ones to ``wanted``."""
+        slots = [s for s in self._idle if s.process is not None and s.process.is_alive() and s.ready]
+        self._stop([s for s in self._idle if s not in slots], abort=True)
+        self._idle = []
+        for number in range(len(slots), wanted):
+            slot = _Slot(number)
+            slot.start(ctx)
+            slots.append(slot)
+        return slots
 
     def map(self, tasks: Iterable[RunTask]) -> Iterator[RunResult]:
         """Run ``tasks``; yield each result as it completes (a dead worker's task as failed).
@@ -244,11 +273,10 @@ class LocalExecutor:
         if not pending:
             return
         ctx = mp.get_context("spawn")
-        slots = [_Slot(i) for i in range(min(self.workers, len(pending)))]
+        slots: list[_Slot] = []
         abort = True
         try:
-            for slot in slots:
-                slot.start(ctx)
+            slots = self._slots(ctx, min(self.workers, len(pending)))
             while pending or any(s.task is not None for s in slots):
                 for slot in slots:
                     if slot.process is not None and slot.ready and slot.task is None and pending:
@@ -295,7 +323,10 @@ class LocalExecutor:
                             slot.start(ctx)
             abort = False
         finally:
-            self._stop(slots, abort=abort)
+            if self.keep_alive and not abort:  # every task is done: the processes wait for the next map
+                self._idle = [s for s in slots if s.process is not None]
+            else:  # an early close or an error: the runs in flight are abandoned
+                self._stop(slots, abort=abort)
 
     @staticmethod
     def _stop(slots: list[_Slot], *, abort: bool) -> None:
@@ -316,6 +347,14 @@ class LocalExecutor:
                 p.join(timeout=5.0)
         for slot in slots:
             slot.close()
+
+
+def close_executor(executor) -> None:
+    """Stop what an executor keeps between maps (a keep-alive :class:`LocalExecutor`'s idle
+    processes); an executor that keeps nothing has no ``close``."""
+    close = getattr(executor, "close", None)
+    if close is not None:
+        close()
 
 
 # ---------------------------------------------------------------- dask

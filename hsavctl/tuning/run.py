@@ -43,7 +43,9 @@ class TuneOutcome:
 
 
 def make_executor(kind: str = "local", workers: int | None = None, scheduler: str | None = None):
-    """A sweep executor: ``local`` processes or ``dask`` (a LocalCluster, or ``scheduler``)."""
+    """A sweep executor: ``local`` processes or ``dask`` (a LocalCluster, or ``scheduler``). The
+    local one keeps its processes alive across the tune's generations and its validation; stop
+    them with :func:`hsavctl.sweep.executors.close_executor` when done."""
     import os
 
     from hsavctl.sweep.executors import DaskExecutor, LocalExecutor
@@ -52,7 +54,7 @@ def make_executor(kind: str = "local", workers: int | None = None, scheduler: st
     if kind == "local":
         if scheduler is not None:
             raise InputError("--scheduler needs --executor dask")
-        return LocalExecutor(workers)
+        return LocalExecutor(workers, keep_alive=True)
     if kind == "dask":
         return DaskExecutor(workers, scheduler)
     raise InputError(f"--executor {kind}: choose local or dask")
@@ -98,12 +100,18 @@ def tune(path: Path | str, *, out: Path | str = "results", executor="local", wor
         ScenarioError: a bad tune file (``<file>:<line>: <key>: <what is wrong>``).
         InputError: the folder holds a tune and not ``resume``, or another tune file.
     """
+    from hsavctl.sweep.executors import close_executor
     from hsavctl.sweep.loop import _folder_lock, _utc, _versions
     from hsavctl.tuning import finish, search
 
+    if executor is None or isinstance(executor, str):  # made here, so stopped here
+        own = make_executor(executor or "local", workers, scheduler)
+        try:
+            return tune(path, out=out, executor=own, resume=resume, on_generation=on_generation,
+                        on_progress=on_progress)
+        finally:
+            close_executor(own)
     plan = load_tune(path)
-    if executor is None or isinstance(executor, str):
-        executor = make_executor(executor or "local", workers, scheduler)
     tune_dir = Path(out) / plan.tune.name
     started_utc, t0 = _utc(), time.monotonic()
     tune_dir.mkdir(parents=True, exist_ok=True)

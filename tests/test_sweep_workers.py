@@ -1,0 +1,61 @@
+"""A keep-alive LocalExecutor (docs/sweeps.md, "Executors"): the same worker processes serve
+consecutive maps (a tune's generations) until it is closed; an early close still abandons them."""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+from hsavctl.sweep.executors import LocalExecutor, RunTask, close_executor
+
+
+def _tasks(tmp_path: Path, n: int) -> list[RunTask]:
+    """Tasks that fail at once in the worker (an invalid scenario): the worker and its pid are the point."""
+    return [RunTask(i, f"{i:016x}", {"name": "x"}, {}, str(tmp_path)) for i in range(n)]
+
+
+def _pids(results) -> set[int]:
+    return {int(r.worker.rsplit(":", 1)[1]) for r in results}
+
+
+def _gone(pids: set[int], timeout_s: float = 15.0) -> bool:
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if not any(Path(f"/proc/{p}").exists() for p in pids):
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def test_keep_alive_reuses_the_processes_across_maps_until_closed(tmp_path):
+    with LocalExecutor(2, keep_alive=True) as ex:
+        first = list(ex.map(_tasks(tmp_path, 6)))
+        assert [r.status for r in first] == ["failed"] * 6 and "validation error" in first[0].reason
+        pids = _pids(first)
+        assert 1 <= len(pids) <= 2 and all(Path(f"/proc/{p}").exists() for p in pids)
+        second = list(ex.map(_tasks(tmp_path, 4)))
+        assert _pids(second) <= pids  # no new process started
+    assert _gone(pids)
+    assert os.listdir(tmp_path) == []  # no task wrote anything
+
+
+def test_without_keep_alive_each_map_has_its_own_processes(tmp_path):
+    ex = LocalExecutor(1)
+    first = _pids(ex.map(_tasks(tmp_path, 2)))
+    assert _gone(first)  # stopped when the map ended
+    second = _pids(ex.map(_tasks(tmp_path, 2)))
+    assert first.isdisjoint(second)
+    close_executor(ex)  # nothing kept: a no-op
+
+
+def test_an_early_close_of_a_keep_alive_map_stops_its_processes(tmp_path):
+    ex = LocalExecutor(1, keep_alive=True)
+    results = ex.map(_tasks(tmp_path, 5))
+    pid = _pids([next(results)])
+    results.close()  # e.g. stop_when: the runs in flight are abandoned
+    assert _gone(pid)
+    again = _pids(ex.map(_tasks(tmp_path, 1)))
+    assert again.isdisjoint(pid)
+    ex.close()
+    assert _gone(again)
