@@ -1,4 +1,4 @@
-"""A sweep's ``outputs`` block (docs/sweeps.md, "Output sized for CI"): which runs keep their time
+"""A sweep's ``outputs`` block (docs/sweeps.md, "What the runs keep: `outputs`"): which runs keep their time
 series, its decimation, and what --resume keeps."""
 
 from __future__ import annotations
