@@ -251,7 +251,7 @@ class LocalExecutor:
 
     def _slots(self, ctx, wanted: int) -> list[_Slot]:
         """The live idle processes of earlier maps, topped up with new ones to ``wanted``."""
-        slots = [s for s in self._idle if s.process is not None and s.process.is_alive() and s.ready]
+        slots = [s for s in self._idle if s.process is not None and s.process.is_alive()]
         self._stop([s for s in self._idle if s not in slots], abort=True)
         self._idle = []
         for number in range(len(slots), wanted):
