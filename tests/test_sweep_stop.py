@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
+from conftest import run_hsavctl
 from test_sweep import sweep_cli, sweep_text, write
 
 from hsavctl.sweep.expand import load_sweep
@@ -88,6 +89,8 @@ def test_a_sweep_stops_at_the_first_run_that_decides_and_resume_finishes_it(tmp_
     assert stopped["early"] and (stopped["points_judged"], stopped["points"]) == (3, 12)
     assert stopped["per_arm"][""] == {"passed": 3, "runs": 3, "sequence": list(confidence_sequence(3, 3))}
     assert "beta-binomial mixture" in stopped["method"]
+    summary = run_hsavctl("summarize", "results/tiny", cwd=tmp_path)
+    assert f"stopped early after 3 of 12 runs: pass rate at least {lo:.1%} >= required 20.0%" in summary.stdout
 
     write(tmp_path, sweep_text(samples=12, extra=STOP_DECIDED.replace("stop_when: {decided: true}\n", "")))
     res = sweep_cli(tmp_path, "sweep.yaml", "--resume")

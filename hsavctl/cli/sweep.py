@@ -298,6 +298,9 @@ def summarize(
     pooled = " (all arms pooled; per arm below)" if report.arms else ""
     console.print(f"pass rate {report.pass_rate:.1%} ({report.passed}/{report.runs}){pooled}, "
                   f"Wilson 95% CI {lo:.1%} - {hi:.1%}{need}")
+    if report.stopped.get("early"):
+        console.print(f"stopped early after {report.stopped.get('points_judged')} of {report.stopped.get('points')} "
+                      f"{'points' if report.arms else 'runs'}: {report.stopped.get('why')}")
     if report.arms:
         _print_arms(report, console)
     crit = list(report.groups[0].criteria) if report.groups else []

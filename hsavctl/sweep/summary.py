@@ -134,6 +134,8 @@ class SweepReport:
     """:class:`~hsavctl.sweep.paired.Comparison` per compared pair of arms."""
     gates: list = dataclasses.field(default_factory=list)
     """The sweep's :class:`~hsavctl.sweep.arms.Gate` list, judged."""
+    stopped: dict = dataclasses.field(default_factory=dict)
+    """manifest.json's ``stopped`` (a sweep with ``stop_when``); empty otherwise."""
 
 
 SPREAD_PERCENTILES = (0, 5, 50, 95, 100)  # min, p5, median, p95, max
@@ -212,4 +214,4 @@ def load_report(sweep_dir: Path, *, worst: int = 5) -> SweepReport:
                        metrics=spreads, parameters=params, worst=bad,
                        groups=robustness_by_group(rows, criteria, axes),
                        arms=results.per_arm() if arms else [], comparisons=results.comparisons() if arms else [],
-                       gates=results.gates())
+                       gates=results.gates(), stopped=dict(manifest.get("stopped") or {}))
