@@ -199,8 +199,9 @@ def summary_markdown(results, *, worst: int = 10) -> str:
     for r in results.per_arm():
         lo, hi = r.passed.interval_95
         g = need.get(r.arm)
-        table.append([r.arm or results.name, str(r.runs), str(r.passed.successes), _pct(r.passed.value if r.runs else None),
-                      f"{_pct(lo)} - {_pct(hi)}", _pct(g.required) if g else "-",
+        table.append([r.arm or results.name, str(r.runs), str(r.passed.successes),
+                      _pct(r.passed.value if r.runs else None), f"{_pct(lo)} - {_pct(hi)}",
+                      _pct(g.required) if g else "-",
                       "-" if g is None else ("met" if g.met else "**NOT met**")])
     lines += [markdown_table(["arm" if results.arms else "sweep", "runs", "passed", "pass rate", "95 % interval",
                               "required", "gate"], table), ""]
@@ -213,7 +214,8 @@ def summary_markdown(results, *, worst: int = 10) -> str:
             for c, p in r.violated.items():
                 lo, hi = p.interval_95
                 rows.append(([r.arm] if results.arms else []) + [
-                    f"`{c}`", _bounds_text(criteria[c], units.get(c)), f"{p.successes} / {p.n}", f"{_pct(lo)} - {_pct(hi)}"])
+                    f"`{c}`", _bounds_text(criteria[c], units.get(c)), f"{p.successes} / {p.n}",
+                    f"{_pct(lo)} - {_pct(hi)}"])
         arm_col = ["l"] if results.arms else []
         lines += ["### Criteria", "", markdown_table((["arm"] if results.arms else []) + [
             "criterion", "bound", "violated", "95 % interval"], rows, arm_col + ["l", "l", "r", "r"]), ""]
