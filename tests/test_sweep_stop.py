@@ -134,3 +134,19 @@ def test_with_arms_the_sweep_stops_once_every_arm_is_decided(tmp_path):
     assert sorted((r["arm"], r["point"]) for r in rows) == [(a, p) for a in ("paper", "unstable") for p in range(3)]
     assert [r["pass"] for r in rows if r["arm"] == "paper"] == [True] * 3
     assert [r["status"] for r in rows if r["arm"] == "unstable"] == ["diverged"] * 3
+
+
+def test_stop_rule_decides_on_either_side_or_on_width_once_every_arm_is_done():
+    from hsavctl.sweep.sequential import StopRule
+
+    rule = StopRule(decided=True, interval_width=None, confidence=0.95, min_runs=1, required={"a": 0.2, "b": 0.8})
+    assert rule.check({"a": (3, 3), "b": (0, 2)})[0] is None  # b: upper end 0.871 >= 0.8, undecided
+    why, seqs = rule.check({"a": (3, 3), "b": (0, 3)})
+    assert why == "a: pass rate at least 23.2% >= required 20.0%; b: pass rate at most 76.8% < required 80.0%"
+    assert seqs["b"] == {"passed": 0, "runs": 3, "sequence": list(confidence_sequence(0, 3))}
+    assert StopRule(True, None, 0.95, 4, {None: 0.2}).check({None: (3, 3)})[0] is None  # min_runs
+    width = StopRule(False, 0.1, 0.95, 1, {None: 0.9})  # only the width counts
+    assert width.check({None: (50, 100)})[0] is None
+    lo, hi = confidence_sequence(1000, 2000)
+    assert hi - lo < 0.1
+    assert width.check({None: (1000, 2000)})[0] == f"interval {lo:.1%} - {hi:.1%} narrower than 10.0%"
