@@ -169,6 +169,12 @@ def sweep(
     dry_run: bool = typer.Option(False, "--dry-run", help="Print the runs that would be made; run and write nothing."),
     no_recording: bool = typer.Option(False, "--no-recording", help="Do not write recording.rrd in any run."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress; print only the result line."),
+    junit: Optional[Path] = typer.Option(None, "--junit", metavar="FILE",
+                                         help="Also write a JUnit XML file: a test case per run, each violated "
+                                              "criterion a failure."),
+    summary_md: Optional[Path] = typer.Option(None, "--summary-md", metavar="FILE",
+                                              help="Also write a Markdown summary (pass rates, gates, worst runs), "
+                                                   "e.g. to $GITHUB_STEP_SUMMARY."),
 ) -> None:
     """Run a sweep: many runs of a base scenario with keys varied (grid, random, monte-carlo, sobol,
     latin-hypercube), each judged by the sweep's criteria.
@@ -194,6 +200,10 @@ def sweep(
         from hsavctl.workers import worker_count
 
         n = worker_count(workers)
+        from hsavctl.sweep.ci import check_output_file, write_ci_files
+
+        check_output_file(junit, "--junit")
+        check_output_file(summary_md, "--summary-md")
         if dry_run:
             _dry_run(sweep_file, console)
             return
@@ -209,6 +219,7 @@ def sweep(
         finally:
             if progress is not None:
                 progress.close()
+        write_ci_files(results, junit=junit, summary_md=summary_md)
     _headline(results, plan.sweep.name)
 
 
@@ -216,6 +227,13 @@ def _counts(by_status: dict, reused: int | None = None) -> str:
     tail = f"; {reused} reused" if reused is not None else ""
     return (f"{by_status.get('ok', 0)} ok, {by_status.get('diverged', 0)} diverged, "
             f"{by_status.get('failed', 0)} failed{tail}")
+
+
+def _stopped_line(manifest: dict) -> None:
+    stopped = manifest.get("stopped") or {}
+    if stopped.get("early"):
+        typer.echo(f"  stopped early after {stopped['points_judged']} of {stopped['points']} "
+                   f"{'points' if manifest.get('arms') else 'runs'}: {stopped['why']}")
 
 
 def _headline(results, name: str) -> None:
@@ -235,9 +253,11 @@ def _headline(results, name: str) -> None:
         verdict = "" if need is None else f" {'>=' if need.met else '<'} required {need.required:.1%}"
         typer.echo(f"{word}: {name}: {rate.runs} runs ({_counts(counts, counts['reused'])}), pass rate "
                    f"{rate.rate:.1%} (95% CI {lo:.1%}-{hi:.1%}){verdict} -> {results.path}")
+        _stopped_line(manifest)
         raise typer.Exit(code)
     typer.echo(f"{word}: {name}: {counts['runs']} runs in {len(results.arms)} arms on common vehicles "
                f"({_counts(counts, counts['reused'])}) -> {results.path}")
+    _stopped_line(manifest)
     by_arm = {g.arm: g for g in gates if g.kind == "pass_rate"}
     for r in results.per_arm():
         lo, hi = r.passed.interval_95
@@ -279,6 +299,9 @@ def summarize(
     pooled = " (all arms pooled; per arm below)" if report.arms else ""
     console.print(f"pass rate {report.pass_rate:.1%} ({report.passed}/{report.runs}){pooled}, "
                   f"Wilson 95% CI {lo:.1%} - {hi:.1%}{need}")
+    if report.stopped.get("early"):
+        console.print(f"stopped early after {report.stopped.get('points_judged')} of {report.stopped.get('points')} "
+                      f"{'points' if report.arms else 'runs'}: {report.stopped.get('why')}")
     if report.arms:
         _print_arms(report, console)
     crit = list(report.groups[0].criteria) if report.groups else []

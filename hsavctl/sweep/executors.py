@@ -27,11 +27,12 @@ from pathlib import Path
 
 from hsavctl import logs
 from hsavctl.errors import HsavError, InputError, OutputError
+from hsavctl.sweep.outputs import OutputPolicy
 
 _LOG = logs.get_logger("sweep")
 
 __all__ = ["PIN_THREADS", "CRASH_HOOK", "RunTask", "RunResult", "run_task", "LocalExecutor",
-           "DaskExecutor", "SweepInterrupted", "SweepError"]
+           "DaskExecutor", "SweepInterrupted", "SweepError", "close_executor"]
 
 PIN_THREADS = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
                "NUMBA_NUM_THREADS": "1"}
@@ -71,6 +72,8 @@ class RunTask:
     """Absolute folder receiving ``<run_id>/``."""
     recording: bool | None = None
     """False: no recording.rrd whatever the scenario says; None: as the scenario's outputs say."""
+    outputs: OutputPolicy | None = None
+    """Which runs keep their time series, decimated how (the sweep's ``outputs``); None: every run, whole."""
 
 
 @dataclass(frozen=True)
@@ -102,8 +105,10 @@ def run_task(task: RunTask) -> RunResult:
         if scenario_hash(scenario, vehicle) != task.run_id:
             raise RuntimeError(f"the scenario reached the worker with hash {scenario_hash(scenario, vehicle)}, "
                                f"not {task.run_id}; is the worker's hsavctl the same version?")
-        summary = execute(scenario, vehicle, out_root=Path(task.runs_dir),
-                          run_id=task.run_id, recording=task.recording)
+        policy = task.outputs
+        keep = None if policy is None else (lambda run: policy.keeps(run.status.value, run.metrics))
+        summary = execute(scenario, vehicle, out_root=Path(task.runs_dir), run_id=task.run_id,
+                          recording=task.recording, keep_series=keep, decimate=policy.decimate if policy else 1)
     except OutputError as exc:  # the folder cannot be written (a full disk): the sweep stops, not the run fails
         return RunResult(task.index, task.run_id, UNWRITABLE, str(exc), None, time.perf_counter() - t0, where)
     except Exception as exc:  # a bug: no run directory
@@ -222,14 +227,43 @@ class _Slot:
 
 class LocalExecutor:
     """``workers`` processes on this machine (multiprocessing spawn context), each running many tasks
-    (None: one per core; at most one per core: :func:`hsavctl.workers.worker_count`)."""
+    (None: one per core; at most one per core: :func:`hsavctl.workers.worker_count`).
+
+    With ``keep_alive``, the processes that finish a :meth:`map` stay up, idle, for the next one
+    (a tune's generations: no new processes, imports and compiled-code loads per generation) until
+    :meth:`close` (or the ``with`` block ends); otherwise each :meth:`map` starts and stops its own.
+    """
 
     kind = "local"
 
-    def __init__(self, workers: int | None = None):
+    def __init__(self, workers: int | None = None, *, keep_alive: bool = False):
         from hsavctl.workers import worker_count
 
         self.workers = worker_count(workers)  # at most one per core; map() starts at most one per task
+        self.keep_alive = keep_alive
+        self._idle: list[_Slot] = []
+
+    def __enter__(self) -> LocalExecutor:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Stop the processes kept alive between maps (none without ``keep_alive``)."""
+        idle, self._idle = self._idle, []
+        self._stop(idle, abort=False)
+
+    def _slots(self, ctx, wanted: int) -> list[_Slot]:
+        """The live idle processes of earlier maps, topped up with new ones to ``wanted``."""
+        slots = [s for s in self._idle if s.process is not None and s.process.is_alive()]
+        self._stop([s for s in self._idle if s not in slots], abort=True)
+        self._idle = []
+        for number in range(len(slots), wanted):
+            slot = _Slot(number)
+            slot.start(ctx)
+            slots.append(slot)
+        return slots
 
     def map(self, tasks: Iterable[RunTask]) -> Iterator[RunResult]:
         """Run ``tasks``; yield each result as it completes (a dead worker's task as failed).
@@ -244,11 +278,10 @@ class LocalExecutor:
         if not pending:
             return
         ctx = mp.get_context("spawn")
-        slots = [_Slot(i) for i in range(min(self.workers, len(pending)))]
+        slots: list[_Slot] = []
         abort = True
         try:
-            for slot in slots:
-                slot.start(ctx)
+            slots = self._slots(ctx, min(self.workers, len(pending)))
             while pending or any(s.task is not None for s in slots):
                 for slot in slots:
                     if slot.process is not None and slot.ready and slot.task is None and pending:
@@ -298,7 +331,10 @@ class LocalExecutor:
                             slot.start(ctx)
             abort = False
         finally:
-            self._stop(slots, abort=abort)
+            if self.keep_alive and not abort:  # every task is done: the processes wait for the next map
+                self._idle = [s for s in slots if s.process is not None]
+            else:  # an early close or an error: the runs in flight are abandoned
+                self._stop(slots, abort=abort)
 
     @staticmethod
     def _stop(slots: list[_Slot], *, abort: bool) -> None:
@@ -319,6 +355,14 @@ class LocalExecutor:
                 p.join(timeout=5.0)
         for slot in slots:
             slot.close()
+
+
+def close_executor(executor) -> None:
+    """Stop what an executor keeps between maps (a keep-alive :class:`LocalExecutor`'s idle
+    processes); an executor that keeps nothing has no ``close``."""
+    close = getattr(executor, "close", None)
+    if close is not None:
+        close()
 
 
 # ---------------------------------------------------------------- dask
