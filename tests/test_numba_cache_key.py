@@ -9,8 +9,10 @@ from hsavctl import numba_cache
 
 
 def _uses_njit(path: Path) -> bool:
+    """numba's decorators, or hsavctl's one compile policy (hsavctl/jit.py)."""
     tree = ast.parse(path.read_text())
-    return any(isinstance(n, ast.Name) and n.id in ("njit", "jit", "intrinsic", "overload") for n in ast.walk(tree))
+    return any(isinstance(n, ast.Name) and n.id in ("njit", "jit", "intrinsic", "overload") for n in ast.walk(tree)) \
+        or any(isinstance(n, ast.ImportFrom) and n.module == "hsavctl.jit" for n in ast.walk(tree))
 
 
 def test_every_module_with_compiled_code_is_hashed():
