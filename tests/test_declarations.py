@@ -145,6 +145,21 @@ def test_the_numba_cache_key_covers_the_tables():
             "sim/tableaux.py"} <= hashed
 
 
+def test_the_generated_layout_constants_are_current():
+    """control/ and vehicle/layout_constants.py are what tools/generate_layout_constants.py writes
+    from the tables now, and the compile cache's key covers them."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("generate_layout_constants",
+                                                  REPO / "tools" / "generate_layout_constants.py")
+    gen = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(gen)
+    for path, text in gen.render().items():
+        assert (REPO / path).read_text() == text, f"{path}: run python tools/generate_layout_constants.py"
+    hashed = {p.relative_to(numba_cache.PACKAGE).as_posix() for p in numba_cache.compiled_sources()}
+    assert {"control/layout_constants.py", "vehicle/layout_constants.py"} <= hashed
+
+
 NEW_SIGNAL = ('    Signal("altitude_ref_accel_ft_s2", "ft/s^2", "second derivative of the filtered altitude '
               'reference", state="H_REF_D2", rerun=True),\n')
 

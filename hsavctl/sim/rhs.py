@@ -23,6 +23,12 @@ from hsavctl.vehicle.model import plant_derivatives
 
 MEAS_STATE = tuple(getattr(P, name) for name in MEASURED)  # plant states the controller measures
 
+# Bound per compiled copy by numba_cache.specialise (rhs_of, closed_loop_rhs): which optional parts
+# the run has, its law's compiled ``controls`` and, for the Python entry point, the right-hand side.
+PROFILES = SENSORS = ACTUATORS = False
+law_controls = None
+rhs = None
+
 
 @compiled("fma")
 def command_filter(y: np.ndarray, i0: int, u: float, wn: float, zeta: float, dy: np.ndarray) -> None:
@@ -87,7 +93,7 @@ def _closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.n
     dy[L.H_INT] = 0.0
     h_cmd = u[U_H_CMD]
     v_cmd = u[U_V_CMD]
-    if PROFILES:  # noqa: F821 (bound per run, as the two below)
+    if PROFILES:
         h_cmd += profile_value(c, law.sizes.prof_h, t)
         v_cmd += profile_value(c, law.sizes.prof_v, t)
     command_filter(y, L.H_REF, h_cmd, c[L.FILTER_WN], c[L.FILTER_ZETA], dy)
@@ -101,7 +107,7 @@ def _closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.n
     n_noise = law.sizes.noise_n
     for ch in range(L.N_MEAS):
         dy[L.DELAY0 + ch] = 0.0
-    sensed = SENSORS and (delay > 0.0 or n_noise > 0)  # noqa: F821
+    sensed = SENSORS and (delay > 0.0 or n_noise > 0)
     if sensed:
         k = int(u[U_NOISE_IDX])
         for ch in range(L.N_MEAS):
@@ -125,13 +131,13 @@ def _closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.n
     if ext > 0:
         for i in range(ext, ext + L.N_EXT):
             dy[i] = 0.0
-    elev_cmd, thr_cmd = law_controls(law, y, u, c, h_cmd, v_cmd, dy, aux, s)  # noqa: F821 (bound per law)
+    elev_cmd, thr_cmd = law_controls(law, y, u, c, h_cmd, v_cmd, dy, aux, s)
 
     if sensed:
         for ch in range(L.N_MEAS):
             y[MEAS_STATE[ch]] = s[L.S_TRUE + ch]
 
-    if ACTUATORS:  # noqa: F821 (the actuators: control/actuators.py)
+    if ACTUATORS:  # the actuators: control/actuators.py
         elev, thr = actuators.apply(y, c, ext, elev_cmd, thr_cmd, dy, aux)
     else:
         elev, thr = actuators.ideal(c, elev_cmd, thr_cmd, dy, aux)
@@ -180,7 +186,7 @@ def rhs_of(law, c: np.ndarray):
 
 
 def _call_rhs(law, t, y, u, p, c, dy, aux, s):
-    rhs(law, t, y, u, p, c, dy, aux, s)  # noqa: F821 (bound by closed_loop_rhs)
+    rhs(law, t, y, u, p, c, dy, aux, s)
 
 
 _FROM_PYTHON: dict = {}

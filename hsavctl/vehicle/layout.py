@@ -1,23 +1,13 @@
-"""Named indices of the plant state and of the packed vehicle parameter vector, built at import from
-the tables of hsavctl/declarations.py.
+"""Named indices of the plant state and of the packed vehicle parameter vector.
 
 The compiled core works on flat float64 arrays; these module-level integers are read by numba as
 compile-time constants. The plant state's indices (``V, GAMMA, H, ALPHA, Q, BETA, BETA_DOT``:
 velocity [ft/s], flight-path angle [rad], altitude [ft], angle of attack [rad], pitch rate
 [rad/s], throttle setting [-], throttle rate [1/s]) come from the closed-loop state's table in
-hsavctl/declarations.py, where the plant comes first.
+hsavctl/declarations.py, where the plant comes first; the parameters' (``MASS ... SOS2``, and
+``N_PLANT``, ``N_PARAMS``) from hsavctl/vehicle/table.py. Both are written out in
+hsavctl/vehicle/layout_constants.py by tools/generate_layout_constants.py: edit the tables and
+regenerate (tests/test_declarations.py checks that it is current).
 """
 
-from hsavctl.declarations import PLANT as _PLANT
-from hsavctl.declarations import STATE as _STATE
-from hsavctl.declarations import VEHICLE as _VEHICLE
-from hsavctl.declare import Layout as _Layout
-
-globals().update({k: v for k, v in _Layout(_STATE).constants().items() if k in _PLANT})
-N_PLANT = len(_PLANT)
-
-# The packed vehicle parameters p: MASS, IYY, ..., SOS2, from the table VEHICLE in
-# hsavctl/declarations.py (name, unit, description and the vehicle file's field of each).
-_P = _Layout(_VEHICLE)
-globals().update(_P.constants())
-N_PARAMS = _P.end
+from hsavctl.vehicle.layout_constants import *  # noqa: F403  (every name is defined there, one a line)

@@ -78,7 +78,7 @@ def pack(vehicle: Vehicle, uncertainty=None) -> np.ndarray:
     """
     from types import SimpleNamespace
 
-    from hsavctl.declarations import VEHICLE
+    from hsavctl.vehicle.table import VEHICLE
 
     x = SimpleNamespace(vehicle=vehicle, factors=_factors(uncertainty))
     p = np.zeros(P.N_PARAMS)
