@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -66,17 +67,17 @@ def make_scenario(**sections):
     return Scenario.model_validate(data)
 
 
+@dataclass(frozen=True)
 class ColdCache:
-    """What one empty compile cache gave, filled once per test session (tests/core_golden.py):
+    """What one empty compile cache gave, filled once per test session (tests/core_golden.py)."""
 
-    - ``cli``: ``hsavctl run`` of 1 s of Fig. 1 into the empty cache (it compiles that run's
-      code in its process), and ``cli_folder``, its run folder;
-    - ``first``: every golden run and the probe (the same 1 s of Fig. 1), in a process that
-      compiles everything else the runs use; ``first_stderr``;
-    - ``cached``: the same, in a process that loads all of it from the cache, the closed loop's
-      right-hand side linearised from Python first (tests/core_golden.py LINEARIZED); ``cached_stderr``;
-    - ``warm_cli``: ``hsavctl run`` of the same 1 s again, all of it from the cache.
-    """
+    cli: subprocess.CompletedProcess  # `hsavctl run` of 1 s of Fig. 1 into the empty cache (compiles it)
+    cli_folder: Path  # its run folder
+    first: dict  # every golden run and the probe, in a process compiling everything else they use
+    first_stderr: str
+    cached: dict  # the same, loaded from the cache, closed loops linearised from Python first (LINEARIZED)
+    cached_stderr: str
+    warm_cli: subprocess.CompletedProcess  # `hsavctl run` of the same 1 s again, all from the cache
 
 
 def _env_with_cache(cache: Path, **extra: str) -> dict[str, str]:
@@ -102,13 +103,11 @@ def cold_cache(tmp_path_factory) -> ColdCache:
     """One empty compile cache shared by the golden, first-run and compile-notice checks."""
     root = tmp_path_factory.mktemp("cold-cache")
     env = _env_with_cache(root / "cache")
-    cc = ColdCache()
     fig1 = str(REPO / "scenarios" / "fig1-altitude-step.yaml")
     cli = [sys.executable, "-m", "hsavctl", "run", fig1, "--no-recording", "--set", "simulation.duration_s=1", "--out"]
-    cc.cli = subprocess.run(cli + [str(root / "cli")], cwd=root, env=env, capture_output=True, text=True, timeout=1200)
-    cc.cli_folder = root / "cli" / "fig1-altitude-step"
-    cc.first, cc.first_stderr = golden_dump(root, "first", env)
-    cc.cached, cc.cached_stderr = golden_dump(root, "cached", env, "--linearize-first")
-    cc.warm_cli = subprocess.run(cli + [str(root / "warm")], cwd=root, env=env, capture_output=True, text=True,
-                                 timeout=1200)
-    return cc
+    cold = subprocess.run(cli + [str(root / "cli")], cwd=root, env=env, capture_output=True, text=True, timeout=1200)
+    first, first_stderr = golden_dump(root, "first", env)
+    cached, cached_stderr = golden_dump(root, "cached", env, "--linearize-first")
+    warm = subprocess.run(cli + [str(root / "warm")], cwd=root, env=env, capture_output=True, text=True, timeout=1200)
+    return ColdCache(cli=cold, cli_folder=root / "cli" / "fig1-altitude-step", first=first, first_stderr=first_stderr,
+                     cached=cached, cached_stderr=cached_stderr, warm_cli=warm)
