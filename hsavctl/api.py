@@ -237,15 +237,16 @@ def open_run(run_dir: Path | str) -> Run:
 
     from hsavctl.config.schema import Scenario
     from hsavctl.io import run_folder as RF
+    from hsavctl.io import run_folder_read as RR
     from hsavctl.results import Run, RunStatus, metrics_from_json
     from hsavctl.vehicle.params import Vehicle
 
     run_dir = _path_arg("run_dir", run_dir)
-    summary = RF.read_summary(run_dir)
-    RF.check_intact(run_dir, summary)
+    summary = RR.read_summary(run_dir)
+    RR.check_intact(run_dir, summary)
     try:
-        scenario = Scenario.model_validate(yaml.safe_load(RF.read_text(run_dir, RF.SCENARIO) or ""))
-        vehicle = Vehicle.model_validate(yaml.safe_load(RF.read_text(run_dir, RF.VEHICLE) or ""))
+        scenario = Scenario.model_validate(yaml.safe_load(RR.read_text(run_dir, RF.SCENARIO) or ""))
+        vehicle = Vehicle.model_validate(yaml.safe_load(RR.read_text(run_dir, RF.VEHICLE) or ""))
         status = RunStatus(summary.get("status"))
     except (yaml.YAMLError, ValidationError, ValueError) as exc:
         raise RunFolderError(f"{run_dir}: cannot read the run back ({str(exc).splitlines()[0]}); "
@@ -256,11 +257,11 @@ def open_run(run_dir: Path | str) -> Run:
     if RF.TIMESERIES in summary.get("files", []):
         from hsavctl.io.parquet import column_to_numpy
 
-        table, units, descriptions = RF.read_columns(run_dir)
+        table, units, descriptions = RR.read_columns(run_dir)
         columns = {name: column_to_numpy(table.column(name)) for name in table.column_names}
     details = {k: v for k, v in summary.items()
                if k not in ("status", "reason", "metrics", "metric_units", "trim", "files")}
-    log = (RF.read_text(run_dir, RF.LOG) or "").splitlines()
+    log = (RR.read_text(run_dir, RF.LOG) or "").splitlines()
     return Run(scenario=scenario, vehicle=vehicle, status=status, reason=str(summary.get("reason") or ""),
                metrics=metrics_from_json(summary.get("metrics")), trim=summary.get("trim") or {},
                columns=columns, units=units, descriptions=descriptions, details=details, log=log, path=run_dir)

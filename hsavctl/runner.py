@@ -19,6 +19,7 @@ from hsavctl.config.loader import resolved_yaml, scenario_hash
 from hsavctl.config.schema import Scenario
 from hsavctl.errors import TrimError
 from hsavctl.io import run_folder as RF
+from hsavctl.io import run_folder_read as RR
 from hsavctl.provenance import provenance
 from hsavctl.results import Run, RunStatus
 from hsavctl.vehicle.params import Vehicle
@@ -241,7 +242,7 @@ def execute(scenario: Scenario, vehicle: Vehicle, *, out_root: Path, run_id: str
                            recording_writer=recording_writer, decimate=decimate)
         logs.event(_LOG, logging.INFO, "run %s: %s%s -> %s", run_id or scenario.name, run.status.value,
                    f" ({run.reason})" if run.reason else "", folder, status=run.status.value, folder=str(folder))
-    return RF.read_summary(folder)
+    return RR.read_summary(folder)
 
 
 def exit_code(summary: dict) -> int:

@@ -30,11 +30,11 @@ def load_run(run_dir: Path) -> tuple[dict[str, Any], list[tuple[str, int]]]:
     Raises:
         RunFolderError: the folder or its summary.json is missing or not a JSON object.
     """
-    from hsavctl.io import run_folder as RF
+    from hsavctl.io import run_folder_read as RR
 
-    summary = RF.read_summary(run_dir)
-    RF.check_intact(run_dir, summary)
-    return summary, RF.list_files(run_dir)
+    summary = RR.read_summary(run_dir)
+    RR.check_intact(run_dir, summary)
+    return summary, RR.list_files(run_dir)
 
 
 def _fmt(value: Any) -> str:

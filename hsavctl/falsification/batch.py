@@ -55,7 +55,7 @@ def run_batch(plan: FalsifyPlan, label: str, vehicles: Sequence[Mapping[str, flo
     Returns:
         ``([(run_id, summary, grade) per vehicle in order], runs computed in this process)``.
     """
-    from hsavctl.io import run_folder as RF
+    from hsavctl.io import run_folder_read as RR
     from hsavctl.sweep import folder as S
     from hsavctl.sweep.loop import run_sweep
 
@@ -65,7 +65,7 @@ def run_batch(plan: FalsifyPlan, label: str, vehicles: Sequence[Mapping[str, flo
     out = []
     durations = {r.run_id: r.scenario.simulation.duration_s for r in sweep_plan.runs}
     for run_id in ids:
-        summary = RF.verify_run_dir(S.run_dir(outcome.sweep_dir, run_id), run_id) or {
+        summary = RR.verify_run_dir(S.run_dir(outcome.sweep_dir, run_id), run_id) or {
             "status": "failed", "reason": "the worker died while running it"}
         out.append((run_id, summary, grade(summary, plan.falsify.criteria, plan.scales, durations[run_id])))
     return out, outcome.computed

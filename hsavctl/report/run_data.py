@@ -1,5 +1,5 @@
 """A run directory read for drawing: its time series, summary.json and scenario.yaml, through
-:mod:`hsavctl.io.run_folder` (which names a damaged or incomplete folder before it is read)."""
+:mod:`hsavctl.io.run_folder_read` (which names a damaged or incomplete folder before it is read)."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ import numpy as np
 
 from hsavctl.errors import InputError
 from hsavctl.io import run_folder as RF
+from hsavctl.io import run_folder_read as RR
 
 __all__ = ["RunData", "load_run", "is_run_dir", "REQUIRED_COLUMNS"]
 
@@ -71,7 +72,7 @@ def is_run_dir(path: Path) -> bool:
 
 def load_run(run_dir: Path, *, columns: Sequence[str] | None = None) -> RunData:
     """Read ``run_dir``'s time series (all columns, or only ``columns`` when given), summary and
-    scenario through :mod:`hsavctl.io.run_folder`.
+    scenario through :mod:`hsavctl.io.run_folder_read`.
 
     Raises:
         RunFolderError: the folder does not exist, is not a run directory, or its time series cannot be read.
@@ -80,9 +81,9 @@ def load_run(run_dir: Path, *, columns: Sequence[str] | None = None) -> RunData:
 
     run_dir = Path(run_dir)
     if (run_dir / RF.SUMMARY).is_file():  # a damaged output is named before it is read
-        RF.check_intact(run_dir, RF.read_summary(run_dir))
-    table, _, _ = RF.read_columns(run_dir, columns)
-    summary = RF.read_summary(run_dir)  # a folder without summary.json is not a finished run
+        RR.check_intact(run_dir, RR.read_summary(run_dir))
+    table, _, _ = RR.read_columns(run_dir, columns)
+    summary = RR.read_summary(run_dir)  # a folder without summary.json is not a finished run
     from hsavctl.io.parquet import column_to_numpy
 
     cols = {name: np.asarray(column_to_numpy(table.column(name)), dtype=float) for name in table.column_names}
@@ -91,7 +92,7 @@ def load_run(run_dir: Path, *, columns: Sequence[str] | None = None) -> RunData:
         raise InputError(f"{run_dir / RF.TIMESERIES}: no column(s) {missing}; is it a time series written by "
                          "`hsavctl run`?")
     try:
-        scenario = yaml.safe_load(RF.read_text(run_dir, RF.SCENARIO) or "")
+        scenario = yaml.safe_load(RR.read_text(run_dir, RF.SCENARIO) or "")
     except yaml.YAMLError:  # a missing or damaged scenario.yaml loses only the subtitle
         scenario = {}
     return RunData(path=run_dir, columns=cols, summary=summary,

@@ -22,6 +22,7 @@ from typing import Any
 
 from hsavctl.errors import RunFolderError
 from hsavctl.io import run_folder as RF
+from hsavctl.io import run_folder_read as RR
 from hsavctl.io.atomic import atomic_path, write_text_atomic
 from hsavctl.sweep.stats import Proportion
 
@@ -65,7 +66,7 @@ def wrote_sweep(sweep_dir: Path) -> bool:
 
 def verify_run_dir(folder: Path, run_id: str) -> dict | None:
     """The run's summary if the sweep's run folder is complete and is the run ``run_id``, else None."""
-    return RF.verify_run_dir(folder, run_id)
+    return RR.verify_run_dir(folder, run_id)
 
 
 def clean_stale(runs_dir: Path) -> int:
