@@ -290,7 +290,8 @@ def run_sweep(sweep: Path | str | SweepPlan, out: Path | str, workers: int = 1, 
         ScenarioError: an invalid sweep file; InputError: bad options or runs already there without
         ``resume``; SweepError, SweepInterrupted.
     """
-    from hsavctl.sweep.executors import DaskExecutor, LocalExecutor
+    from hsavctl.sweep.dask_executor import DaskExecutor
+    from hsavctl.sweep.executors import LocalExecutor
     from hsavctl.sweep.loop import run_sweep as run
     from hsavctl.sweep.expand import SweepPlan, load_sweep
     from hsavctl.sweep.results import SweepResults

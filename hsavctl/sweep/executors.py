@@ -6,7 +6,8 @@
   numeric-library threads pinned to one. ``concurrent.futures.ProcessPoolExecutor`` is not used
   because one dying worker marks *every* pending future broken; here a dead worker (segfault,
   ``os._exit``, OOM kill) loses only the run it held, recorded as failed, and is restarted.
-* :class:`DaskExecutor`: ``dask.distributed``, on a LocalCluster or an existing scheduler.
+* :class:`~hsavctl.sweep.dask_executor.DaskExecutor` (its own module, which imports this one):
+  ``dask.distributed``, on a LocalCluster or an existing scheduler.
 The sweep loop itself (resume bookkeeping, execution, summary.parquet and manifest.json) is
 :func:`hsavctl.sweep.loop.run_sweep`.
 """
@@ -32,7 +33,7 @@ from hsavctl.sweep.outputs import OutputPolicy
 _LOG = logs.get_logger("sweep")
 
 __all__ = ["PIN_THREADS", "CRASH_HOOK", "RunTask", "RunResult", "run_task", "LocalExecutor",
-           "DaskExecutor", "SweepInterrupted", "SweepError", "close_executor"]
+           "SweepInterrupted", "SweepError", "close_executor"]
 
 PIN_THREADS = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
                "NUMBA_NUM_THREADS": "1"}
@@ -363,9 +364,3 @@ def close_executor(executor) -> None:
     close = getattr(executor, "close", None)
     if close is not None:
         close()
-
-
-# ---------------------------------------------------------------- dask
-
-
-from hsavctl.sweep.dask_executor import DaskExecutor  # noqa: E402,F401  (its own module; named here too)

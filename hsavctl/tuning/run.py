@@ -49,7 +49,8 @@ def make_executor(kind: str = "local", workers: int | None = None, scheduler: st
     """A sweep executor: ``local`` processes or ``dask`` (a LocalCluster, or ``scheduler``). The
     local one keeps its processes alive across the tune's generations and its validation; stop
     them with :func:`hsavctl.sweep.executors.close_executor` when done."""
-    from hsavctl.sweep.executors import DaskExecutor, LocalExecutor
+    from hsavctl.sweep.dask_executor import DaskExecutor
+    from hsavctl.sweep.executors import LocalExecutor
     from hsavctl.workers import worker_count
 
     workers = worker_count(workers)  # None: one per core; 0 and below refused
