@@ -18,7 +18,8 @@ import pytest
 from conftest import REPO, run_hsavctl
 from typer.testing import CliRunner
 
-from hsavctl.sweep.expand import draw_samples, expand_points, load_sweep, metric_names
+from hsavctl.sweep.draws import draw_samples, expand_points
+from hsavctl.sweep.expand import load_sweep, metric_names
 from hsavctl.sweep.schema import Criterion, Sweep
 from hsavctl.sweep.stats import clopper_pearson_interval, wilson_interval
 

@@ -26,7 +26,8 @@ def draw(
     of SWEEP are not part of the set. Exit codes: 0 written; 2 invalid input."""
     with handle_errors():
         from hsavctl.errors import InputError
-        from hsavctl.sweep.expand import draw_samples, stream_sweep
+        from hsavctl.sweep.draws import draw_samples
+        from hsavctl.sweep.expand import stream_sweep
         from hsavctl.sweep.schema import SAMPLED_METHODS
         from hsavctl.sweep.vehicle_set import FORMATS, write_vehicle_set
 

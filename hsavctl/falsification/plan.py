@@ -24,7 +24,7 @@ from hsavctl.config.schema import Scenario
 from hsavctl.falsification.margin import default_scale
 from hsavctl.falsification.schema import Falsify
 from hsavctl.sim.metrics import unknown_metric
-from hsavctl.sweep.expand import _fail, _setting, load_base
+from hsavctl.sweep.checks import _fail, _setting, load_base
 from hsavctl.tuning.plan import RUN_OUTPUTS, from_unit, numeric_key, to_unit
 
 __all__ = ["FalsifyPlan", "load_falsify", "default_population"]

@@ -137,7 +137,7 @@ def falsify(path: Path | str, *, out: Path | str = "results", executor="local", 
     from hsavctl.falsification.margin import grade
     from hsavctl.io.atomic import write_text_atomic
     from hsavctl.io.run_folder import _json_safe
-    from hsavctl.sweep.loop import _folder_lock, _utc, _versions
+    from hsavctl.sweep.bookkeeping import _folder_lock, _utc, _versions
     from hsavctl.tuning.run import make_executor
 
     plan = load_falsify(path)

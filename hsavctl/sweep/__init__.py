@@ -2,8 +2,14 @@
 
 * :mod:`~hsavctl.sweep.schema` -- the sweep file's pydantic models;
 * :mod:`~hsavctl.sweep.expand` -- loading, validating and expanding a sweep file into runs;
+* :mod:`~hsavctl.sweep.checks` -- checking a sweep file's entries against its base scenario;
+* :mod:`~hsavctl.sweep.draws` -- the pure expansion: grid points, seeded draws, one arm's points;
 * :mod:`~hsavctl.sweep.executors` -- running them: local processes or dask;
 * :mod:`~hsavctl.sweep.loop` -- the sweep loop: resume, execution, summary.parquet and manifest.json;
+* :mod:`~hsavctl.sweep.early_stop` -- the loop's early stop (``stop_when``) bookkeeping;
+* :mod:`~hsavctl.sweep.manifest` -- the per-arm judgement and what manifest.json holds;
+* :mod:`~hsavctl.sweep.bookkeeping` -- the output folder's lock, timestamps and versions (shared
+  by sweep, tune and falsify);
 * :mod:`~hsavctl.sweep.folder` -- the sweep folder: its file names, summary.parquet, manifest.json,
   the pass rule and the pass rate;
 * :mod:`~hsavctl.sweep.summary` -- the numbers ``hsavctl summarize`` prints;

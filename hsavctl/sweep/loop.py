@@ -1,12 +1,14 @@
 """The sweep loop: resume bookkeeping, running the tasks on an executor, then summary.parquet and
-manifest.json (through :mod:`hsavctl.sweep.folder`)."""
+manifest.json (through :mod:`hsavctl.sweep.folder`).
+
+The folder lock is :mod:`hsavctl.sweep.bookkeeping`'s, the early stop's bookkeeping
+:mod:`hsavctl.sweep.early_stop`'s, the per-arm judgement and manifest.json's content
+:mod:`hsavctl.sweep.manifest`'s."""
 
 from __future__ import annotations
 
 import contextlib
-import datetime as _dt
 import logging
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -15,7 +17,10 @@ from pathlib import Path
 from hsavctl import logs
 from hsavctl.errors import InputError, OutputError
 from hsavctl.provenance import provenance
+from hsavctl.sweep.bookkeeping import _folder_lock, _utc
+from hsavctl.sweep.early_stop import _look, _point_order, _prefix_counter, _stopped
 from hsavctl.sweep.executors import UNWRITABLE, RunResult, RunTask, SweepInterrupted
+from hsavctl.sweep.manifest import _judge, _manifest
 
 __all__ = ["Progress", "SweepOutcome", "run_sweep"]
 
@@ -91,49 +96,6 @@ class SweepOutcome:
         if not self.gates:
             return 0 if self.require_pass_rate is None or self.pass_rate >= self.require_pass_rate else 1
         return exit_code(self.gates)
-
-
-@contextlib.contextmanager
-def _folder_lock(sweep_dir: Path, kind: str = "sweep"):
-    """One sweep (or ``kind``) process per output folder (an advisory lock, released even on SIGKILL)."""
-    try:
-        import fcntl
-    except ImportError:  # not POSIX
-        yield
-        return
-    path = sweep_dir / ".lock"
-    try:
-        fh = open(path, "a+")
-    except OSError as exc:
-        raise OutputError(f"{sweep_dir}: cannot write the {kind} folder there: {exc.strerror or exc}") from None
-    try:
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:  # a busy folder is the caller's input, not a failed run: exit 2
-            raise InputError(f"{sweep_dir} is in use by another hsavctl {kind}; wait for it to end "
-                             "or choose another --out") from None
-        yield
-    finally:
-        fh.close()
-
-
-def _versions(kind: str) -> dict[str, str]:
-    from importlib import metadata
-
-    from hsavctl import __version__
-
-    out = {"hsavctl": __version__, "python": sys.version.split()[0]}
-    names = ["numpy", "scipy", "numba", "pydantic", "pyarrow", "rerun-sdk"]
-    if kind == "dask":
-        names += ["dask", "distributed"]
-    for name in names:
-        with contextlib.suppress(metadata.PackageNotFoundError):
-            out[name] = metadata.version(name)
-    return out
-
-
-def _utc() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
 
 
 def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: bool | None = None,
@@ -285,60 +247,6 @@ def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: boo
     return outcome
 
 
-def _prefix_counter(plan):
-    """A :class:`~hsavctl.sweep.sequential.PrefixCounter` over the plan's points, in point order."""
-    from hsavctl.sweep.sequential import PrefixCounter
-
-    units: dict[int, list] = {}
-    for run in plan.runs:
-        units.setdefault(run.pair_key, []).append((run.arm, run.run_id))
-    return PrefixCounter(sorted(units.items()))
-
-
-def _point_order(plan) -> dict[str, tuple[int, int]] | None:
-    """run_id -> (point, arm position) with arms (so that the points finish in order), else None."""
-    if not plan.sweep.arms:
-        return None
-    names = plan.sweep.arm_names
-    order: dict[str, tuple[int, int]] = {}
-    for run in plan.runs:
-        order.setdefault(run.run_id, (run.pair_key, names.index(run.arm)))
-    return order
-
-
-def _look(rule, counter) -> dict | None:
-    """Move the prefix on point by point; the stop (why, sequences) at the first point the rule
-    is met, else None."""
-    while counter.advance():
-        why, seqs = rule.check(counter.counts)
-        if why is not None:
-            return {"why": why, "per_arm": seqs}
-    return None
-
-
-def _stopped(rule, counter, stop: dict | None) -> dict:
-    """manifest.json's ``stopped``: whether the sweep stopped early, why, and the sequences."""
-    from hsavctl.sweep.sequential import METHOD
-
-    total = counter.total
-    seqs = stop["per_arm"] if stop is not None else rule.check(counter.counts)[1]
-    return {"early": stop is not None and len(counter.points) < total, "why": stop["why"] if stop else None,
-            "points_judged": len(counter.points), "points": total, "method": METHOD,
-            "confidence": rule.confidence,
-            "per_arm": {("" if a is None else a): v for a, v in seqs.items()}}
-
-
-def _judge(plan, rows):
-    """``(per-arm results, gates)`` of the summary rows (:mod:`hsavctl.sweep.arms`)."""
-    from hsavctl.sweep import arms as A
-    from hsavctl.sweep.folder import row_passes
-
-    sweep = plan.sweep
-    passes = lambda r: row_passes(r, sweep.criteria)  # noqa: E731
-    results = A.arm_results(rows, list(sweep.criteria), sweep.arm_names, passed=passes)
-    return results, A.gates(A.gate_spec(sweep), results, rows, passed=passes)
-
-
 def _check_memory(plan, executor) -> None:
     """Refuse (InputError, nothing written) a sweep whose tasks, summaries and rows (and, on Dask,
     its task graph), or whose runs in flight on this machine's workers, cannot fit in memory."""
@@ -354,55 +262,3 @@ def _check_memory(plan, executor) -> None:
     if problem is not None:
         raise InputError(f"{plan.path}: {problem}")
 
-
-def _manifest(plan, executor, outcome: SweepOutcome, progress: Progress, metrics, rate, rows, stale: int,
-              started_utc: str, run_wall_s: float, sim_wall_s: float) -> dict:
-    """What manifest.json holds."""
-    sweep, n, interval, passed = plan.sweep, outcome.runs, rate.interval_95, rate.passed
-    pass_rate, by_status, wall_s = outcome.pass_rate, outcome.by_status, outcome.wall_s
-    manifest = {
-        "name": sweep.name,
-        "sweep_file": str(plan.path),
-        "sweep_yaml": plan.text,
-        "base": str(plan.base_path),
-        "method": sweep.method,
-        "samples": sweep.samples,
-        "seed": sweep.seed,
-        "seeding": ("random/monte-carlo: sample s draws from SeedSequence(seed, spawn_key=(s,)); "
-                    "sobol/latin-hypercube: one scrambled sequence seeded with SeedSequence(seed)"),
-        "parameters": plan.parameter_names,
-        "arms": dict(sweep.arms) if sweep.arms else None,
-        "vehicles": sweep.vehicles,
-        "metrics": metrics,
-        "criteria": {k: v.model_dump(exclude_none=True) for k, v in sweep.criteria.items()},
-        "outputs": {"timeseries": sweep.timeseries_policy, "decimate": sweep.outputs.decimate},
-        "require_pass_rate": sweep.required_rate(None),
-        "pass_rate": pass_rate,
-        "pass_rate_wilson_95": list(interval),
-        "passed": outcome.exit_code == 0,
-        "exit_code": outcome.exit_code,
-        "gates": [g.to_dict() for g in outcome.gates],
-        "counts": {"requested": plan.requested, "runs": n, "duplicates": plan.requested - n,
-                   "reused": progress.reused, "computed": progress.computed, "passed": passed,
-                   **by_status, "stale_partial_removed": stale},
-        "duplicates": plan.duplicates,
-        "unique_runs": plan.unique_runs,
-        "executor": {"kind": executor.kind, "workers": executor.workers,
-                     "scheduler": getattr(executor, "scheduler", None)},
-        **provenance(),
-        "versions": _versions(executor.kind),
-        "timings": {"started_utc": started_utc, "finished_utc": _utc(), "wall_s": wall_s,
-                    "run_wall_s_total": run_wall_s, "simulation_wall_s_total": sim_wall_s,
-                    "runs_per_s": progress.computed / wall_s if wall_s > 0 else None},
-    }
-    if sweep.arms:
-        from hsavctl.sweep.arms import comparisons
-        from hsavctl.sweep.folder import row_passes
-
-        manifest["require_pass_rate_per_arm"] = (dict(sweep.require_pass_rate)
-                                                 if isinstance(sweep.require_pass_rate, dict) else None)
-        manifest["require"] = sweep.require.model_dump() if sweep.require is not None else None
-        manifest["per_arm"] = {r.arm: r.to_dict() for r in outcome.arms}
-        manifest["pairs"] = [c.to_dict() for c in comparisons(
-            rows, sweep.compared_pairs(), passed=lambda r: row_passes(r, sweep.criteria), metrics=list(sweep.criteria))]
-    return manifest

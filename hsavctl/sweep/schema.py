@@ -2,7 +2,7 @@
 
 Like the scenario schema, every model is frozen and forbids unknown keys, and every field has a
 description. Checks that need the base scenario or the metric names (parameter paths, criteria)
-live in :mod:`hsavctl.sweep.expand`, which knows the file's lines.
+live in :mod:`hsavctl.sweep.checks`, which knows the file's lines.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Frozen vehicle sets: the draws of a sweep's distribution parameters, written once and flown again.
 
 ``hsavctl vehicles draw SWEEP --out set.parquet`` (or ``set.csv``) writes the samples a sweep file
-would draw (its method, samples, seed and distribution parameters; :func:`hsavctl.sweep.expand.draw_samples`),
+would draw (its method, samples, seed and distribution parameters; :func:`hsavctl.sweep.draws.draw_samples`),
 and ``vehicles: set.parquet`` in a sweep or a tune flies exactly those samples.
 
 Layout, the same in both formats:

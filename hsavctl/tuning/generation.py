@@ -87,7 +87,8 @@ def _sweep_plan(plan: TunePlan, generation: int, candidates: Sequence[Mapping[st
     import yaml
 
     from hsavctl.config.loader import scenario_hash
-    from hsavctl.sweep.expand import RunSpec, SweepPlan, draw_samples, unique_runs
+    from hsavctl.sweep.draws import draw_samples
+    from hsavctl.sweep.expand import RunSpec, SweepPlan, unique_runs
     from hsavctl.sweep.schema import Parameter
 
     per = plan.tune.vehicles.per_generation

@@ -21,7 +21,7 @@ from typing import Any
 from hsavctl.config.loader import LineMap, apply_overrides, load_yaml_mapping, validate_model
 from hsavctl.config.schema import Scenario
 from hsavctl.sim.metrics import unknown_metric
-from hsavctl.sweep.expand import _fail, _setting, load_base, probe_values
+from hsavctl.sweep.checks import _fail, _setting, load_base, probe_values
 from hsavctl.sweep.schema import Sweep
 from hsavctl.tuning.memory import tune_memory_problem
 from hsavctl.tuning.schema import Tune
@@ -181,7 +181,7 @@ def load_tune(path: Path | str) -> TunePlan:
 def _with_set(tune: Tune, path: Path, base_data: dict, base_path: Path, display: str, lines: LineMap):
     """``(tune with per_generation = the set's size, the set's rows)``; every column is checked at
     its smallest and largest value, and must not be a tuned parameter."""
-    from hsavctl.sweep.expand import _where
+    from hsavctl.sweep.checks import _where
     from hsavctl.sweep.vehicle_set import load_vehicle_set
 
     key = "vehicles.set"

@@ -142,7 +142,7 @@ def tune(path: Path | str, *, out: Path | str = "results", executor="local", wor
     from hsavctl.io.ownership import claim
     from hsavctl.provenance import provenance
     from hsavctl.sweep.executors import close_executor
-    from hsavctl.sweep.loop import _folder_lock, _utc, _versions
+    from hsavctl.sweep.bookkeeping import _folder_lock, _utc, _versions
     from hsavctl.tuning import finish, search
 
     if executor is None or isinstance(executor, str):  # made here, so stopped here
