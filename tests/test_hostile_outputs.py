@@ -18,6 +18,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 from hostile_support import cli
+
+from hsavctl.errors import RunFolderError
 from test_hostile import ENVELOPE, REPO, WINGED_CONE, assert_input_error, snapshot, write_scenario, write_sweep
 
 FIG1 = REPO / "scenarios" / "fig1-altitude-step.yaml"
@@ -103,6 +105,25 @@ def test_sweep_refuses_a_folder_of_a_sweeps_file_names_it_did_not_write(tmp_path
     (mine / "manifest.json").write_text('{"name": "mine"}\n')
     refused_untouched(tmp_path, ("sweep", "mini.yaml", "--out", "out", "--workers", "1"),
                       str(Path("out") / "mini"), "not an hsavctl sweep folder")
+
+
+def test_a_folder_left_by_a_kill_while_its_marker_was_written_is_claimed_again(tmp_path):
+    """SIGKILL inside the marker's atomic write leaves only its temporary sibling: still hsavctl's."""
+    from hsavctl.io.ownership import MARKER, claim, marker_kind
+
+    folder = tmp_path / "sweep"
+    folder.mkdir()
+    (folder / f"{MARKER}.tmp-12345").write_text('{"written_by": "hsav')
+    claim(folder, "sweep", "demo")
+    assert marker_kind(folder) == "sweep" and sorted(p.name for p in folder.iterdir()) == [MARKER]
+    # a user's file beside it is still refused, untouched
+    other = tmp_path / "mine"
+    other.mkdir()
+    (other / f"{MARKER}.tmp-1").write_text("x")
+    (other / "notes.txt").write_text("mine")
+    with pytest.raises(RunFolderError):
+        claim(other, "sweep", "demo")
+    assert sorted(p.name for p in other.iterdir()) == [f"{MARKER}.tmp-1", "notes.txt"]
 
 
 def test_run_refuses_a_folder_of_a_runs_file_names_it_did_not_write(tmp_path):

@@ -21,6 +21,13 @@ __all__ = ["MARKER", "claim", "marker_kind", "parquet_metadata"]
 
 MARKER = ".hsavctl.json"
 _IGNORED = frozenset({".lock", MARKER})  # what hsavctl itself leaves in a folder before any output
+_MARKER_TEMP = MARKER + ".tmp-"  # the marker half-written by a process killed while writing it (io/atomic.py)
+
+
+def _before_output(name: str) -> bool:
+    """Whether an entry named ``name`` is what hsavctl leaves in a folder before any output: the lock,
+    the marker, or the marker's temporary sibling left by a process killed while writing it."""
+    return name in _IGNORED or name.startswith(_MARKER_TEMP)
 
 
 def marker_kind(folder: Path) -> str | None:
@@ -82,7 +89,7 @@ def claim(folder: Path, kind: str, name: str, *, legacy: Callable[[Path], bool] 
         if found == kind:
             return
         try:
-            empty = all(entry.name in _IGNORED for entry in folder.iterdir())
+            empty = all(_before_output(entry.name) for entry in folder.iterdir())
         except OSError as exc:
             raise OutputError(f"{folder}: cannot read the {kind} folder: {exc.strerror or exc}") from None
         if found is not None or not (empty or (legacy is not None and legacy(folder))):
@@ -91,6 +98,8 @@ def claim(folder: Path, kind: str, name: str, *, legacy: Callable[[Path], bool] 
                                  f"move it away or {hint}")
     try:
         folder.mkdir(parents=True, exist_ok=True)
+        for stale in folder.glob(_MARKER_TEMP + "*"):  # ours, from a process killed while writing the marker
+            stale.unlink(missing_ok=True)
         _write_marker(folder, kind, name)
     except OSError as exc:
         raise OutputError(f"{folder.parent}: cannot write the {kind} folder there: {exc.strerror or exc}") from None
