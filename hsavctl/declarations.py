@@ -120,6 +120,11 @@ STATE = (
     Entry("EXT", "", "the optional block: second-order actuator rates, dsc-nn-cf's xi1..xi3 (start at 0)",
           size=None, fill=lambda x: [0.0] * len(OPTIONAL) if x.extended else [],
           label="optional", mode="actuators / compensation", scale=1e-3, record=(("ext", "offset or 0"),)),
+    # The law's own states (hsavctl/law.py ``Law.states``), last: empty for the laws that have none
+    # here, so that a law's states change no other law's numbers. Each names itself
+    # (sim/driver.py typical_sizes, analysis/closed_loop.py).
+    Entry("LAW", "", "the controller law's own states, in the order it declares them", size=None,
+          fill=lambda x: x.law_y0, record=(("law_y", "offset"), ("law_n", "length"))),
 )
 PLANT = ("V", "GAMMA", "H", "ALPHA", "Q", "BETA", "BETA_DOT")  # the vehicle's own states, first
 
@@ -285,6 +290,8 @@ SIGNALS = (
              computed=f"true_term:{k}") for k, (n, u, unit, what) in enumerate(_TERMS)),
     *(Signal(f"{n}_error_{u}", unit, f"{n}_output_{u} - {n}_true_{u}: the approximation error",
              computed=f"diff:{n}_output_{u},{n}_true_{u}") for n, u, unit, what in _TERMS),
+    Signal(None, "1", "set to 1 when a law of hsavctl/law.py returns a non-finite command (never reset)",
+           aux="A_LAW_FAULT"),
     Signal("z3_rate_rad_s2", "rad/s^2", "z3' = (x3_bar - z3) / tau3, the filtered virtual control's rate (DSC kinds)",
            aux="A_Z3_DOT"),
     Signal("virtual_pitch_angle_terms_rad", "rad", "the part of x2_bar the terms make: -gf1 + g1 gamma_d' "
@@ -301,6 +308,7 @@ SCRATCH = (
     Entry("S_TERMS", "", "the nominal model's f1, g1, f3, g3 (dsc-nominal)", size=4),
     Entry("S_TRUE", "", "the true measured plant states, restored after the controller's call", size=len(_MEAS)),
     Entry("S_FREE", "", "free for a law's own use", size=3),
+    Entry("S_REF", "", "the filtered references a law receives (hsavctl/law.py H_D ... V_D1)", size=6),
 )
 
 # The input vector u: the piecewise-constant commands of the current step.
@@ -351,6 +359,7 @@ STATUS = (
     Status("STEP_FLOOR", 5, "the step size fell below its floor of 1e-12 s (the tolerance cannot be met)", "failed"),
     Status("STEP_BUDGET", 6, "the step budget simulation.max_steps ran out", "failed"),
     Status("STOPPED", 7, "the wall-time budget simulation.max_wall_time_s ran out", "failed"),  # the stop flag
+    Status("LAW_NONFINITE", 8, "the controller law returned a non-finite command", "failed"),  # A_LAW_FAULT
 )
 
 MEASURED = _MEAS

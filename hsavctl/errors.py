@@ -60,3 +60,8 @@ class MissingExtraError(HsavError, ImportError):
     """An optional dependency is missing; the message names the extra to install."""
 
     exit_code = 2
+
+
+class LawError(InputError):
+    """A controller law (hsavctl/law.py) that cannot be found, loaded, compiled or designed; the
+    message names its file and line."""

@@ -17,7 +17,7 @@ from pathlib import Path
 from hsavctl import __version__, logs
 from hsavctl.config.loader import resolved_yaml, scenario_hash
 from hsavctl.config.schema import Scenario
-from hsavctl.errors import TrimError
+from hsavctl.errors import LawError, TrimError
 from hsavctl.io import run_folder as RF
 from hsavctl.io import run_folder_read as RR
 from hsavctl.provenance import provenance
@@ -85,7 +85,7 @@ def _simulate(scenario: Scenario, vehicle: Vehicle, t_start: float, c_start: flo
     descriptions = {k: v[1] for k, v in COLUMNS.items()}
     try:
         result = simulate_scenario(scenario, vehicle)
-    except TrimError:
+    except (TrimError, LawError):  # no trim, or a law that cannot fly: the input's fault
         raise
     except Exception as exc:  # a bug or a numerical failure: record it as the run's outcome
         reason = f"{type(exc).__name__}: {exc}"
@@ -93,6 +93,8 @@ def _simulate(scenario: Scenario, vehicle: Vehicle, t_start: float, c_start: flo
               trailer=traceback.format_exc().rstrip().splitlines())
         return Run(scenario=scenario, vehicle=vehicle, status=RunStatus.FAILED, reason=reason, metrics={},
                    trim={}, columns={}, units=units, descriptions=descriptions, details=details)
+    units.update((k, v[0]) for k, v in result.law_columns.items())
+    descriptions.update((k, v[1]) for k, v in result.law_columns.items())
     trim = result.trim.as_dict()
     integrator = {"steps": result.steps, **{k: v for k, v in result.info.items() if k != "network_fit_relative_rms"},
                   "simulation_wall_time_s": result.sim_wall_time_s}

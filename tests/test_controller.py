@@ -61,7 +61,7 @@ def _rhs(prob, y, h_cmd=None, v_cmd=None):
     u = np.zeros(core.N_INPUT)
     u[core.U_H_CMD] = prob.trim.altitude_ft if h_cmd is None else h_cmd
     u[core.U_V_CMD] = prob.trim.velocity_ft_s if v_cmd is None else v_cmd
-    core.closed_loop_rhs(prob.law, 0.0, y, u, prob.plant, prob.ctrl, dy, aux, np.zeros(16))
+    core.closed_loop_rhs(prob.law, 0.0, y, u, prob.plant, prob.ctrl, dy, aux, np.zeros(L.N_SCRATCH))
     return dy, aux
 
 

@@ -44,39 +44,50 @@ class ClosedLoopModel:
 def _core_vector_field(scenario, vehicle, frozen_weights: bool = True):
     """The closed loop's right-hand side over the core's states (without the network weights when
     ``frozen_weights``: they stay at their initial values), the state at trim, and each state's
-    (name, group, typical size). Commands are held at trim (the profiles are evaluated before they
-    start, at t = -1 s)."""
+    (name, group, typical size). A law of hsavctl/law.py names its own states (``State.name``,
+    ``State.mode``). Commands are held at trim (the profiles are evaluated before they start, at
+    t = -1 s)."""
     from hsavctl.control import layout as L
+    from hsavctl.control import plugin
     from hsavctl.sim import core
     from hsavctl.sim.driver import build_problem
 
     prob = build_problem(scenario, vehicle)
-    n = L.N_FIXED if frozen_weights else prob.y0.size
-    y_full = prob.y0.copy()
+    sizes = prob.law.sizes
+    idx = list(range(L.N_FIXED))
+    info = [(e.label, e.mode, e.scale) for e in L.STATE.fixed]  # hsavctl/declarations.py STATE
+    if not frozen_weights:
+        o = L.N_FIXED
+        for e in L.STATE.variable:
+            if e.name == "EXT":  # the optional block (actuator rates, xi1..xi3), when the run has it
+                if sizes.ext:
+                    idx += range(sizes.ext, sizes.ext + L.N_EXT)
+                    info += [(x.label, e.mode, e.scale) for x in L.OPTIONAL.entries]
+            elif e.name.startswith("W_"):
+                n_nodes = getattr(sizes, "n_" + e.name[2:].lower())
+                idx += range(o, o + n_nodes)
+                info += [(f"{e.label}_{j}", e.mode, e.scale) for j in range(n_nodes)]
+                o += n_nodes
+    own = plugin.binding_of(prob.law)
+    if own is not None:  # the law's own states, always: they are its dynamics
+        idx += range(sizes.law_y, sizes.law_y + sizes.law_n)
+        info += [(st.name, st.mode, st.typical) for st in own[0].cls.states]
+    idx_a = np.array(idx, dtype=np.int64)
     u = np.zeros(core.N_INPUT)
     u[core.U_H_CMD] = prob.ctrl[L.H_TRIM]
     u[core.U_V_CMD] = prob.ctrl[L.V_TRIM]
-    dy = np.empty_like(y_full)
-    aux = np.zeros(L.N_AUX)
-    work = np.zeros(16)
+    dy = np.empty_like(prob.y0)
+    aux = np.zeros(L.N_AUX + sizes.law_signals)
+    work = np.zeros(L.N_SCRATCH)
 
     def rhs(x: np.ndarray) -> np.ndarray:
-        y = y_full.copy()
-        y[:n] = x
+        y = prob.y0.copy()
+        y[idx_a] = x
         core.closed_loop_rhs(prob.law, -1.0, y, u, prob.plant, prob.ctrl, dy, aux, work)
-        return dy[:n].copy()
+        return dy[idx_a].copy()
 
-    info = [(e.label, e.mode, e.scale) for e in L.STATE.fixed]  # hsavctl/declarations.py STATE
-    if not frozen_weights:
-        for e in L.STATE.variable:
-            if e.name == "EXT":  # the optional block (actuator rates, xi1..xi3), when the run has it
-                if prob.law.sizes.ext:
-                    info += [(o.label, e.mode, e.scale) for o in L.OPTIONAL.entries]
-                continue
-            n_nodes = getattr(prob.law.sizes, "n_" + e.name[2:].lower())
-            info += [(f"{e.label}_{j}", e.mode, e.scale) for j in range(n_nodes)]
-    assert len(info) == n
-    return rhs, prob.y0[:n].copy(), info
+    assert len(info) == len(idx)
+    return rhs, prob.y0[idx_a].copy(), info
 
 
 def linearize_closed_loop(scenario, vehicle, *, frozen_weights: bool = True) -> ClosedLoopModel:

@@ -3,11 +3,14 @@ that picks one by ``kind``. Defaults are the paper's design; see docs/design-cho
 
 from __future__ import annotations
 
-from typing import Annotated, Literal, Union
+from typing import Annotated, Any, Literal, Union
 
-from pydantic import Discriminator, Field, Tag, field_validator
+from pydantic import Discriminator, Field, SerializeAsAny, Tag, ValidationInfo, WrapValidator, field_validator
+from pydantic_core import InitErrorDetails, PydanticCustomError, ValidationError
 
 from hsavctl.config.strict import Strict, _ascending
+from hsavctl.control.registry import BUILTIN_KINDS
+from hsavctl.law import LawParameters
 
 
 class AltitudeLoop(Strict):
@@ -197,11 +200,40 @@ def _controller_kind(v) -> str | None:
     return getattr(v, "kind", None)
 
 
+def _controller_tag(v) -> str | None:
+    """The union's branch: one of hsavctl's kinds, or ``law`` for any other string (a law of
+    hsavctl/law.py, found by :func:`law_parameters`)."""
+    kind = _controller_kind(v)
+    if kind in BUILTIN_KINDS:
+        return kind
+    return "law" if isinstance(kind, str) else None
+
+
+def law_parameters(v: Any, handler: Any, info: ValidationInfo) -> Any:
+    """The ``controller`` block: hsavctl's own kinds through the union; any other kind is a law
+    (hsavctl/control/registry.py) whose ``Parameters`` validate the block, with ``kind`` recorded
+    as the law's canonical name (a file's absolute path). A relative file is taken from the
+    validation context's ``base_dir`` (the scenario's folder), else from the current directory."""
+    kind = _controller_kind(v)
+    if not isinstance(v, dict) or kind in BUILTIN_KINDS or not isinstance(kind, str):
+        return handler(v)
+    from hsavctl.control.registry import LawError, find_law
+
+    try:
+        found = find_law(kind, (info.context or {}).get("base_dir"))
+    except LawError as exc:  # reported at controller.kind
+        raise ValidationError.from_exception_data("controller", [InitErrorDetails(
+            type=PydanticCustomError("controller_law", "{message}", {"message": str(exc)}), loc=("kind",),
+            input=kind)]) from None
+    return found.cls.Parameters.model_validate({**v, "kind": found.kind}, context=info.context)
+
+
 Controller = Annotated[
     Union[Annotated[DscNnController, Tag("dsc-nn")], Annotated[DscNnCfController, Tag("dsc-nn-cf")],
           Annotated[DscNominalController, Tag("dsc-nominal")],
           Annotated[LinearController, Tag("linear")], Annotated[BacksteppingController, Tag("backstepping")],
-          Annotated[OpenLoopController, Tag("open-loop")]],
-    Discriminator(_controller_kind, custom_error_type="unknown_controller_kind",
+          Annotated[OpenLoopController, Tag("open-loop")], Annotated[SerializeAsAny[LawParameters], Tag("law")]],
+    Discriminator(_controller_tag, custom_error_type="unknown_controller_kind",
                   custom_error_message="unknown controller kind"),
+    WrapValidator(law_parameters),
 ]

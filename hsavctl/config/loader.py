@@ -61,7 +61,8 @@ def build_scenario(data: Any, *, display: str, line_map: LineMap, base_dir: Path
     Raises:
         ScenarioError: ``<file>:<line>: <dotted.key>: <what is wrong>``.
     """
-    scenario = validate_model(Scenario, data, path=display, line_map=line_map, overridden=overridden)
+    scenario = validate_model(Scenario, data, path=display, line_map=line_map, overridden=overridden,
+                              context={"base_dir": base_dir})
     try:
         vehicle = load_vehicle(scenario.vehicle, base_dir)
     except InputError as exc:

@@ -245,7 +245,7 @@ def _union_branches(root: type[BaseModel], errors: list[dict]) -> list[dict]:
 
 
 def validate_model(model_cls: type[M], data: Any, *, path: Path | str, line_map: LineMap,
-                   overridden: Collection[str] = (), strict: bool = True) -> M:
+                   overridden: Collection[str] = (), strict: bool = True, context: dict | None = None) -> M:
     """Validate plain data into ``model_cls``, turning a ValidationError into one ScenarioError.
 
     Args:
@@ -255,6 +255,8 @@ def validate_model(model_cls: type[M], data: Any, *, path: Path | str, line_map:
         line_map: dotted path -> line, from :func:`load_yaml_mapping`.
         overridden: dotted paths set by ``--set``; errors at or under them name ``--set``.
         strict: pydantic strict mode (default): ``"5"`` is not a number and ``yes`` is not 1.
+        context: pydantic's validation context (a scenario's ``base_dir``: where a controller law's
+            file is taken from).
 
     Returns:
         The validated model.
@@ -265,7 +267,7 @@ def validate_model(model_cls: type[M], data: Any, *, path: Path | str, line_map:
     """
     display = str(path)
     try:
-        return model_cls.model_validate(data, strict=strict)
+        return model_cls.model_validate(data, strict=strict, context=context)
     except ValidationError as exc:
         found = []
         for index, err in enumerate(_union_branches(model_cls, exc.errors(include_url=False))):

@@ -48,7 +48,7 @@ class BacksteppingData(NamedTuple):
 
 
 @compiled(inline=True)
-def controls(law: BacksteppingData, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float, dy: np.ndarray,
+def controls(law: BacksteppingData, t: float, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float, dy: np.ndarray,
              aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     """(elevator, throttle) commands of kind backstepping: the law above, the PI loop."""
     elev_cmd = backstepping_elevator(y, c, h_cmd, v_cmd, aux)

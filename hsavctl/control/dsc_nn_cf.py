@@ -110,7 +110,7 @@ class DscCfData(DscData):
 
 
 @compiled(inline=True)
-def controls(law: DscCfData, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float,
+def controls(law: DscCfData, t: float, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float,
              dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     """(elevator, throttle) commands of kind dsc-nn-cf."""
     elev_cmd = cf_elevator(law.sizes.ext, y, c, law.c_gf1, law.c_g1, law.c_gf3, law.c_g3, dy, aux, s)

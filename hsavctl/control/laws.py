@@ -28,6 +28,19 @@ def law_module(kind: int):
     return importlib.import_module(LAWS[kind])
 
 
+def binding(law) -> tuple[str, object]:
+    """(the name of the run's law in its compiled variants, its compiled ``controls``) for the law
+    record ``law``: one of hsavctl's law modules (:func:`module_of`), or a law of hsavctl/law.py
+    (control/plugin.py)."""
+    from hsavctl.control import plugin
+
+    found = plugin.binding_of(law)
+    if found is not None:
+        return found[1].name, found[1].controls
+    module = module_of(law)
+    return module.__name__.rsplit(".", 1)[-1], module.controls
+
+
 def module_of(law):
     """The law module whose record ``Data`` ``law`` is (an instance or its class)."""
     cls = law if isinstance(law, type) else type(law)

@@ -112,9 +112,10 @@ A_OUT_GF1 = 26
 A_OUT_G1 = 27
 A_OUT_GF3 = 28
 A_OUT_G3 = 29
-A_Z3_DOT = 30
+A_LAW_FAULT = 30
+A_Z3_DOT = 31
 A_MEAS0 = 16
-N_AUX = 31
+N_AUX = 32
 
 # The scratch space of one right-hand-side evaluation (SCRATCH)
 S_NET_IN = 0
@@ -122,6 +123,7 @@ S_SPARE = 3
 S_TERMS = 4
 S_TRUE = 8
 S_FREE = 13
+S_REF = 16
 
 # The input vector u (INPUT)
 U_H_CMD = 0
@@ -161,12 +163,13 @@ VELOCITY_OUT = 4
 STEP_FLOOR = 5
 STEP_BUDGET = 6
 STOPPED = 7
+LAW_NONFINITE = 8
 
 # Sizes
 N_FIXED = 24
 N_MEAS = 5
 N_CTRL = 54
-N_SCRATCH = 16
+N_SCRATCH = 22
 N_INPUT = 5
 N_ENVELOPE = 5
 N_EXT = 5

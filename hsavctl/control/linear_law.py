@@ -48,7 +48,7 @@ class LinearData(NamedTuple):
 
 
 @compiled(inline=True)
-def controls(law: LinearData, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float, dy: np.ndarray,
+def controls(law: LinearData, t: float, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float, dy: np.ndarray,
              aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     """(elevator, throttle) commands of kind linear."""
     return linear_controls(y, c, dy, aux)

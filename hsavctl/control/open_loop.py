@@ -20,7 +20,7 @@ class OpenLoopData(NamedTuple):
 
 
 @compiled(inline=True)
-def controls(law: OpenLoopData, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float, dy: np.ndarray,
+def controls(law: OpenLoopData, t: float, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float, dy: np.ndarray,
              aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     """(elevator, throttle): trim plus the schedule's current changes u[U_ELEV_DELTA], u[U_THR_DELTA]."""
     elev_cmd = c[L.ELEV_TRIM] + u[L.U_ELEV_DELTA]

@@ -40,6 +40,7 @@ __all__ = ["RunData", "load_run", "is_run_dir", "matplotlib_api", "paper_style",
 RESPONSE_PNG = "figure-response.png"
 INTERNALS_PNG = "figure-internals.png"
 NETWORKS_PNG = "figure-networks.png"
+LAW_PNG = "figure-law.png"
 
 
 # ---------------------------------------------------------------- the response panels
@@ -185,10 +186,31 @@ def internals_figure(run: RunData, *, title: str | None = None):
                         title or f"{run.scenario_name}: DSC internals", _status_note(run).strip())
 
 
+def own_columns(run: RunData) -> list[str]:
+    """The columns of the run's own law (hsavctl/law.py: its states and signals), in their order:
+    those hsavctl's tables do not declare."""
+    from hsavctl.declarations import SIGNALS
+
+    known = {sg.column for sg in SIGNALS if sg.column}
+    return [c for c in run.columns if c not in known]
+
+
+def law_figure(run: RunData, *, title: str | None = None):
+    """The states and signals of a law of hsavctl/law.py, one panel each, against time."""
+    names = own_columns(run)
+    panels = {n: Panel(n.replace("_", " "), n, (Series("actual", n, _col(n)),)) for n in names}
+    width = 2 if len(names) % 2 == 0 else 1
+    layout = tuple(tuple(names[i:i + width]) for i in range(0, len(names), width))
+    return _grid_figure(layout, panels, [run], [ACTUAL_COLOUR],
+                        title or f"{run.scenario_name}: {controller_kind(run).rpartition(':')[2]} law's own signals",
+                        _status_note(run).strip())
+
+
 def write_run_figures(run_dir: Path, out_dir: Path | None = None) -> list[Path]:
     """Draw and write ``figure-response.png`` of ``run_dir`` and the figures its controller kind has
-    signals for: ``figure-internals.png`` (the kinds with DSC surfaces) and ``figure-networks.png``
-    (the kinds with networks).
+    signals for: ``figure-internals.png`` (the kinds with DSC surfaces), ``figure-networks.png``
+    (the kinds with networks) and ``figure-law.png`` (a law of hsavctl/law.py with states or
+    signals of its own).
 
     Args:
         run_dir: a run directory written by ``hsavctl run``.
@@ -211,4 +233,6 @@ def write_run_figures(run_dir: Path, out_dir: Path | None = None) -> list[Path]:
             written.append(save_figure(internals_figure(run), out_dir / INTERNALS_PNG))
         if kind in NETWORK_KINDS and run.has("gf1_output_rad"):  # runs written before these columns have none
             written.append(save_figure(networks_figure(run), out_dir / NETWORKS_PNG))
+        if own_columns(run):
+            written.append(save_figure(law_figure(run), out_dir / LAW_PNG))
     return written

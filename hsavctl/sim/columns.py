@@ -40,10 +40,13 @@ _DERIVED = {
 _SOURCE = {sg.column: _source(sg) for sg in SIGNALS if sg.column}
 
 
-def name_columns(rows: np.ndarray) -> dict[str, np.ndarray]:
-    """The named columns of the core's output (N_COLS x rows; each a contiguous float64 view)."""
+def name_columns(rows: np.ndarray, law_columns: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
+    """The named columns of the core's output (N_COLS x rows, then a law's own columns
+    ``law_columns``; each a contiguous float64 view)."""
     cols = {name: rows[idx] for name, idx in _SOURCE.items() if isinstance(idx, int)}  # views: no copy
     for name, idx in _SOURCE.items():  # in declaration order: a derived column follows its sources
         if not isinstance(idx, int):
             cols[name] = _DERIVED[idx[0]](*(cols[a] for a in idx[1:]))
-    return {name: cols[name] for name in COLUMNS}
+    out = {name: cols[name] for name in COLUMNS}
+    out.update((name, rows[core.N_COLS + i]) for i, name in enumerate(law_columns))
+    return out

@@ -7,14 +7,16 @@ import math
 import threading
 import time
 from dataclasses import dataclass, field
-from types import SimpleNamespace
+from typing import Any
 
 import numpy as np
 
 from hsavctl.config.schema import (BacksteppingController, DscNnCfController, DscNnController, DscNominalController,
                                    LinearController, OpenLoopController, Profile, Scenario)
 from hsavctl.control import layout as L
-from hsavctl.control import laws
+from hsavctl.control import laws, plugin
+from hsavctl.control.registry import LawError, find_law, where_in
+from hsavctl.law import LawParameters
 from hsavctl.control.weights import NetworkSet, build_networks
 from hsavctl.declarations import NETWORKS, STATUS
 from hsavctl.sim import core
@@ -23,6 +25,7 @@ from hsavctl.vehicle.params import Vehicle, pack
 from hsavctl.vehicle.trim import Trim, trim
 
 KINDS = L.CODE_OF_KIND  # controller.kind -> code (declarations.KINDS)
+OWN_LAW = -1  # CoreProblem.kind of a law of hsavctl/law.py
 
 INTEGRATORS = {"rk4": core.INTEGRATOR_RK4, "dopri5": core.INTEGRATOR_DOPRI5, "tsit5": core.INTEGRATOR_TSIT5}
 
@@ -67,6 +70,7 @@ class CoreProblem:
     n_rows: int
     trim: Trim
     networks: NetworkSet | None = None
+    law_columns: tuple[str, ...] = ()  # a law of hsavctl/law.py: its states' and signals' columns, in order
 
 
 @dataclass
@@ -81,6 +85,7 @@ class SimulationResult:
     trim: Trim
     sim_wall_time_s: float
     info: dict = field(default_factory=dict)
+    law_columns: dict[str, tuple[str, str]] = field(default_factory=dict)  # a law's own: name -> (unit, description)
 
 
 def _events(items, time_attr: str, value_attr: str, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
@@ -174,6 +179,39 @@ def check_trim(scenario: Scenario, vehicle: Vehicle) -> Trim:
                 math.radians(ini.flight_path_angle_deg))
 
 
+@dataclass(frozen=True)
+class BuildContext:
+    """What the tables' ``fill`` functions read (hsavctl/declarations.py): the scenario and its
+    sections, the plant's trim ``tr`` and the nominal trim ``trn`` (the controller's design point),
+    the initial plant state, the nominal vehicle's packed parameters, the networks, which family of
+    law the run flies, the packed per-run blocks and the law's own initial states."""
+
+    scenario: Scenario
+    ctl: Any  # the scenario's controller block (config/controllers.py, or a law's LawParameters)
+    act: Any
+    sens: Any
+    cmd: Any
+    tr: Trim
+    trn: Trim
+    x0: np.ndarray
+    nominal: np.ndarray
+    nets: NetworkSet | None
+    nn: bool  # dsc-nn, dsc-nn-cf: the kinds with networks
+    linear: bool
+    dsc: bool  # dsc-nn, dsc-nn-cf, dsc-nominal, backstepping
+    cf: bool  # dsc-nn-cf
+    extended: bool  # the optional block EXT: dsc-nn-cf, or a second-order actuator
+    prof_h: np.ndarray
+    prof_v: np.ndarray
+    noise: np.ndarray
+    weights: dict[str, np.ndarray]
+    lqr_k: np.ndarray | None
+    law_y0: np.ndarray  # a law of hsavctl/law.py: its states' initial values (else empty)
+
+
+_DSC = (DscNnController, DscNominalController, BacksteppingController, DscNnCfController)
+
+
 def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     """Trim the simulated plant at the initial condition, pack the controller (designed on the
     nominal model at its own trim), fit the networks, and lay out the initial state."""
@@ -192,21 +230,27 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     cf = isinstance(ctl, DscNnCfController)
     nn = isinstance(ctl, DscNnController) or cf  # the kinds with networks
     nets = build_networks(ctl.networks, nominal, tr_nominal) if nn else None
-    x = SimpleNamespace(  # the build context that declarations' ``fill`` functions read
-        scenario=scenario, ctl=ctl, act=scenario.actuators, sens=scenario.sensors, cmd=cmd, tr=tr,
-        trn=tr_nominal, x0=tr.state(), nominal=nominal, nets=nets, nn=nn, linear=isinstance(ctl, LinearController),
-        dsc=isinstance(ctl, (DscNnController, DscNominalController, BacksteppingController, DscNnCfController)),
-        cf=cf, extended=cf or "second-order" in (scenario.actuators.elevator_model, scenario.actuators.throttle_model),
-        prof_h=prof_h, prof_v=prof_v, noise=noise,
-        weights={n: nets.weights[n] if nn else np.zeros(0) for n in NETWORKS})
-    if x.linear:
+    own = isinstance(ctl, LawParameters)  # a law of hsavctl/law.py
+    found = find_law(ctl.kind) if own else None
+    linear = isinstance(ctl, LinearController)
+    lqr_k = None
+    if linear:
         from hsavctl.control.linear import lqr_gain
 
-        x.lqr_k = lqr_gain(ctl, nominal, tr_nominal).ravel()
+        lqr_k = lqr_gain(ctl, nominal, tr_nominal).ravel()
+    x = BuildContext(
+        scenario=scenario, ctl=ctl, act=scenario.actuators, sens=scenario.sensors, cmd=cmd, tr=tr,
+        trn=tr_nominal, x0=tr.state(), nominal=nominal, nets=nets, nn=nn, linear=linear,
+        dsc=isinstance(ctl, _DSC), cf=cf,
+        extended=cf or "second-order" in (scenario.actuators.elevator_model, scenario.actuators.throttle_model),
+        prof_h=prof_h, prof_v=prof_v, noise=noise,
+        weights={n: nets.weights[n] if nets is not None else np.zeros(0) for n in NETWORKS}, lqr_k=lqr_k,
+        law_y0=np.array([st.initial for st in found.cls.states], dtype=np.float64) if found else np.zeros(0))
     c, c_blocks = _pack(L.CTRL, x)
     y0, y_blocks = _pack(L.STATE, x)
-    sizes = Sizes(**L.CTRL.record_values(c_blocks), **L.STATE.record_values(y_blocks))  # declarations' record=
-    centres = (tuple(_transposed(nets.centres[n]) for n in NETWORKS) if nn
+    sizes = Sizes(**L.CTRL.record_values(c_blocks), **L.STATE.record_values(y_blocks),  # declarations' record=
+                  law_signals=len(found.cls.signals) if found else 0)
+    centres = (tuple(_transposed(nets.centres[n]) for n in NETWORKS) if nets is not None
                else tuple(np.zeros((d, 1)) for d in (2, 2, 3, 2)))
 
     h_t, h_v = _events(cmd.altitude, "time_s", "step_ft")
@@ -226,17 +270,43 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
 
     out_dt = 1.0 / sim.output_rate_hz
     n_rows = int(round(sim.duration_s * sim.output_rate_hz)) + 1
-    kind = KINDS[ctl.kind]
-    data = laws.law_module(kind).Data
-    offered = {"sizes": sizes, "kind": kind, **dict(zip(_CENTRES, centres))}  # what a law's record may take
-    law = data(**{f: offered[f] for f in data._fields})
+    atol = sim.tolerance * typical_sizes(y0.size)
+    if found is not None:
+        kind = OWN_LAW
+        law = plugin.record(found, sizes, _designed(found, ctl, nominal, tr_nominal, scenario),
+                            plugin.trim_point(tr_nominal))
+        o = sizes.law_y
+        atol[o:o + sizes.law_n] = sim.tolerance * np.array([st.typical for st in found.cls.states])
+        law_columns = tuple(st.name for st in (*found.cls.states, *found.cls.signals))
+    else:
+        kind = KINDS[ctl.kind]
+        data = laws.law_module(kind).Data
+        offered = {"sizes": sizes, "kind": kind, **dict(zip(_CENTRES, centres))}  # what a law's record may take
+        law = data(**{f: offered[f] for f in data._fields})
+        law_columns = ()
     return CoreProblem(
         kind=kind, y0=y0, plant=plant, nominal=nominal, ctrl=c, centres=centres, law=law,
         events=Events(h_t, h_v, v_t, v_v, e_t, e_v, t_t, t_v), breaks=breaks, envelope=env,
         duration_s=sim.duration_s, integrator=INTEGRATORS[sim.integrator],
         dense_output=sim.dense_output, step_s=sim.step_s,
-        rtol=sim.tolerance, atol=sim.tolerance * typical_sizes(y0.size), output_dt_s=out_dt, n_rows=n_rows, trim=tr,
-        networks=nets)
+        rtol=sim.tolerance, atol=atol, output_dt_s=out_dt, n_rows=n_rows, trim=tr,
+        networks=nets, law_columns=law_columns)
+
+
+def _designed(found, params, nominal: np.ndarray, trn: Trim, scenario: Scenario) -> dict:
+    """``k``'s values of a law of hsavctl/law.py: its parameters, then its design step's numbers;
+    an exception of the design step is a LawError at its line in the law's file."""
+    try:
+        designed = found.cls.design(params, plugin.design_point(nominal, trn, scenario))
+    except LawError:
+        raise
+    except Exception as exc:
+        raise LawError(f"{where_in(exc, found.source)}: {found.cls.__name__}.design failed: "
+                       f"{type(exc).__name__}: {exc}") from None
+    if not isinstance(designed, dict):
+        raise LawError(f"{found.kind}: {found.cls.__name__}.design must return a dict of names to numbers, "
+                       f"got {type(designed).__name__}")
+    return plugin.parameter_values(found.cls, params, designed)
 
 
 _CENTRES = tuple(f"c_{n}" for n in NETWORKS)  # a law record's fields of the networks' centres
@@ -270,7 +340,7 @@ def run_problem(prob: CoreProblem, *, max_steps: int = 0,
     what a SIGTERM handler raises), it sets the core's stop flag, which the core reads every step,
     waits for it and lets the exception go on.
     """
-    out = np.full((core.N_COLS, prob.n_rows), np.nan)  # signal-major: each column a contiguous row
+    out = np.full((core.N_COLS + len(prob.law_columns), prob.n_rows), np.nan)  # signal-major: each column a contiguous row
     stop = np.zeros(1, dtype=np.int64)  # set by this thread to stop the core at its next step
     settings = Settings(integrator=prob.integrator, dense_output=prob.dense_output, duration_s=prob.duration_s,
                         step_s=prob.step_s, output_dt_s=prob.output_dt_s, rtol=prob.rtol, max_steps=int(max_steps))
@@ -312,7 +382,13 @@ def simulate_scenario(scenario: Scenario, vehicle: Vehicle) -> SimulationResult:
     from hsavctl.config.feasibility import max_steps
 
     sim = scenario.simulation
-    rows, code, stats, wall = run_problem(prob, max_steps=max_steps(sim), max_wall_time_s=sim.max_wall_time_s)
+    try:
+        rows, code, stats, wall = run_problem(prob, max_steps=max_steps(sim), max_wall_time_s=sim.max_wall_time_s)
+    except Exception as exc:
+        own = plugin.binding_of(prob.law)
+        if own is not None and type(exc).__module__.startswith("numba"):  # the law's code did not compile
+            raise plugin.compile_error(exc, own[0]) from None
+        raise
     status = STATUS_OUTCOME[code]
     reason = STATUS_REASON[code]
     if code != L.OK:
@@ -322,7 +398,16 @@ def simulate_scenario(scenario: Scenario, vehicle: Vehicle) -> SimulationResult:
     if prob.networks is not None:
         info["network_fit_relative_rms"] = prob.networks.fit_rms
     return SimulationResult(
-        columns=name_columns(rows), status=status, reason=reason, stop_time_s=stats.stop_time_s,
+        columns=name_columns(rows, prob.law_columns), status=status, reason=reason, stop_time_s=stats.stop_time_s,
         steps=stats.steps, elevator_saturated_s=stats.elevator_saturated_s,
         throttle_saturated_s=stats.throttle_saturated_s,
-        trim=prob.trim, sim_wall_time_s=wall, info=info)
+        trim=prob.trim, sim_wall_time_s=wall, info=info, law_columns=_law_column_info(prob))
+
+
+def _law_column_info(prob: CoreProblem) -> dict[str, tuple[str, str]]:
+    """(unit, description) of each of a law's own columns (hsavctl/law.py State, Signal)."""
+    own = plugin.binding_of(prob.law)
+    if own is None:
+        return {}
+    cls = own[0].cls
+    return {d.name: (d.unit, d.description) for d in (*cls.states, *cls.signals)}

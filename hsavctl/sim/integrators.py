@@ -160,7 +160,8 @@ def _compiled_core(integrator: int, dense: bool, law_name: str, rhs):
         yt = np.empty(n)
         yn = yt  # the new solution overwrites the last stage's input, already consumed: one array
         # less keeps the step's working set (stages, state, tolerances, centres) inside a 32 KB L1.
-        aux = np.zeros(L.N_AUX)
+        n_aux = L.N_AUX + sizes.law_signals  # a law of hsavctl/law.py writes its signals after N_AUX
+        aux = np.zeros(n_aux)
         s = np.zeros(L.N_SCRATCH)
         u = np.zeros(N_INPUT)
         n_out = out.shape[1]
@@ -183,13 +184,13 @@ def _compiled_core(integrator: int, dense: bool, law_name: str, rhs):
         bw = np.empty(7)
         yo = np.empty(n)
         ko = np.empty(n)
-        auxo = np.zeros(L.N_AUX)
+        auxo = np.zeros(n_aux)
         t_end = (n_out - 1) * output_dt_s
 
         t = 0.0
         _set_inputs(u, c, sizes.noise_n, t, ev)
         closed_loop_rhs(law, t, y, u, p, c, k1, aux, s)
-        blk = np.empty((ROW_BLOCK, N_COLS))
+        blk = np.empty((ROW_BLOCK, N_COLS + sizes.law_n + sizes.law_signals))  # recorder.py: the law's columns last
         rows = np.int64(0)  # not a constant: a constant row number compiles _record once more for itself
         _record(blk, out, rows, t, y, aux, sizes, p)
         rows += 1
@@ -362,6 +363,8 @@ def _compiled_core(integrator: int, dense: bool, law_name: str, rhs):
             _record(blk, out, rows, t, y, aux, sizes, p)
             rows += 1
         _flush(blk, out, rows - rows % ROW_BLOCK, rows % ROW_BLOCK)  # the last, partial block
+        if (status == L.NONFINITE or status == L.STEP_FLOOR) and (aux[L.A_LAW_FAULT] != 0.0 or auxo[L.A_LAW_FAULT] != 0.0):
+            status = L.LAW_NONFINITE  # the law's command, not the vehicle, went non-finite
         return RunStats(rows, t, steps, sat_e, sat_t, rejected, nfev, status)
 
     return njit(**options("fma", called_from="python", nogil=True))(

@@ -62,6 +62,11 @@ def _record(blk: np.ndarray, out: np.ndarray, i: int, t: float, y: np.ndarray, a
     terms[1] = 1.0 / g1
     terms[2] = f3 / g3
     terms[3] = 1.0 / g3
+    o = sizes.law_y  # a law of hsavctl/law.py: its states, then its signals, after the N_COLS columns
+    for r in range(sizes.law_n):
+        row[N_COLS + r] = y[o + r]
+    for r in range(sizes.law_signals):
+        row[N_COLS + sizes.law_n + r] = aux[L.N_AUX + r]
     if i % ROW_BLOCK == ROW_BLOCK - 1:
         first = i + 1 - ROW_BLOCK
         _flush(blk, out, first, i + 1 - first)  # m not a literal: one _flush for both callers
@@ -70,7 +75,7 @@ def _record(blk: np.ndarray, out: np.ndarray, i: int, t: float, y: np.ndarray, a
 @compiled("strict")
 def _flush(blk: np.ndarray, out: np.ndarray, first: int, m: int) -> None:
     """Copy the block's first ``m`` rows into ``out`` as rows ``first`` ... ``first + m - 1``."""
-    for col in range(N_COLS):
+    for col in range(blk.shape[1]):
         dst = out[col]
         for r in range(m):
             dst[first + r] = blk[r, col]

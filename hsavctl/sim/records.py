@@ -11,6 +11,10 @@ import numpy as np
 from hsavctl import declarations as _D
 
 
+# Sizes that no block of c or y carries: name, what it is.
+EXTRA_SIZES = (("law_signals", "the number of the law's own recorded signals, after aux's N_AUX slots (hsavctl/law.py)"),)
+
+
 def _sizes_record() -> type:
     """``Sizes``: the integer sizes and offsets of the per-run blocks of c and y (every law's record
     has one), a NamedTuple of the fields that the blocks of declarations.CTRL, then of
@@ -19,10 +23,11 @@ def _sizes_record() -> type:
     blocks = [e.name for table in (_D.CTRL, _D.STATE) for e in table if e.size is None and not e.record]
     if blocks:
         raise ValueError(f"per-run blocks without a field of the law's record (Entry.record): {blocks}")
-    cls = NamedTuple("Sizes", [(f, int) for f, _, _ in fields])
+    cls = NamedTuple("Sizes", [(f, int) for f, _, _ in fields] + [(f, int) for f, _ in EXTRA_SIZES])
     cls.__module__, cls.__qualname__ = __name__, "Sizes"  # pickled by name (numba's cache index)
     cls.__doc__ = ("Integer sizes and offsets of the per-run blocks of c and y (every law's record has one):\n\n"
-                   + "\n".join(f"* ``{f}``: {what} of {e.name} ({e.description})" for f, what, e in fields))
+                   + "\n".join(f"* ``{f}``: {what} of {e.name} ({e.description})" for f, what, e in fields)
+                   + "".join(f"\n* ``{f}``: {what}" for f, what in EXTRA_SIZES))
     return cls
 
 

@@ -131,7 +131,7 @@ def _closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.n
     if ext > 0:
         for i in range(ext, ext + L.N_EXT):
             dy[i] = 0.0
-    elev_cmd, thr_cmd = law_controls(law, y, u, c, h_cmd, v_cmd, dy, aux, s)
+    elev_cmd, thr_cmd = law_controls(law, t, y, u, c, h_cmd, v_cmd, dy, aux, s)
 
     if sensed:
         for ch in range(L.N_MEAS):
@@ -160,10 +160,10 @@ def parts(law, c: np.ndarray) -> tuple[bool, bool, bool]:
 
 
 def _variant(law, c: np.ndarray):
-    """(name, law module, switches) of the run's right-hand side: see :func:`variant`."""
-    module = laws.module_of(law)
+    """(name, law's controls, switches) of the run's right-hand side: see :func:`variant`."""
+    name, controls = laws.binding(law)
     on = parts(law, c)
-    return "_".join([module.__name__.rsplit(".", 1)[-1]] + [p for p, f in zip(PARTS, on) if f]), module, on
+    return "_".join([name] + [p for p, f in zip(PARTS, on) if f]), controls, on
 
 
 def variant(law, c: np.ndarray) -> str:
@@ -177,11 +177,11 @@ def rhs_of(law, c: np.ndarray):
     :func:`_closed_loop_rhs` with that law's ``controls`` (control/laws.py) and the run's
     :func:`parts` bound in Python, so that numba compiles (and caches) the law a run uses, called
     directly, and the optional parts it has (one compiled variant for each combination used)."""
-    name, module, on = _variant(law, c)
+    name, controls, on = _variant(law, c)
     if name not in _RHS:
         flags = {p.upper(): flag for p, flag in zip(PARTS, on)}
         _RHS[name] = njit(**options("fma"))(
-            specialise(_closed_loop_rhs, name, law_controls=module.controls, **flags))
+            specialise(_closed_loop_rhs, name, law_controls=controls, **flags))
     return _RHS[name]
 
 

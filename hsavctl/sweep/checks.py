@@ -133,6 +133,10 @@ def load_base(path: Path, base: str, overrides: Sequence[str], *, display: str,
     for key, text in settings:
         override_lines[text.partition("=")[0].strip()] = lines.get(key, override_lines[""])
     scenario, vehicle = _check(base_data, display=display, line_map=override_lines, base_dir=base_path.parent)
+    if isinstance(base_data.get("controller"), dict) and "kind" in base_data["controller"]:
+        # A law of a file, by its absolute path (what validation found from the base's folder), so
+        # that the runs built from this data later find it from any folder.
+        base_data = {**base_data, "controller": {**base_data["controller"], "kind": scenario.controller.kind}}
     return base_path, base_data, scenario, vehicle
 
 

@@ -84,6 +84,32 @@ def thrust_coefficient(beta: float, p: np.ndarray) -> float:
 
 # Strict IEEE arithmetic whichever of trim, the network fit or the core compiles it first
 # (hsavctl/jit.py; docs/architecture.md, reproducibility of the last bits).
+@compiled("strict", inline=True, cache=_CACHE)
+def forces(vel: float, alt: float, alpha: float, q: float, beta: float, elevator_rad: float,
+           p: np.ndarray) -> tuple[float, float, float, float]:
+    """(lift [lbf], drag [lbf], thrust [lbf], pitching moment [ft lbf]) of the vehicle ``p`` at
+    velocity [ft/s], altitude [ft], angle of attack [rad], pitch rate [rad/s], throttle [-] and
+    elevator [rad] (docs/vehicle-model.md)."""
+    rho = density(alt, p)
+    qbar = 0.5 * rho * vel * vel
+    qs = qbar * p[AREA]
+
+    c_l = p[CL0] + p[CL1] * alpha
+    c_d = p[CD0] + alpha * (p[CD1] + alpha * p[CD2])
+    c_t = thrust_coefficient(beta, p)
+    c_m_alpha = p[CMA0] + alpha * (p[CMA1] + alpha * p[CMA2])
+    c_m_q = p[CHORD] / (2.0 * vel) * q * (p[CMQ0] + alpha * (p[CMQ1] + alpha * p[CMQ2]))
+    c_m_e = p[CE] * (elevator_rad - alpha)
+    return qs * c_l, qs * c_d, qs * c_t, qs * p[CHORD] * (c_m_alpha + c_m_q + c_m_e)
+
+
+@compiled("strict", inline=True, cache=_CACHE)
+def aerodynamics(x: np.ndarray, elevator_rad: float, p: np.ndarray) -> tuple[float, float, float, float]:
+    """(lift [lbf], drag [lbf], thrust [lbf], pitching moment [ft lbf]) of the vehicle ``p`` at the
+    plant state ``x`` (vehicle/layout.py order) and elevator [rad]: :func:`forces`."""
+    return forces(x[V], x[H], x[ALPHA], x[Q], x[BETA], elevator_rad, p)
+
+
 @compiled("strict", called_from="python", cache=_CACHE)
 def plant_derivatives(x: np.ndarray, elevator_rad: float, throttle_cmd: float, p: np.ndarray,
                       dx: np.ndarray) -> None:
@@ -101,21 +127,7 @@ def plant_derivatives(x: np.ndarray, elevator_rad: float, throttle_cmd: float, p
     beta = x[BETA]
 
     r = alt + p[R_EARTH]
-    rho = density(alt, p)
-    qbar = 0.5 * rho * vel * vel
-    qs = qbar * p[AREA]
-
-    c_l = p[CL0] + p[CL1] * alpha
-    c_d = p[CD0] + alpha * (p[CD1] + alpha * p[CD2])
-    c_t = thrust_coefficient(beta, p)
-    c_m_alpha = p[CMA0] + alpha * (p[CMA1] + alpha * p[CMA2])
-    c_m_q = p[CHORD] / (2.0 * vel) * q * (p[CMQ0] + alpha * (p[CMQ1] + alpha * p[CMQ2]))
-    c_m_e = p[CE] * (elevator_rad - alpha)
-
-    lift = qs * c_l
-    drag = qs * c_d
-    thrust = qs * c_t
-    moment = qs * p[CHORD] * (c_m_alpha + c_m_q + c_m_e)
+    lift, drag, thrust, moment = forces(vel, alt, alpha, q, beta, elevator_rad, p)
     m = p[MASS]
     mu = p[MU]
 

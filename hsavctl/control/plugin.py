@@ -1,0 +1,154 @@
+"""A law of hsavctl/law.py in the compiled core: its record (the run's sizes, its parameters ``k``,
+the nominal trim), and the ``controls`` that hands it its part of the closed loop's vectors.
+
+The law's ``control`` is compiled with the core's policy and inlined into :func:`_law_controls`,
+which is bound to it in Python (numba_cache.specialise), as each of hsavctl's laws is bound into
+the right-hand side (sim/rhs.py ``rhs_of``): a law costs a call of its own, no more.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import sys
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from hsavctl.control import layout as L
+from hsavctl.control.registry import FoundLaw, LawError, _identifier
+from hsavctl.jit import options
+from hsavctl.law import DesignPoint, Law, TrimPoint
+from hsavctl.numba_cache import specialise
+from hsavctl.sim.records import Sizes
+from hsavctl.vehicle.layout import N_PARAMS, N_PLANT, V
+
+
+def _law_controls(law, t, y, u, c, h_cmd, v_cmd, dy, aux, s):
+    """(elevator, throttle) commands of a law of hsavctl/law.py (``user_control``, bound per law):
+    the measured plant state, the filtered references in the scratch slots S_REF, the law's own
+    states (the block LAW of y), its signals (aux after N_AUX) and the nominal model."""
+    sz = law.sizes
+    ref = s[L.S_REF:L.S_REF + 6]
+    ref[0] = y[L.H_REF]
+    ref[1] = y[L.H_REF_D1]
+    ref[2] = y[L.H_REF_D2]
+    ref[3] = dy[L.H_REF_D2]  # the filter's third derivative, written before the law's call
+    ref[4] = y[L.V_REF]
+    ref[5] = y[L.V_REF_D1]
+    o = sz.law_y
+    n = sz.law_n
+    for i in range(o, o + n):
+        dy[i] = 0.0
+    elev, thr = user_control(t, y[:N_PLANT], ref, law.trim, law.k, y[o:o + n], dy[o:o + n],
+                             aux[L.N_AUX:L.N_AUX + sz.law_signals], c[L.C_NOMINAL:L.C_NOMINAL + N_PARAMS])
+    if not (math.isfinite(elev) and math.isfinite(thr)):
+        aux[L.A_LAW_FAULT] = 1.0
+    aux[L.A_V_ERR] = y[L.V_REF] - y[V]
+    return elev, thr
+
+
+user_control = None  # bound per law by :func:`controls_of`
+
+
+class Binding(NamedTuple):
+    """A law's place in the core: the name of its compiled variant and its ``controls``."""
+
+    name: str
+    controls: Any
+
+
+_RECORDS: dict[tuple, tuple[type, type]] = {}  # (kind, digest, k's fields, which are arrays) -> (record, k) types
+_BINDINGS: dict[type, tuple[FoundLaw, Binding]] = {}  # record type -> its law and binding
+
+
+def _named(module_name: str, name: str, fields: list[tuple[str, Any]], doc: str) -> type:
+    """A NamedTuple class registered as ``<module>.<name>``: numba's cache index pickles the
+    argument types by name, and the law's module is loaded again under the same name."""
+    cls = NamedTuple(name, fields)
+    cls.__module__ = module_name
+    cls.__qualname__ = name
+    cls.__doc__ = doc
+    module = sys.modules.get(module_name)
+    if module is not None:
+        setattr(module, name, cls)
+    return cls
+
+
+def parameter_values(law: type[Law], params, designed: dict[str, Any]) -> dict[str, Any]:
+    """``k``'s fields: the numeric fields of the law's parameters (bools as 0/1), in their order,
+    then what its design step returned (floats or float arrays)."""
+    out: dict[str, Any] = {}
+    for name in type(params).model_fields:
+        value = getattr(params, name)
+        if isinstance(value, bool | int | float) and name != "kind":
+            out[name] = float(value)
+    for name, value in designed.items():
+        if not isinstance(name, str) or not name.isidentifier() or name in out:
+            raise LawError(f"{law.__qualname__}.design returned the key {name!r}: each must be a new identifier, "
+                           f"not one of its parameters ({', '.join(out)})")
+        arr = np.asarray(value, dtype=np.float64)
+        out[name] = float(arr) if arr.ndim == 0 else np.ascontiguousarray(arr)
+    return out
+
+
+def record(found: FoundLaw, sizes: Sizes, values: dict[str, Any], trim: TrimPoint) -> tuple:
+    """The law's record for the core: its run's sizes, ``k`` and the nominal trim."""
+    arrays = tuple(isinstance(v, np.ndarray) for v in values.values())
+    key = (found.kind, found.digest, tuple(values), arrays)
+    if key not in _RECORDS:
+        module = found.cls.__module__
+        base = f"{_identifier(found.cls.__name__)}_{found.digest[:8]}_{len(_RECORDS)}"
+        k_type = _named(module, f"{base}_k", [(n, np.ndarray if a else float) for n, a in zip(values, arrays)],
+                        f"The parameters k of {found.kind}.")
+        rec = _named(module, f"{base}_record", [("sizes", Sizes), ("k", k_type), ("trim", TrimPoint)],
+                     f"The record of {found.kind} in the compiled core.")
+        _RECORDS[key] = (rec, k_type)
+        _BINDINGS[rec] = (found, _binding(found))
+    rec, k_type = _RECORDS[key]
+    return rec(sizes, k_type(**values), trim)
+
+
+def _binding(found: FoundLaw) -> Binding:
+    from numba import njit
+
+    fn = found.cls.__dict__["control"]
+    fn = fn.__func__ if isinstance(fn, staticmethod) else fn
+    fn = getattr(fn, "py_func", fn)
+    name = f"law_{_identifier(found.cls.__name__)}_{found.digest}"
+    compiled = njit(**options("fma", inline=True))(fn)
+    return Binding(name, njit(**options(inline=True))(specialise(_law_controls, name, user_control=compiled)))
+
+
+def binding_of(law) -> tuple[FoundLaw, Binding] | None:
+    """The law and binding of a record made by :func:`record` (None for hsavctl's own laws' records)."""
+    return _BINDINGS.get(type(law))
+
+
+def design_point(model: np.ndarray, trim, scenario) -> DesignPoint:
+    """What a law's design step is given (hsavctl/law.py DesignPoint)."""
+    return DesignPoint(model=model, trim=trim_point(trim), scenario=scenario)
+
+
+def trim_point(trim) -> TrimPoint:
+    """A trim (vehicle/trim.py Trim) as the law receives it."""
+    return TrimPoint(velocity_ft_s=trim.velocity_ft_s, flight_path_angle_rad=trim.flight_path_angle_rad,
+                     altitude_ft=trim.altitude_ft, angle_of_attack_rad=trim.alpha_rad,
+                     pitch_angle_rad=trim.pitch_angle_rad, elevator_rad=trim.elevator_rad, throttle=trim.throttle)
+
+
+_AT = re.compile(r'File "([^"]+)", line (\d+)')
+
+
+def compile_error(exc: BaseException, found: FoundLaw) -> LawError:
+    """numba's error compiling a law, as a LawError at the first line it names in the law's file
+    (else the law's file), with numba's first message line."""
+    text = str(exc)
+    where = str(found.source or found.kind)
+    for path, line in _AT.findall(text):
+        if found.source is not None and Path(path) == found.source:
+            where = f"{path}:{line}"
+            break
+    first = next((ln.strip() for ln in text.splitlines() if ln.strip() and not ln.startswith(("-", "File"))), text)
+    return LawError(f"{where}: {found.cls.__name__}.control does not compile (numba {type(exc).__name__}): {first}")

@@ -1,0 +1,223 @@
+"""A controller law written outside hsavctl (hsavctl/law.py, docs/your-own-controller.md): the
+shipped example flies from a folder outside the repository, its states and signals are its own
+columns, adding it changes no built-in kind's numbers, and each way a law can be wrong is an
+exit-2 message naming its file and line."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+import core_golden as G
+from test_core_golden import GOLDEN, within_tolerance
+
+REPO = Path(__file__).resolve().parent.parent
+EXAMPLES = REPO / "examples" / "laws"
+
+
+@pytest.fixture
+def laws_folder(tmp_path) -> Path:
+    """examples/laws copied into a folder outside the repository."""
+    folder = tmp_path / "mine"
+    shutil.copytree(EXAMPLES, folder)
+    return folder
+
+
+def test_the_example_flies_fig1_from_a_folder_outside_the_repository(laws_folder, hsavctl):
+    out = laws_folder / "results"
+    done = hsavctl("run", str(laws_folder / "pid-gamma.yaml"), "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    run = out / "pid-gamma"
+    table = pq.read_table(run / "timeseries.parquet")
+    cols = table.column_names
+    # The law's states, then its signals, after hsavctl's own columns, each with its unit.
+    assert cols[-4:] == ["gamma_error_integral_rad_s", "pid_velocity_error_integral_s",
+                         "pid_flight_path_angle_ref_rad", "gamma_error_rad"]
+    units = {f.name: (f.metadata or {}).get(b"unit", b"").decode() for f in table.schema}
+    assert units["gamma_error_integral_rad_s"] == "rad*s" and units["gamma_error_rad"] == "rad"
+    t = table.column("time_s").to_numpy()
+    e = table.column("gamma_error_rad").to_numpy()
+    ez = table.column("gamma_error_integral_rad_s").to_numpy()
+    # Its state is the integral of its signal (trapezoid rule on the 100 Hz rows, to 1e-6 rad s).
+    integral = np.concatenate([[0.0], np.cumsum(0.5 * (e[1:] + e[:-1]) * np.diff(t))])
+    np.testing.assert_allclose(ez, integral, atol=1e-6)
+    metrics = json.loads((run / "metrics.json").read_text())
+    # Fig. 1's requirements (scenarios/sweeps/robustness-dsc-nn-vs-nominal.yaml criteria).
+    assert abs(metrics["altitude_final_error_ft"]) < 20 and metrics["altitude_overshoot_pct"] < 5
+    saved = (run / "scenario.yaml").read_text()
+    assert f"kind: {laws_folder / 'pid_gamma.py'}:PidGamma" in saved  # the law's absolute path is recorded
+
+
+def _law(folder: Path, body: str, name: str = "mylaw.py") -> Path:
+    path = folder / name
+    path.write_text(textwrap.dedent(body))
+    return path
+
+
+HEADER = """
+import math
+from hsavctl.law import Law, LawParameters, State, Signal, V, GAMMA, H, H_D
+"""
+
+GOOD_CONTROL = """
+    @staticmethod
+    def control(t, x, ref, trim, k, z, dz, out, model):
+        dz[0] = ref[H_D] - x[H]
+        return trim.elevator_rad, trim.throttle
+"""
+
+
+def _scenario(folder: Path, kind: str, extra: str = "") -> Path:
+    path = folder / "s.yaml"
+    path.write_text(textwrap.dedent(f"""\
+        name: mine
+        initial: {{altitude_ft: 110000, velocity_ft_s: 15060}}
+        controller:
+          kind: {kind}
+        {extra}
+        simulation: {{duration_s: 1, output_rate_hz: 10}}
+        """))
+    return path
+
+
+@pytest.mark.parametrize("case, law_text, kind, message", [
+    ("missing file", None, "./nowhere.py:Mine", "{folder}/nowhere.py: controller law file not found"),
+    ("missing class", HEADER + "class Other(Law):\n    pass\n", "./mylaw.py:Mine",
+     "{folder}/mylaw.py: no class Mine in the file (its laws: Other)"),
+    ("not a law", HEADER + "class Mine:\n    pass\n", "./mylaw.py:Mine", "Mine is not a subclass of hsavctl.law.Law"),
+    ("wrong signature", HEADER + "class Mine(Law):\n    @staticmethod\n    def control(t, x, ref):\n"
+     "        return 0.0, 0.0\n", "./mylaw.py:Mine",
+     "{folder}/mylaw.py:8: Mine.control must be a @staticmethod taking (t, x, ref, trim, k, z, dz, out, model); "
+     "it takes (t, x, ref)"),
+    ("syntax error", HEADER + "class Mine(Law)\n    pass\n", "./mylaw.py:Mine", "{folder}/mylaw.py:5: "),
+    ("import fails", HEADER + "raise RuntimeError('no gains file')\n", "./mylaw.py:Mine",
+     "{folder}/mylaw.py:5: importing the law failed: RuntimeError: no gains file"),
+    ("unknown kind", None, "pid-gammma", "unknown controller kind 'pid-gammma': not one of hsavctl's"),
+])
+def test_a_law_that_cannot_be_found_or_loaded_is_refused_at_the_kind_line(tmp_path, hsavctl, case, law_text,
+                                                                           kind, message):
+    if law_text is not None:
+        _law(tmp_path, law_text)
+    scen = _scenario(tmp_path, kind)
+    done = hsavctl("run", str(scen), "--out", str(tmp_path / "out"))
+    assert done.returncode == 2, (case, done.stdout, done.stderr)
+    assert f"{scen}:4: controller.kind: " in done.stderr, done.stderr
+    assert message.format(folder=tmp_path) in done.stderr, done.stderr
+    assert "Traceback" not in done.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_parameters_that_fail_the_laws_validation_name_the_scenarios_line(tmp_path, hsavctl):
+    _law(tmp_path, HEADER + """
+from pydantic import Field
+class P(LawParameters):
+    gain: float = Field(1.0, gt=0, description="a gain [1/s]")
+class Mine(Law):
+    Parameters = P
+    states = (State("mine_integral_ft_s", "ft*s"),)
+""" + GOOD_CONTROL)
+    scen = _scenario(tmp_path, "./mylaw.py:Mine", "  gain: -2")
+    done = hsavctl("run", str(scen), "--out", str(tmp_path / "out"))
+    assert done.returncode == 2
+    assert f"{scen}:5: controller.gain: must be > 0" in done.stderr or \
+        f"{scen}:5: controller.gain: Input should be greater than 0" in done.stderr, done.stderr
+
+
+def test_a_numba_typing_error_points_into_the_laws_file(tmp_path, hsavctl):
+    path = _law(tmp_path, HEADER + """
+class Mine(Law):
+    states = (State("mine_integral_ft_s", "ft*s"),)
+
+    @staticmethod
+    def control(t, x, ref, trim, k, z, dz, out, model):
+        dz[0] = ref[H_D] - x[H]
+        return trim.elevator_rad + k.no_such_gain, trim.throttle
+""")
+    line = path.read_text().splitlines().index("        return trim.elevator_rad + k.no_such_gain, trim.throttle") + 1
+    done = hsavctl("run", str(_scenario(tmp_path, "./mylaw.py:Mine")), "--out", str(tmp_path / "out"))
+    assert done.returncode == 2, done.stderr
+    assert f"{path}:{line}: Mine.control does not compile (numba TypingError)" in done.stderr, done.stderr
+    assert "no_such_gain" in done.stderr and "Traceback" not in done.stderr
+    assert len(done.stderr.splitlines()) < 5
+
+
+def test_a_design_step_that_raises_names_its_line(tmp_path, hsavctl):
+    path = _law(tmp_path, HEADER + """
+class Mine(Law):
+    @staticmethod
+    def design(params, point):
+        return {"gain": 1.0 / (point.trim.altitude_ft - point.trim.altitude_ft)}
+""" + GOOD_CONTROL.replace("dz[0] = ref[H_D] - x[H]", "pass"))
+    line = next(i for i, ln in enumerate(path.read_text().splitlines(), 1) if "1.0 / (" in ln)
+    done = hsavctl("run", str(_scenario(tmp_path, "./mylaw.py:Mine")), "--out", str(tmp_path / "out"))
+    assert done.returncode == 2, done.stderr
+    assert f"{path}:{line}: Mine.design failed: ZeroDivisionError" in done.stderr, done.stderr
+
+
+def test_a_law_returning_nan_is_a_failed_run_with_that_reason(tmp_path):
+    import hsavctl
+
+    _law(tmp_path, HEADER + """
+class Mine(Law):
+    @staticmethod
+    def control(t, x, ref, trim, k, z, dz, out, model):
+        e = trim.elevator_rad
+        if t > 0.5:
+            e = math.nan
+        return e, trim.throttle
+""")
+    run = hsavctl.simulate(hsavctl.load_scenario(_scenario(tmp_path, "./mylaw.py:Mine")))
+    assert run.status == "failed"
+    assert run.reason.startswith("the controller law returned a non-finite command at t = 0.5"), run.reason
+
+
+def test_adding_a_law_with_states_of_its_own_changes_no_builtin_kinds_bits(laws_folder):
+    """Fly the example (two states, two signals of its own), then hsavctl's own kinds in the same
+    process: each equals the golden file (bit for bit on its recording target, else to its tolerance)."""
+    import hsavctl
+
+    run = hsavctl.simulate(hsavctl.load_scenario(laws_folder / "pid-gamma.yaml", {"simulation.duration_s": 5}))
+    assert run.status == "ok" and "gamma_error_rad" in run.columns
+    from hsavctl.sim.driver import simulate_scenario
+
+    cases = {name: (scen, veh) for name, scen, veh in G.cases()}
+    for name in ("fig1-altitude-step", "fig1-linear"):
+        got = G.record(simulate_scenario(*cases[name]))
+        want = GOLDEN["runs"][name]
+        if G.target() == GOLDEN["target"]:
+            assert {c: v["sha256"] for c, v in got["columns"].items()} == \
+                {c: v["sha256"] for c, v in want["columns"].items()}, name
+            assert got["steps"] == want["steps"] and got["rhs_evaluations"] == want["rhs_evaluations"], name
+        else:
+            within_tolerance(got, want, name)
+
+
+def test_the_law_is_compiled_once_per_source_and_again_when_it_changes(tmp_path):
+    """An edited law is a new module and a new compiled variant; the old one stays cached."""
+    from hsavctl.control.registry import find_law
+
+    path = _law(tmp_path, HEADER + "class Mine(Law):\n    states = (State('a_ft', 'ft'),)\n" + GOOD_CONTROL)
+    first = find_law("./mylaw.py:Mine", tmp_path)
+    assert find_law(str(path) + ":Mine") is first
+    path.write_text(path.read_text().replace("State('a_ft', 'ft')", "State('b_ft', 'ft')"))
+    second = find_law("./mylaw.py:Mine", tmp_path)
+    assert second.digest != first.digest and second.cls.states[0].name == "b_ft"
+    assert second.cls.__module__ != first.cls.__module__
+
+
+def test_law_declarations_are_checked(tmp_path):
+    from hsavctl.control.registry import find_law
+    from hsavctl.errors import LawError
+
+    _law(tmp_path, HEADER + "class Mine(Law):\n    states = (State('altitude_ft', 'ft'),)\n" + GOOD_CONTROL)
+    with pytest.raises(LawError, match="the names altitude_ft are used twice or are hsavctl's own columns"):
+        find_law("./mylaw.py:Mine", tmp_path)
+    _law(tmp_path, HEADER + "class Mine(Law):\n    signals = (Signal('Gain', '1'),)\n" + GOOD_CONTROL, "b.py")
+    with pytest.raises(LawError, match="lower-case identifiers"):
+        find_law("./b.py:Mine", tmp_path)
