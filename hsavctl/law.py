@@ -74,13 +74,15 @@ class LawParameters(BaseModel):
 class State:
     """One of the law's own states: its name (with its unit, it names the recorded column and the
     closed loop's linearised state), unit, what it is, its typical size (times the tolerance: the
-    absolute error the adaptive step allows it) and its initial value."""
+    absolute error the adaptive step allows it; the linearisation's step and scale), its initial
+    value and the part of the loop its modes are grouped under (``hsavctl linearize``)."""
 
     name: str
     unit: str
     description: str = ""
     typical: float = 1e-2
     initial: float = 0.0
+    mode: str = "controller law"
 
 
 @dataclass(frozen=True)
@@ -122,7 +124,6 @@ class Law:
     Parameters: ClassVar[type[LawParameters]] = LawParameters
     states: ClassVar[tuple[State, ...]] = ()
     signals: ClassVar[tuple[Signal, ...]] = ()
-    linearize_as: ClassVar[dict[str, str]] = {}  # state name -> its mode in the closed loop's modes
 
     @staticmethod
     def design(params: LawParameters, point: DesignPoint) -> dict[str, float]:

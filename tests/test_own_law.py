@@ -47,7 +47,7 @@ def test_the_example_flies_fig1_from_a_folder_outside_the_repository(laws_folder
     # Its state is the integral of its signal (trapezoid rule on the 100 Hz rows, to 1e-6 rad s).
     integral = np.concatenate([[0.0], np.cumsum(0.5 * (e[1:] + e[:-1]) * np.diff(t))])
     np.testing.assert_allclose(ez, integral, atol=1e-6)
-    metrics = json.loads((run / "metrics.json").read_text())
+    metrics = json.loads((run / "summary.json").read_text())["metrics"]
     # Fig. 1's requirements (scenarios/sweeps/robustness-dsc-nn-vs-nominal.yaml criteria).
     assert abs(metrics["altitude_final_error_ft"]) < 20 and metrics["altitude_overshoot_pct"] < 5
     saved = (run / "scenario.yaml").read_text()
@@ -93,11 +93,11 @@ def _scenario(folder: Path, kind: str, extra: str = "") -> Path:
     ("not a law", HEADER + "class Mine:\n    pass\n", "./mylaw.py:Mine", "Mine is not a subclass of hsavctl.law.Law"),
     ("wrong signature", HEADER + "class Mine(Law):\n    @staticmethod\n    def control(t, x, ref):\n"
      "        return 0.0, 0.0\n", "./mylaw.py:Mine",
-     "{folder}/mylaw.py:8: Mine.control must be a @staticmethod taking (t, x, ref, trim, k, z, dz, out, model); "
+     "{folder}/mylaw.py:5: Mine.control must be a @staticmethod taking (t, x, ref, trim, k, z, dz, out, model); "
      "it takes (t, x, ref)"),
-    ("syntax error", HEADER + "class Mine(Law)\n    pass\n", "./mylaw.py:Mine", "{folder}/mylaw.py:5: "),
+    ("syntax error", HEADER + "class Mine(Law)\n    pass\n", "./mylaw.py:Mine", "{folder}/mylaw.py:4: expected ':'"),
     ("import fails", HEADER + "raise RuntimeError('no gains file')\n", "./mylaw.py:Mine",
-     "{folder}/mylaw.py:5: importing the law failed: RuntimeError: no gains file"),
+     "{folder}/mylaw.py:4: importing the law failed: RuntimeError: no gains file"),
     ("unknown kind", None, "pid-gammma", "unknown controller kind 'pid-gammma': not one of hsavctl's"),
 ])
 def test_a_law_that_cannot_be_found_or_loaded_is_refused_at_the_kind_line(tmp_path, hsavctl, case, law_text,
@@ -125,8 +125,7 @@ class Mine(Law):
     scen = _scenario(tmp_path, "./mylaw.py:Mine", "  gain: -2")
     done = hsavctl("run", str(scen), "--out", str(tmp_path / "out"))
     assert done.returncode == 2
-    assert f"{scen}:5: controller.gain: must be > 0" in done.stderr or \
-        f"{scen}:5: controller.gain: Input should be greater than 0" in done.stderr, done.stderr
+    assert f"{scen}:5: controller.gain: must be greater than 0, got -2" in done.stderr, done.stderr
 
 
 def test_a_numba_typing_error_points_into_the_laws_file(tmp_path, hsavctl):
@@ -142,8 +141,9 @@ class Mine(Law):
     line = path.read_text().splitlines().index("        return trim.elevator_rad + k.no_such_gain, trim.throttle") + 1
     done = hsavctl("run", str(_scenario(tmp_path, "./mylaw.py:Mine")), "--out", str(tmp_path / "out"))
     assert done.returncode == 2, done.stderr
-    assert f"{path}:{line}: Mine.control does not compile (numba TypingError)" in done.stderr, done.stderr
-    assert "no_such_gain" in done.stderr and "Traceback" not in done.stderr
+    assert f"{path}:{line}: Mine.control does not compile (numba TypingError): Unknown attribute 'no_such_gain'" \
+        in done.stderr, done.stderr
+    assert "Traceback" not in done.stderr
     assert len(done.stderr.splitlines()) < 5
 
 

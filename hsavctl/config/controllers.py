@@ -222,10 +222,19 @@ def law_parameters(v: Any, handler: Any, info: ValidationInfo) -> Any:
     try:
         found = find_law(kind, (info.context or {}).get("base_dir"))
     except LawError as exc:  # reported at controller.kind
-        raise ValidationError.from_exception_data("controller", [InitErrorDetails(
-            type=PydanticCustomError("controller_law", "{message}", {"message": str(exc)}), loc=("kind",),
-            input=kind)]) from None
-    return found.cls.Parameters.model_validate({**v, "kind": found.kind}, context=info.context)
+        raise _as_law_errors([{"type": "controller_law", "loc": ("kind",), "msg": str(exc), "input": kind}]) from None
+    try:
+        return found.cls.Parameters.model_validate({**v, "kind": found.kind}, context=info.context)
+    except ValidationError as exc:
+        raise _as_law_errors(exc.errors(include_url=False)) from None
+
+
+def _as_law_errors(errors: list) -> ValidationError:
+    """``errors`` under the union's tag ``law`` (config/validation.py reads a loc's union tags
+    as markers, not keys), each keeping its type and context."""
+    return ValidationError.from_exception_data("controller", [InitErrorDetails(
+        type=PydanticCustomError(e["type"], "{message}", {**(e.get("ctx") or {}), "message": e["msg"]}),
+        loc=("law", *e["loc"]), input=e.get("input")) for e in errors])
 
 
 Controller = Annotated[

@@ -138,17 +138,19 @@ def trim_point(trim) -> TrimPoint:
                      pitch_angle_rad=trim.pitch_angle_rad, elevator_rad=trim.elevator_rad, throttle=trim.throttle)
 
 
-_AT = re.compile(r'File "([^"]+)", line (\d+)')
+_AT = (re.compile(r'File "([^"]+)", line (\d+)'), re.compile(r" at (/\S+) \((\d+)\)"))
 
 
 def compile_error(exc: BaseException, found: FoundLaw) -> LawError:
     """numba's error compiling a law, as a LawError at the first line it names in the law's file
-    (else the law's file), with numba's first message line."""
+    (else the law's file), with numba's first message line about it."""
     text = str(exc)
     where = str(found.source or found.kind)
-    for path, line in _AT.findall(text):
-        if found.source is not None and Path(path) == found.source:
-            where = f"{path}:{line}"
+    places = [(m.start(), m.group(1), m.group(2)) for pattern in _AT for m in pattern.finditer(text)]
+    for _, path, line in sorted(places):
+        if found.source is not None and Path(path).resolve() == found.source:
+            where = f"{found.source}:{line}"
             break
-    first = next((ln.strip() for ln in text.splitlines() if ln.strip() and not ln.startswith(("-", "File"))), text)
+    lines = [ln.strip() for ln in text.splitlines()]
+    first = next((ln for ln in lines if ln and not ln.startswith(("Failed in", "File", "During"))), lines[0] if lines else "")
     return LawError(f"{where}: {found.cls.__name__}.control does not compile (numba {type(exc).__name__}): {first}")

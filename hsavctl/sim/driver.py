@@ -347,9 +347,13 @@ def run_problem(prob: CoreProblem, *, max_steps: int = 0,
     arrays = Arrays(y0=prob.y0, atol=prob.atol, p=prob.plant, c=prob.ctrl, events=prob.events, breaks=prob.breaks,
                     envelope=prob.envelope)
     result: list[RunStats] = []
+    raised: list[BaseException] = []
 
     def call() -> None:
-        result.append(core.simulate(prob.law, settings, arrays, out, stop))
+        try:
+            result.append(core.simulate(prob.law, settings, arrays, out, stop))
+        except BaseException as exc:  # raised again on the waiting thread, below
+            raised.append(exc)
 
     from hsavctl.compile_notice import compile_seconds
 
@@ -368,8 +372,8 @@ def run_problem(prob: CoreProblem, *, max_steps: int = 0,
         worker.join()
         raise
     wall = time.perf_counter() - t0 - (compile_seconds() - c0)  # numba's compile is not the simulation's time
-    if not result:  # the core raised (a bug): run it here to raise the same error
-        call()
+    if raised:  # compiling or running the core raised: the caller sees it as its own
+        raise raised[0]
     stats = result[0]
     return out[:, : stats.rows], stats.status, stats, wall
 
