@@ -40,7 +40,9 @@ def test_the_page_runs_from_an_empty_file_to_a_monte_carlo_comparison(tmp_path, 
     assert cols[-2:] == ["pid_flight_path_angle_ref_rad", "gamma_error_rad"]
     summary = pq.read_table(tmp_path / "results" / "pid-vs-dsc" / "summary.parquet").to_pylist()
     kinds = {row["controller.kind"] for row in summary}
-    assert kinds == {f"{tmp_path / 'pid_gamma.py'}:PidGamma", "dsc-nn"} and len(summary) == 20
+    assert kinds == {"./pid_gamma.py:PidGamma", "dsc-nn"} and len(summary) == 20
+    passed = {k: sum(r["pass"] for r in summary if r["controller.kind"] == k) for k in kinds}
+    assert passed == {"./pid_gamma.py:PidGamma": 10, "dsc-nn": 3}  # as the page says
 
 
 def test_the_pages_law_is_the_shipped_example():

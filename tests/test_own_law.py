@@ -221,3 +221,15 @@ def test_law_declarations_are_checked(tmp_path):
     _law(tmp_path, HEADER + "class Mine(Law):\n    signals = (Signal('Gain', '1'),)\n" + GOOD_CONTROL, "b.py")
     with pytest.raises(LawError, match="lower-case identifiers"):
         find_law("./b.py:Mine", tmp_path)
+
+
+def test_the_closed_loop_names_the_laws_states_as_it_declares_them(laws_folder, hsavctl):
+    done = hsavctl("linearize", "--scenario", str(laws_folder / "pid-gamma.yaml"), "--json")
+    assert done.returncode == 0, done.stderr
+    model = json.loads(done.stdout)
+    assert model["states"][-2:] == ["gamma_error_integral_rad_s", "pid_velocity_error_integral_s"]
+    assert model["groups"][-2:] == ["controller law", "controller law"]
+    a = np.array(model["A"])
+    i, j = model["states"].index("gamma_error_integral_rad_s"), model["states"].index("flight_path_angle_rad")
+    assert a[i, j] == pytest.approx(-1.0, rel=1e-6)  # d/dt int(gamma_d - gamma) = ... - gamma
+    assert all(m["real_1_s"] < 0 for m in model["modes"])  # the PID's closed loop is stable at trim

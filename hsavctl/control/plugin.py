@@ -8,6 +8,7 @@ the right-hand side (sim/rhs.py ``rhs_of``): a law costs a call of its own, no m
 
 from __future__ import annotations
 
+import hashlib
 import math
 import re
 import sys
@@ -98,27 +99,32 @@ def record(found: FoundLaw, sizes: Sizes, values: dict[str, Any], trim: TrimPoin
     arrays = tuple(isinstance(v, np.ndarray) for v in values.values())
     key = (found.kind, found.digest, tuple(values), arrays)
     if key not in _RECORDS:
+        # Names fixed by the law's source and k's fields, the same in every process: numba's cache
+        # index of a compiled variant names these types, and one variant holds one k.
+        spec = hashlib.sha256(repr((tuple(values), arrays)).encode()).hexdigest()[:8]
+        base = f"{_identifier(found.cls.__name__)}_{found.digest[:8]}_{spec}"
         module = found.cls.__module__
-        base = f"{_identifier(found.cls.__name__)}_{found.digest[:8]}_{len(_RECORDS)}"
         k_type = _named(module, f"{base}_k", [(n, np.ndarray if a else float) for n, a in zip(values, arrays)],
                         f"The parameters k of {found.kind}.")
         rec = _named(module, f"{base}_record", [("sizes", Sizes), ("k", k_type), ("trim", TrimPoint)],
                      f"The record of {found.kind} in the compiled core.")
         _RECORDS[key] = (rec, k_type)
-        _BINDINGS[rec] = (found, _binding(found))
+        _BINDINGS[rec] = (found, _binding(found, f"law_{base}"))
     rec, k_type = _RECORDS[key]
     return rec(sizes, k_type(**values), trim)
 
 
-def _binding(found: FoundLaw) -> Binding:
+def _binding(found: FoundLaw, name: str) -> Binding:
+    """The law's ``control`` and :func:`_law_controls` compiled for inlining (numba IR: no code
+    or cache entry of their own; the right-hand side that inlines them is cached under ``name``)."""
     from numba import njit
 
     fn = found.cls.__dict__["control"]
     fn = fn.__func__ if isinstance(fn, staticmethod) else fn
     fn = getattr(fn, "py_func", fn)
-    name = f"law_{_identifier(found.cls.__name__)}_{found.digest}"
-    compiled = njit(**options("fma", inline=True))(fn)
-    return Binding(name, njit(**options(inline=True))(specialise(_law_controls, name, user_control=compiled)))
+    control = njit(**options("fma", inline=True, cache=False))(fn)
+    return Binding(name, njit(**options(inline=True, cache=False))(
+        specialise(_law_controls, name, user_control=control)))
 
 
 def binding_of(law) -> tuple[FoundLaw, Binding] | None:
