@@ -25,7 +25,7 @@ BAD_INPUT = [
     ("inf", MINIMAL_SCENARIO + "simulation: {duration_s: .inf}\n",
      "bad.yaml:5: simulation.duration_s: must be a finite number, got inf"),
     ("unknown-controller-kind", MINIMAL_SCENARIO + "controller:\n  kind: pid\n",
-     "bad.yaml:6: controller.kind: unknown controller kind 'pid'; expected one of 'dsc-nn', 'dsc-nn-cf', 'dsc-nominal', 'linear', 'backstepping', 'open-loop'"),
+     "bad.yaml:6: controller.kind: unknown controller kind 'pid'; expected one of 'dsc-nn', 'dsc-nn-cf', 'dsc-nominal', 'linear', 'backstepping', 'open-loop', a law installed under the entry-point group hsavctl.laws, or a law in a file (<path>.py:<Class>)"),
     ("missing-key", "name: demo\ninitial:\n  velocity_ft_s: 15060\n",
      "bad.yaml:2: initial.altitude_ft: required key missing"),
     ("missing-section", "name: demo\n", "bad.yaml:1: initial: required key missing"),

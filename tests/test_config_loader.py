@@ -154,7 +154,7 @@ def test_every_error_by_line_one_per_line(tmp_path):
 
 @pytest.mark.parametrize("tail, expected", [
     ("controller:\n  kind: pid\n",
-     "s.yaml:6: controller.kind: unknown controller kind 'pid'; expected one of 'dsc-nn', 'dsc-nn-cf', 'dsc-nominal', 'linear', 'backstepping', 'open-loop'"),
+     "s.yaml:6: controller.kind: unknown controller kind 'pid'; expected one of 'dsc-nn', 'dsc-nn-cf', 'dsc-nominal', 'linear', 'backstepping', 'open-loop', a law installed under the entry-point group hsavctl.laws, or a law in a file (<path>.py:<Class>)"),
     ("controller: 5\n", "s.yaml:5: controller: expected a mapping of 'key: value' lines, got 5"),
     ("commands:\n", "s.yaml:5: commands: is empty; fill in its keys or remove it"),
     ("controller:\n  altitude: {k1: '5'}\n", "s.yaml:6: controller.altitude.k1: expected a number, got '5'"),

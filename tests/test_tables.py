@@ -55,20 +55,26 @@ def test_the_scenario_controller_models_are_the_table_kinds():
     """config/controllers.py keeps a pydantic model per kind with its literal: they must be the table's."""
     from hsavctl.config.controllers import Controller
 
-    union, _discriminator = typing.get_args(Controller)
+    union, _discriminator, _laws = typing.get_args(Controller)
     tagged = {}
     for member in typing.get_args(union):
-        model, tag = typing.get_args(member)
+        args = typing.get_args(member)
+        model, tag = args[0], args[-1]
+        if tag.tag == "law":  # any other kind: a law of hsavctl/law.py (tests/test_own_law.py)
+            continue
         assert model.model_fields["kind"].default == tag.tag, model
         assert typing.get_args(model.model_fields["kind"].annotation) == (tag.tag,), model
         tagged[tag.tag] = model
     assert set(tagged) == {k.name for k in D.KINDS}
+    from hsavctl.control.registry import BUILTIN_KINDS
+
+    assert sorted(BUILTIN_KINDS) == sorted(tagged)  # the kinds that are not laws of hsavctl/law.py
 
 
 def test_the_status_codes_keep_their_values_reasons_and_outcomes():
     assert {name: getattr(L, name) for name in OLD_STATUS} == OLD_STATUS
-    assert driver.STATUS_REASON == OLD_REASONS
-    assert driver.FAILED_CODES == (L.STEP_FLOOR, L.STEP_BUDGET, L.STOPPED)
+    assert driver.STATUS_REASON == {**OLD_REASONS, 8: "the controller law returned a non-finite command"}
+    assert driver.FAILED_CODES == (L.STEP_FLOOR, L.STEP_BUDGET, L.STOPPED, L.LAW_NONFINITE)
     assert [c for c, o in driver.STATUS_OUTCOME.items() if o == "diverged"] == [1, 2, 3, 4]
     assert driver.STATUS_OUTCOME[L.OK] == "ok"
 
@@ -85,11 +91,11 @@ def test_a_bad_kind_or_status_table_is_refused():
 def test_sizes_is_built_from_the_blocks_records_with_the_old_fields():
     import numba
 
-    assert records.Sizes._fields == OLD_SIZES
-    sizes = records.Sizes(*range(1, 10))
+    assert records.Sizes._fields == (*OLD_SIZES, "law_y", "law_n", "law_signals")  # a law's own (hsavctl/law.py)
+    sizes = records.Sizes(*range(1, 13))
     assert pickle.loads(pickle.dumps(sizes)) == sizes and pickle.loads(pickle.dumps(records.Sizes)) is records.Sizes
     ty = numba.typeof(sizes)
-    assert (ty.count, ty.dtype, ty.instance_class) == (9, numba.int64, records.Sizes)
+    assert (ty.count, ty.dtype, ty.instance_class) == (12, numba.int64, records.Sizes)
 
 
 def test_record_values_follow_the_blocks():

@@ -167,6 +167,8 @@ def _describe(err: dict, root: type[BaseModel], path: list[str]) -> tuple[list[s
         return path, text
     if kind == "missing":
         return path, "required key missing"
+    if kind == "controller_law":  # hsavctl/control/registry.py's message names the law and where
+        return path, err["msg"]
     target = _walk_type(root, loc)
     if isinstance(target, _Union) and target.discriminated and kind not in ("missing",):
         if not isinstance(value, dict):

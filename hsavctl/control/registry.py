@@ -16,11 +16,11 @@ from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
 
-from hsavctl.declarations import KINDS, SIGNALS
+from hsavctl.declarations import SIGNALS
 from hsavctl.errors import LawError
 from hsavctl.law import Law, LawParameters, Signal, State
 
-BUILTIN_KINDS = tuple(k.name for k in KINDS)
+BUILTIN_KINDS = ("dsc-nn", "dsc-nn-cf", "dsc-nominal", "linear", "backstepping", "open-loop")  # in messages' order
 ENTRY_POINT_GROUP = "hsavctl.laws"
 _COLUMNS = frozenset(sg.column for sg in SIGNALS if sg.column)
 CONTROL_ARGS = ("t", "x", "ref", "trim", "k", "z", "dz", "out", "model")
@@ -117,9 +117,10 @@ def _entry_point_law(kind: str) -> FoundLaw:
     points = [ep for ep in metadata.entry_points(group=ENTRY_POINT_GROUP) if ep.name == kind]
     if not points:
         known = sorted({ep.name for ep in metadata.entry_points(group=ENTRY_POINT_GROUP)})
-        raise LawError(f"unknown controller kind {kind!r}: not one of hsavctl's ({', '.join(BUILTIN_KINDS)}), "
-                       f"not an installed law of the entry-point group {ENTRY_POINT_GROUP}"
-                       + (f" ({', '.join(known)})" if known else "") + ", and not a file (<path>.py:<Class>)")
+        raise LawError(f"unknown controller kind {kind!r}; expected one of "
+                       + ", ".join(repr(k) for k in (*BUILTIN_KINDS, *known))
+                       + f", a law installed under the entry-point group {ENTRY_POINT_GROUP}, "
+                         "or a law in a file (<path>.py:<Class>)")
     if kind in BUILTIN_KINDS:
         raise LawError(f"the entry point {points[0].value} names its law {kind!r}, one of hsavctl's own kinds")
     try:
