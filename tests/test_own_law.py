@@ -233,3 +233,37 @@ def test_the_closed_loop_names_the_laws_states_as_it_declares_them(laws_folder, 
     i, j = model["states"].index("gamma_error_integral_rad_s"), model["states"].index("flight_path_angle_rad")
     assert a[i, j] == pytest.approx(-1.0, rel=1e-6)  # d/dt int(gamma_d - gamma) = ... - gamma
     assert all(m["real_1_s"] < 0 for m in model["modes"])  # the PID's closed loop is stable at trim
+
+
+def test_report_draws_the_laws_own_signals_and_no_dsc_panels(laws_folder, hsavctl):
+    out = laws_folder / "results"
+    assert hsavctl("run", str(laws_folder / "pid-gamma.yaml"), "--out", str(out), "--no-recording",
+                   "--set", "simulation.duration_s=5").returncode == 0
+    done = hsavctl("report", str(out / "pid-gamma"))
+    assert done.returncode == 0, done.stderr
+    pngs = sorted(p.name for p in (out / "pid-gamma").glob("figure-*.png"))
+    assert pngs == ["figure-law.png", "figure-response.png"]
+    from hsavctl.report.figures import law_figure, load_run
+
+    fig = law_figure(load_run(out / "pid-gamma"))
+    titles = [ax.get_title() for ax in fig.axes if ax.get_title()]
+    assert titles == ["gamma error integral rad s", "pid velocity error integral s",
+                      "pid flight path angle ref rad", "gamma error rad"]
+
+
+def test_a_two_generation_tune_of_the_laws_gains(laws_folder, hsavctl):
+    tune = laws_folder / "tune-pid-gamma.yaml"
+    tune.write_text(tune.read_text().replace("simulation.duration_s=30", "simulation.duration_s=10"))
+    done = hsavctl("tune", str(tune), "--out", str(laws_folder / "results"), "--workers", "2")
+    assert done.returncode in (0, 1), done.stderr  # 1: the best gains miss validation's pass rate
+    import yaml
+
+    best = yaml.safe_load((laws_folder / "results" / "tune-pid-gamma" / "best.yaml").read_text())["controller"]
+    assert best["kind"] == f"{laws_folder / 'pid_gamma.py'}:PidGamma"
+    bounds = {"kp": (0.5, 10), "ki": (0.05, 2), "kq": (0.05, 2), "k_alpha": (0.1, 3)}
+    assert all(lo <= best[k] <= hi for k, (lo, hi) in bounds.items()), best
+    # best.yaml names the law by its path: it flies from any folder (exit 1: a 2-generation best may diverge)
+    assert hsavctl("run", str(laws_folder / "results" / "tune-pid-gamma" / "best.yaml"), "--out",
+                   str(laws_folder / "best"), "--no-recording").returncode in (0, 1)
+    summary = json.loads((laws_folder / "best" / "pid-gamma-tuned" / "summary.json").read_text())
+    assert summary["status"] in ("ok", "diverged") and summary["metrics"]
