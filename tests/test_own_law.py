@@ -267,3 +267,24 @@ def test_a_two_generation_tune_of_the_laws_gains(laws_folder, hsavctl):
                    str(laws_folder / "best"), "--no-recording").returncode in (0, 1)
     summary = json.loads((laws_folder / "best" / "pid-gamma-tuned" / "summary.json").read_text())
     assert summary["status"] in ("ok", "diverged") and summary["metrics"]
+
+
+def test_an_installed_law_is_found_by_its_entry_point_name(laws_folder, monkeypatch):
+    """A package declaring ``[project.entry-points."hsavctl.laws"] pid-gamma = "pid_gamma:PidGamma"``."""
+    from importlib.metadata import EntryPoint
+
+    import hsavctl
+    from hsavctl.control import registry
+
+    monkeypatch.syspath_prepend(str(laws_folder))
+    points = [EntryPoint("pid-gamma", "pid_gamma:PidGamma", registry.ENTRY_POINT_GROUP),
+              EntryPoint("dsc-nn", "pid_gamma:PidGamma", registry.ENTRY_POINT_GROUP)]
+    monkeypatch.setattr(registry, "installed_laws", lambda: points)
+    scen = hsavctl.load_scenario(laws_folder / "pid-gamma.yaml", {"controller.kind": "pid-gamma",
+                                                                  "simulation.duration_s": 2})
+    assert scen.controller.kind == "pid-gamma" and scen.controller.kp == 3.0
+    run = hsavctl.simulate(scen)
+    assert run.status == "ok" and "gamma_error_rad" in run.columns
+    with pytest.raises(hsavctl.ScenarioError, match="unknown controller kind 'pid-gama'; expected one of "
+                                                    "'dsc-nn', .*'open-loop', 'pid-gamma', a law installed"):
+        hsavctl.load_scenario(laws_folder / "pid-gamma.yaml", {"controller.kind": "pid-gama"})

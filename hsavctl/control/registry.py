@@ -113,16 +113,19 @@ def _identifier(text: str) -> str:
     return "".join(ch if ch.isalnum() else "_" for ch in text)
 
 
+def installed_laws() -> list[metadata.EntryPoint]:
+    """The entry points of the group ``hsavctl.laws`` of the installed packages."""
+    return list(metadata.entry_points(group=ENTRY_POINT_GROUP))
+
+
 def _entry_point_law(kind: str) -> FoundLaw:
-    points = [ep for ep in metadata.entry_points(group=ENTRY_POINT_GROUP) if ep.name == kind]
+    points = [ep for ep in installed_laws() if ep.name == kind]
     if not points:
-        known = sorted({ep.name for ep in metadata.entry_points(group=ENTRY_POINT_GROUP)})
+        known = sorted({ep.name for ep in installed_laws()} - set(BUILTIN_KINDS))  # hsavctl's own come first
         raise LawError(f"unknown controller kind {kind!r}; expected one of "
                        + ", ".join(repr(k) for k in (*BUILTIN_KINDS, *known))
                        + f", a law installed under the entry-point group {ENTRY_POINT_GROUP}, "
                          "or a law in a file (<path>.py:<Class>)")
-    if kind in BUILTIN_KINDS:
-        raise LawError(f"the entry point {points[0].value} names its law {kind!r}, one of hsavctl's own kinds")
     try:
         cls = points[0].load()
     except Exception as exc:
