@@ -288,3 +288,26 @@ def test_an_installed_law_is_found_by_its_entry_point_name(laws_folder, monkeypa
     with pytest.raises(hsavctl.ScenarioError, match="unknown controller kind 'pid-gama'; expected one of "
                                                     "'dsc-nn', .*'open-loop', 'pid-gamma', a law installed"):
         hsavctl.load_scenario(laws_folder / "pid-gamma.yaml", {"controller.kind": "pid-gama"})
+
+
+@pytest.mark.parametrize("body, message", [
+    ("        dz[1] = 0.0\n        return trim.elevator_rad, trim.throttle\n",
+     "{path}:{line}: Mine.control failed at the initial trim: IndexError: index 1 is out of bounds"),
+    ("        return trim.elevator_rad\n",
+     "{path}:{first}: Mine.control must return (elevator_cmd_rad, throttle_cmd), two numbers; it returned"),
+])
+def test_a_law_indexing_past_its_states_or_returning_one_number_is_refused_before_compiling(tmp_path, hsavctl,
+                                                                                             body, message):
+    path = _law(tmp_path, HEADER + """
+class Mine(Law):
+    states = (State("mine_integral_ft_s", "ft*s"),)
+
+    @staticmethod
+    def control(t, x, ref, trim, k, z, dz, out, model):
+""" + body)
+    lines = path.read_text().splitlines()
+    line = next(i for i, ln in enumerate(lines, 1) if ln.strip() == body.splitlines()[0].strip())
+    first = next(i for i, ln in enumerate(lines, 1) if ln.strip() == "@staticmethod")  # the function's first line
+    done = hsavctl("run", str(_scenario(tmp_path, "./mylaw.py:Mine")), "--out", str(tmp_path / "out"))
+    assert done.returncode == 2, done.stderr
+    assert message.format(path=path, line=line, first=first) in done.stderr, done.stderr

@@ -160,3 +160,34 @@ def compile_error(exc: BaseException, found: FoundLaw) -> LawError:
     lines = [ln.strip() for ln in text.splitlines()]
     first = next((ln for ln in lines if ln and not ln.startswith(("Failed in", "File", "During"))), lines[0] if lines else "")
     return LawError(f"{where}: {found.cls.__name__}.control does not compile (numba {type(exc).__name__}): {first}")
+
+
+def dry_run(found: FoundLaw, law, x0: np.ndarray, model: np.ndarray) -> None:
+    """Call the law's ``control`` once in Python, at the initial trim with the references held
+    there, on arrays of its declared sizes: an index past its states or signals, an exception, or
+    a result that is not two numbers is a LawError at its line, before anything is compiled (the
+    compiled code does not check indices)."""
+    fn = found.cls.__dict__["control"]
+    fn = getattr(fn.__func__ if isinstance(fn, staticmethod) else fn, "py_func", None) or \
+        (fn.__func__ if isinstance(fn, staticmethod) else fn)
+    cls = found.cls
+    ref = np.zeros(6)
+    ref[0], ref[4] = x0[2], x0[0]  # h_d = h, V_d = V: the trim, no command yet
+    z = np.array([st.initial for st in cls.states], dtype=np.float64)
+    args = (0.0, x0[:N_PLANT].copy(), ref, law.trim, law.k, z, np.zeros(z.size), np.zeros(len(cls.signals)),
+            model.copy())
+    try:
+        got = fn(*args)
+    except Exception as exc:
+        from hsavctl.control.registry import where_in
+
+        raise LawError(f"{where_in(exc, found.source) if found.source else found.kind}: {cls.__name__}.control "
+                       f"failed at the initial trim: {type(exc).__name__}: {exc}") from None
+    if not (isinstance(got, tuple) and len(got) == 2 and all(isinstance(v, int | float) for v in got)):
+        raise LawError(f"{_where(fn)}: {cls.__name__}.control must return (elevator_cmd_rad, throttle_cmd), "
+                       f"two numbers; it returned {got!r}")
+
+
+def _where(fn) -> str:
+    code = fn.__code__
+    return f"{code.co_filename}:{code.co_firstlineno}"

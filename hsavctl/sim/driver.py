@@ -275,6 +275,7 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
         kind = OWN_LAW
         law = plugin.record(found, sizes, _designed(found, ctl, nominal, tr_nominal, scenario),
                             plugin.trim_point(tr_nominal))
+        plugin.dry_run(found, law, tr.state(), nominal)
         o = sizes.law_y
         atol[o:o + sizes.law_n] = sim.tolerance * np.array([st.typical for st in found.cls.states])
         law_columns = tuple(st.name for st in (*found.cls.states, *found.cls.signals))
