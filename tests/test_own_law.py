@@ -98,7 +98,9 @@ def _scenario(folder: Path, kind: str, extra: str = "") -> Path:
     ("syntax error", HEADER + "class Mine(Law)\n    pass\n", "./mylaw.py:Mine", "{folder}/mylaw.py:4: expected ':'"),
     ("import fails", HEADER + "raise RuntimeError('no gains file')\n", "./mylaw.py:Mine",
      "{folder}/mylaw.py:4: importing the law failed: RuntimeError: no gains file"),
-    ("unknown kind", None, "pid-gammma", "unknown controller kind 'pid-gammma': not one of hsavctl's"),
+    ("unknown kind", None, "pid-gammma", "unknown controller kind 'pid-gammma'; expected one of 'dsc-nn', "
+     "'dsc-nn-cf', 'dsc-nominal', 'linear', 'backstepping', 'open-loop', a law installed under the entry-point "
+     "group hsavctl.laws, or a law in a file (<path>.py:<Class>)"),
 ])
 def test_a_law_that_cannot_be_found_or_loaded_is_refused_at_the_kind_line(tmp_path, hsavctl, case, law_text,
                                                                            kind, message):
@@ -129,19 +131,23 @@ class Mine(Law):
 
 
 def test_a_numba_typing_error_points_into_the_laws_file(tmp_path, hsavctl):
+    """Code that runs in Python (the dry run at trim passes) but that numba cannot compile."""
     path = _law(tmp_path, HEADER + """
+import time
+
 class Mine(Law):
     states = (State("mine_integral_ft_s", "ft*s"),)
 
     @staticmethod
     def control(t, x, ref, trim, k, z, dz, out, model):
         dz[0] = ref[H_D] - x[H]
-        return trim.elevator_rad + k.no_such_gain, trim.throttle
+        started = time.time()
+        return trim.elevator_rad + 0.0 * started, trim.throttle
 """)
-    line = path.read_text().splitlines().index("        return trim.elevator_rad + k.no_such_gain, trim.throttle") + 1
+    line = path.read_text().splitlines().index("        started = time.time()") + 1
     done = hsavctl("run", str(_scenario(tmp_path, "./mylaw.py:Mine")), "--out", str(tmp_path / "out"))
     assert done.returncode == 2, done.stderr
-    assert f"{path}:{line}: Mine.control does not compile (numba TypingError): Unknown attribute 'no_such_gain'" \
+    assert f"{path}:{line}: Mine.control does not compile (numba TypingError): Unknown attribute 'time'" \
         in done.stderr, done.stderr
     assert "Traceback" not in done.stderr
     assert len(done.stderr.splitlines()) < 5
