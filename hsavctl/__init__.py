@@ -17,9 +17,10 @@ from hsavctl.numba_cache import cache_root, set_numba_cache_dir as _set_numba_ca
 
 __version__ = "0.1.0"
 
-import logging as _logging  # noqa: E402
+import logging as _logging
 
-_logging.getLogger("hsavctl").addHandler(_logging.NullHandler())  # the application configures the rest (hsavctl/logs.py)
+# The application configures the rest (hsavctl/logs.py).
+_logging.getLogger("hsavctl").addHandler(_logging.NullHandler())
 
 _set_numba_cache_dir(__version__)  # before numba is imported: see hsavctl/numba_cache.py
 
@@ -40,7 +41,8 @@ _EXPORTS = {
     "tune": "hsavctl.tuning", "TuneOutcome": "hsavctl.tuning.run",
     "falsify": "hsavctl.falsification", "FalsifyOutcome": "hsavctl.falsification.run",
 }
-__all__ = ["__version__", "cache_root", *_EXPORTS]
+# Static tools read the names from __init__.pyi (tests/test_docs_api.py checks that it lists these).
+__all__ = ["__version__", "cache_root", *_EXPORTS]  # noqa: PLE0604
 
 
 def __getattr__(name: str):

@@ -15,7 +15,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-__all__ = ["HsavError", "InputError", "ScenarioError", "TrimError", "RunFolderError", "OutputError", "MissingExtraError"]
+__all__ = ["HsavError", "InputError", "ScenarioError", "TrimError", "RunFolderError", "OutputError",
+           "MissingExtraError"]
 
 
 class HsavError(Exception):

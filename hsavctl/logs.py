@@ -57,7 +57,7 @@ def run_log_line(when: str, level: str, key: str, value: Any) -> str:
 
 
 def _utc(created: float) -> str:
-    return _dt.datetime.fromtimestamp(created, _dt.timezone.utc).isoformat(timespec="milliseconds")
+    return _dt.datetime.fromtimestamp(created, _dt.UTC).isoformat(timespec="milliseconds")
 
 
 def fact(logger: logging.Logger, level: int, key: str, value: Any, *, trailer: Sequence[str] = ()) -> None:

@@ -18,7 +18,7 @@ _EXPORTS = {
     "envelope": "hsavctl.analysis.grid_run",
 }
 
-__all__ = sorted(_EXPORTS)
+__all__ = sorted(_EXPORTS)  # noqa: PLE0605  (the lazily imported names above)
 
 
 def __getattr__(name: str):

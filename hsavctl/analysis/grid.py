@@ -111,8 +111,8 @@ COLUMNS: dict[str, tuple[str, str]] = {
     "altitude_elevator_rhp_zero": ("-", "True where altitude / elevator has a right-half-plane zero"),
     "altitude_elevator_max_zero_real_1_s": ("1/s", "Largest real part of the altitude / elevator zeros"),
     "flight_path_angle_elevator_rhp_zero": ("-", "True where flight-path angle / elevator has a right-half-plane zero"),
-    "flight_path_angle_elevator_max_zero_real_1_s": ("1/s", "Largest real part of the flight-path angle / "
-                                                             "elevator zeros"),
+    "flight_path_angle_elevator_max_zero_real_1_s": ("1/s",
+                                                     "Largest real part of the flight-path angle / elevator zeros"),
     "controllability_rank": ("-", "Rank of the controllability matrix (7 = controllable)"),
     "observability_rank": ("-", "Rank of the observability matrix (7 = observable)"),
 }
@@ -149,7 +149,7 @@ def grid(env: Envelope) -> list[tuple[float, float, float]]:
 
 
 def _blank(h: float, v: float, g: float, mach: float, reason: str) -> dict:
-    row = {k: math.nan for k in COLUMNS}
+    row = dict.fromkeys(COLUMNS, math.nan)
     row.update(altitude_ft=h, velocity_ft_s=v, flight_path_angle_deg=g, mach=mach, trimmed=False, reason=reason,
                altitude_elevator_rhp_zero=False, flight_path_angle_elevator_rhp_zero=False,
                controllability_rank=0, observability_rank=0)
@@ -200,7 +200,7 @@ def analyse_point(p: np.ndarray, h: float, v: float, g: float, limits: Limits | 
     hm = [m for m in modes if m.name == "height mode"]
     if hm:
         row["height_mode_1_s"] = hm[0].eigenvalue.real
-    for zs, key in zip(lm.channel_zeros, ("altitude_elevator", "flight_path_angle_elevator")):
+    for zs, key in zip(lm.channel_zeros, ("altitude_elevator", "flight_path_angle_elevator"), strict=True):
         row[f"{key}_rhp_zero"] = zs.any_right_half_plane
         if zs.zeros:
             row[f"{key}_max_zero_real_1_s"] = max(z.value.real for z in zs.zeros)

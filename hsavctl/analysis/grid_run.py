@@ -179,8 +179,8 @@ def write_envelope(folder: Path, env: Envelope, vehicle, rows: list[dict], *, wa
 
     from hsavctl.config.loader import resolved_yaml
     from hsavctl.io.parquet import build_table
-    from hsavctl.provenance import provenance
     from hsavctl.io.run_folder import partial_dir, replace_dir  # the run folder's replace-when-complete
+    from hsavctl.provenance import provenance
 
     work = partial_dir(folder, FILES, "envelope", wrote_envelope)
     try:

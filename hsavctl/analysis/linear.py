@@ -110,7 +110,7 @@ class LinearModel:
             return M.grouped_modes(self.A, list(self.states), _MODE_GROUPS, np.array(self.state_scale))
         return M.plant_modes(self.A, list(self.states), STATE_SCALE)
 
-    def hold_velocity(self, kp: float = 0.6, ki_1_s: float = 0.8, error_scale_ft_s: float = 5.0) -> "LinearModel":
+    def hold_velocity(self, kp: float = 0.6, ki_1_s: float = 0.8, error_scale_ft_s: float = 5.0) -> LinearModel:
         """This plant with only the PI autothrottle closed: beta_c = beta_trim + kp e + ki int(e),
         e = (V_d - V) / error_scale_ft_s (the velocity loop of every DSC kind, docs/design-choices.md;
         the defaults are the paper's gains and hsavctl's error unit). The states gain
@@ -132,14 +132,15 @@ class LinearModel:
         e_row = np.zeros((1, n))
         e_row[0, iv] = -1.0 / error_scale_ft_s  # e = (V_d - V) / scale, in deviations
         a = np.block([[self.A + b_t @ (kp * e_row), ki_1_s * b_t], [e_row, np.zeros((1, 1))]])
-        b = np.block([[b_e, b_t * (kp / error_scale_ft_s)], [np.zeros((1, 1)), np.full((1, 1), 1.0 / error_scale_ft_s)]])
+        b = np.block([[b_e, b_t * (kp / error_scale_ft_s)],
+                      [np.zeros((1, 1)), np.full((1, 1), 1.0 / error_scale_ft_s)]])
         c = np.hstack([self.C, np.zeros((self.C.shape[0], 1))])
         return LinearModel(a, b, c, self.D.copy(), self.trim, self.vehicle, dict(self.uncertainty),
                            (*self.states, PI_STATE), (self.inputs[0], PI_INPUT), self.outputs,
                            (*self.state_scale, 1.0), (self.input_scale[0], 10.0),
                            {"kp": kp, "ki_1_s": ki_1_s, "error_scale_ft_s": error_scale_ft_s})
 
-    def transfer_function(self, output: str, input: str, minimal: bool = True) -> TransferFunction:  # noqa: A002
+    def transfer_function(self, output: str, input: str, minimal: bool = True) -> TransferFunction:
         """The SISO channel ``output`` / ``input`` as poles, zeros and gain.
 
         With ``minimal`` (the default) the modes that the input does not move or the output does not
@@ -176,7 +177,7 @@ class LinearModel:
     def eigenvalues(self) -> np.ndarray:
         return np.array([m.eigenvalue for m in self.modes])
 
-    def zeros(self, output: str, input: str) -> M.ZeroSet:  # noqa: A002
+    def zeros(self, output: str, input: str) -> M.ZeroSet:
         """The transmission zeros of ``output`` / ``input``."""
         a, b, c = self._scaled
         i, j = self.outputs.index(output), self.inputs.index(input)
@@ -262,10 +263,9 @@ def linearize(altitude_ft: float, velocity_ft_s: float, flight_path_angle_deg: f
     """
     from pydantic import ValidationError
 
+    from hsavctl.config.condition import check_condition
     from hsavctl.config.schema import Uncertainty
     from hsavctl.vehicle.params import Vehicle, pack
-
-    from hsavctl.config.condition import check_condition
 
     check_condition(altitude_ft, velocity_ft_s, flight_path_angle_deg)  # a scenario's initial ranges
     if not isinstance(vehicle, Vehicle):

@@ -17,7 +17,7 @@ if TYPE_CHECKING:
 __all__ = ["save_mat", "save_npz", "check_out_target"]
 
 
-def save_mat(model: "LinearModel", path: Path) -> None:
+def save_mat(model: LinearModel, path: Path) -> None:
     """A MATLAB file (``scipy.io.savemat``, format 5), written atomically, for ``load``: the
     matrices ``A``, ``B``, ``C``, ``D``; the names ``state_names``, ``input_names``,
     ``output_names`` (cell arrays of char); ``trim`` (struct: alpha_rad, throttle, elevator_rad and
@@ -47,7 +47,7 @@ def save_mat(model: "LinearModel", path: Path) -> None:
                 format="5", oned_as="column")
 
 
-def save_npz(model: "LinearModel", path: Path) -> None:
+def save_npz(model: LinearModel, path: Path) -> None:
     """A, B, C, D, the names and the trim in one ``.npz``, written atomically; an existing
     ``path`` is replaced only when it is such a file (:func:`check_out_target`)."""
     import json
@@ -101,7 +101,7 @@ def check_out_target(path: Path) -> None:
         try:
             if path.stat().st_size <= _OUT_MAX_BYTES and _written_by_hsavctl(path):
                 return
-        except Exception:  # not such an archive (BadZipFile, ValueError, OSError...): not ours
+        except Exception:  # noqa: BLE001 - not such an archive (BadZipFile, ValueError, OSError...): not ours
             pass
         what = "a file hsavctl did not write"
     raise OutputError(f"--out {path}: is {what}; it is left untouched: give a new file name ending in {path.suffix}")

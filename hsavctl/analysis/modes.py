@@ -105,7 +105,7 @@ def scaled(a: np.ndarray, b: np.ndarray, c: np.ndarray, state_scale: np.ndarray,
     a_s = a * t[None, :] / t[:, None]
     b_s = b * np.asarray(input_scale)[None, :] / t[:, None]
     c_s = c * t[None, :] / np.asarray(output_scale)[:, None]
-    a_b, (perm_scale, perm) = matrix_balance(a_s, permute=False, separate=True)
+    a_b, (perm_scale, _perm) = matrix_balance(a_s, permute=False, separate=True)
     d = perm_scale
     return a_b, b_s / d[:, None], c_s * d[None, :]
 
@@ -174,7 +174,7 @@ def siso_zeros(a: np.ndarray, b: np.ndarray, c: np.ndarray, output: str, input_:
     e = np.zeros_like(big)
     e[:n, :n] = np.eye(n)
     alpha, beta = eigvals(big, e, homogeneous_eigvals=True)
-    finite = [complex(al / be) for al, be in zip(alpha, beta) if abs(be) > 1e-12 * max(abs(al), 1e-300)]
+    finite = [complex(al / be) for al, be in zip(alpha, beta, strict=True) if abs(be) > 1e-12 * max(abs(al), 1e-300)]
     finite.sort(key=abs)
     keep = max(0, n - (r if r is not None else n))
     kept, dropped = finite[:keep], finite[keep:]

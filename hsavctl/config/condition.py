@@ -37,7 +37,7 @@ def condition_problem(name: str, value) -> str | None:
 def check_condition(altitude_ft, velocity_ft_s, flight_path_angle_deg=0.0, *, flag: bool = False) -> None:
     """Raise :class:`InputError` ``<name>: <what is wrong>`` for the first value outside the bounds
     (``flag``: named as the CLI's option, ``--altitude-ft``)."""
-    for name, value in zip(NAMES, (altitude_ft, velocity_ft_s, flight_path_angle_deg)):
+    for name, value in zip(NAMES, (altitude_ft, velocity_ft_s, flight_path_angle_deg), strict=True):
         problem = condition_problem(name, value)
         if problem is not None:
             shown = "--" + name.replace("_", "-") if flag else name

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 from pydantic import BaseModel, ConfigDict
 
 
@@ -12,6 +14,6 @@ class Strict(BaseModel):
 
 def _ascending(events: list, what: str) -> list:
     times = [e.time_s for e in events]
-    if any(b < a for a, b in zip(times, times[1:])):
+    if any(b < a for a, b in itertools.pairwise(times)):
         raise ValueError(f"{what} events must be in ascending time_s order, got {times}")
     return events

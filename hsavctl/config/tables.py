@@ -3,6 +3,7 @@ scenario is loaded, so that the resolved scenario saved beside the results is se
 
 from __future__ import annotations
 
+import itertools
 import math
 from pathlib import Path
 
@@ -66,7 +67,7 @@ def read_csv_table(csv_path: Path) -> list[tuple[float, float]]:
         rows.append((t, v))
     if not rows:
         raise ValueError(f"{csv_path}: no (time, value) rows")
-    if any(b[0] < a[0] for a, b in zip(rows, rows[1:])):
+    if any(b[0] < a[0] for a, b in itertools.pairwise(rows)):
         raise ValueError(f"{csv_path}: times must be in ascending order")
     return rows
 

@@ -54,9 +54,7 @@ class _Union:
             self.members.append((tag, member))
         disc = field_discriminator
         for m in meta:
-            if isinstance(m, Discriminator):
-                disc = m.discriminator
-            elif isinstance(m, FieldInfo) and m.discriminator is not None:
+            if isinstance(m, Discriminator) or (isinstance(m, FieldInfo) and m.discriminator is not None):
                 disc = m.discriminator
         if isinstance(disc, Discriminator):
             disc = disc.discriminator
@@ -175,8 +173,8 @@ def _describe(err: dict, root: type[BaseModel], path: list[str]) -> tuple[list[s
         tags = ", ".join(repr(t) for t in target.tags())
         what = next((p for p in reversed(path) if not p.isdigit()), "the")
         if key in value:
-            return path + [key], f"unknown {what} {key} {show(value[key])}; expected one of {tags}"
-        return path + [key], f"required key missing; set it to one of {tags}"
+            return [*path, key], f"unknown {what} {key} {show(value[key])}; expected one of {tags}"
+        return [*path, key], f"required key missing; set it to one of {tags}"
     if kind == "finite_number":
         return path, f"must be a finite number{got}"
     bounds = {"greater_than": ("gt", "must be greater than"),
@@ -234,11 +232,11 @@ def _union_branches(root: type[BaseModel], errors: list[dict]) -> list[dict]:
     is "must be a finite number", not "expected a mapping")."""
     paths = [tuple(_data_path(root, e["loc"])) for e in errors]
     keep = []
-    for err, at in zip(errors, paths):
+    for err, at in zip(errors, paths, strict=True):
         scalar = not isinstance(err.get("input"), (dict, type(None)))
         if (err["type"] in _MAPPING_KINDS and scalar and len(err["loc"]) > len(at)
                 and any(p == at and e is not err and e["type"] not in _MAPPING_KINDS
-                        for e, p in zip(errors, paths))):
+                        for e, p in zip(errors, paths, strict=True))):
             continue
         keep.append(err)
     return keep

@@ -20,7 +20,8 @@ __all__ = ["falsify"]
 
 def falsify(path, *, out="results", executor="local", workers=None, scheduler=None, resume=False,
             on_batch=None, on_progress=None):
-    """Search the box of the falsify file ``path`` into ``out/<name>/``; see :func:`hsavctl.falsification.run.falsify`."""
+    """Search the box of the falsify file ``path`` into ``out/<name>/``; see
+    :func:`hsavctl.falsification.run.falsify`."""
     from hsavctl.falsification.run import falsify as _falsify
 
     return _falsify(path, out=out, executor=executor, workers=workers, scheduler=scheduler, resume=resume,

@@ -80,7 +80,7 @@ def grade(summary: Mapping[str, Any], criteria: Mapping[str, Criterion], scales:
         stop = _number(summary.get("stop_time_s"))
         early = 1.0 if stop is None else min(max(1.0 - stop / duration_s, 0.0), 1.0)
         return Grade(margin=-1.0 - early, violated=DIVERGED if status == DIVERGED else FAILED,
-                     slacks={m: math.nan for m in criteria})
+                     slacks=dict.fromkeys(criteria, math.nan))
     metrics = summary.get("metrics") or {}
     slacks = {}
     for m, c in criteria.items():

@@ -69,7 +69,7 @@ class FalsifyPlan:
         return [to_unit(values[n], r.low, r.high, r.log) for n, r in self.falsify.search.items()]
 
     def decode(self, u: Sequence[float]) -> dict[str, float]:
-        return {n: from_unit(x, r.low, r.high, r.log) for (n, r), x in zip(self.falsify.search.items(), u)}
+        return {n: from_unit(x, r.low, r.high, r.log) for (n, r), x in zip(self.falsify.search.items(), u, strict=True)}
 
     def scenario(self, values: Mapping[str, Any], *, extra: Sequence[str] = RUN_OUTPUTS) -> Scenario:
         """The base scenario flying the vehicle ``values``, with ``extra`` KEY=VALUE settings

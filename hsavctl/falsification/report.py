@@ -4,7 +4,8 @@
   baseline, the first failure of each marked; below, every run's margin;
 * ``vehicles.png``: the worst vehicles of each method against the box, as parallel coordinates:
   one axis per searched key, from its ``low`` (bottom) to its ``high`` (top), in the normalised
-  coordinate the search uses (log keys on a log scale), one line per vehicle coloured by its margin (red fails, blue passes);
+  coordinate the search uses (log keys on a log scale), one line per vehicle coloured by its margin
+  (red fails, blue passes);
 * ``worst-response.png``: the worst run (``worst/``) in the layout of the paper's Fig. 1.
 """
 
@@ -62,7 +63,7 @@ def _vehicles_figure(plan: FalsifyPlan, rows: list[dict]):
     for method in _COLOURS:
         worst += sorted((r for r in rows if r["method"] == method), key=lambda r: (r["margin"], r["run"]))[:WORST_LINES]
     margins = [r["margin"] for r in worst]
-    norm = TwoSlopeNorm(0.0, vmin=min(margins + [-0.1]), vmax=max(margins + [0.1]))  # 0: white
+    norm = TwoSlopeNorm(0.0, vmin=min([*margins, -0.1]), vmax=max([*margins, 0.1]))  # 0: white
     cmap = colormaps["coolwarm_r"]
     xs = list(range(len(names)))
     for r in sorted(worst, key=lambda r: -r["margin"]):  # the worst drawn last, on top

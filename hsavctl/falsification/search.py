@@ -32,7 +32,6 @@ with ``stop_at_first``, else of :data:`BASELINE_BATCH`.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -89,7 +88,7 @@ class History:
     replayed: int = 0
 
     @classmethod
-    def resume(cls, plan: FalsifyPlan, falsify_dir: Path, executor, **kw) -> "History":
+    def resume(cls, plan: FalsifyPlan, falsify_dir: Path, executor, **kw) -> History:
         h = cls(plan, falsify_dir, executor, **kw)
         for r in read_history(falsify_dir / HISTORY):
             h.recorded.setdefault((r["method"], r["batch"]), []).append(r)
@@ -117,10 +116,10 @@ class History:
                                      executor=self.executor, on_progress=self.on_progress)
         first = self.runs(method)
         new = []
-        for k, (u, values, m, (run_id, summary, g)) in enumerate(zip(us, vehicles, meta, graded)):
+        for k, (u, values, m, (run_id, summary, g)) in enumerate(zip(us, vehicles, meta, graded, strict=True)):
             metrics = summary.get("metrics") or {}
             row = {"method": method, "run": first + k + 1, "batch": batch, **m,
-                   **{f"u.{n}": x for n, x in zip(names, u)}, **values,
+                   **{f"u.{n}": x for n, x in zip(names, u, strict=True)}, **values,
                    "status": summary.get("status", "failed"), "stop_time_s": summary.get("stop_time_s"),
                    "margin": g.margin, "violated": g.violated,
                    **{f"slack.{c}": s for c, s in g.slacks.items()},
@@ -154,8 +153,8 @@ def new_es(x0, sigma: float, popsize: int | None, seed: int):
     import cma
     import numpy as np
 
-    options = {**({"popsize": popsize} if popsize else {}), "seed": seed, "bounds": [0.0, 1.0], "verbose": -9, "verb_log": 0,
-               "verb_disp": 0, "randn": np.random.RandomState(seed).randn}
+    options = {**({"popsize": popsize} if popsize else {}), "seed": seed, "bounds": [0.0, 1.0], "verbose": -9,
+               "verb_log": 0, "verb_disp": 0, "randn": np.random.RandomState(seed).randn}
     return cma.CMAEvolutionStrategy(list(x0), sigma, options)
 
 

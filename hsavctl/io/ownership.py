@@ -53,7 +53,7 @@ def parquet_metadata(path: Path) -> dict[bytes, bytes]:
         import pyarrow.parquet as pq
 
         return dict(pq.read_schema(path).metadata or {})
-    except Exception:  # pyarrow raises ArrowInvalid, OSError...: not an hsavctl table
+    except Exception:  # noqa: BLE001 - pyarrow raises ArrowInvalid, OSError...: not an hsavctl table
         return {}
 
 

@@ -41,7 +41,7 @@ def main() -> int:
         write_recording(Path(req["out"]), _read_columns(Path(req["columns"])), run_id=req["run_id"],
                         scenario_yaml=Path(req["scenario_yaml"]).read_text(encoding="utf-8"),
                         title=req.get("title", ""))
-    except Exception as exc:  # reported to the parent, which writes the recording itself
+    except Exception as exc:  # noqa: BLE001 - reported to the parent, which writes the recording itself
         print(f"error: {type(exc).__name__}: {exc}", flush=True)
         return 1
     print("done", flush=True)

@@ -40,8 +40,8 @@ from hsavctl.logs import collect, fact, get_logger, run_log_line
 _LOG = get_logger("run")
 
 __all__ = ["TIMESERIES", "RECORDING", "SUMMARY", "SCENARIO", "VEHICLE", "LOG", "utc_now", "log_line",
-           "write_run_folder", "partial_dir", "replace_dir", "check_replaceable", "is_replaceable_run_dir", "wrote_run", "file_check",
-           "clean_stale"]
+           "write_run_folder", "partial_dir", "replace_dir", "check_replaceable", "is_replaceable_run_dir", "wrote_run",
+           "file_check", "clean_stale"]
 
 TIMESERIES = "timeseries.parquet"
 RECORDING = "recording.rrd"
@@ -55,7 +55,7 @@ _STALE_MARKERS = (".partial-", ".old-")  # hidden leftovers of a killed run or o
 
 def utc_now() -> str:
     """The current UTC time as ISO 8601 to the millisecond (``2026-01-31T12:00:00.123+00:00``)."""
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="milliseconds")
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="milliseconds")
 
 
 def log_line(level: str, key: str, value: Any, *, when: str | None = None) -> str:
@@ -101,7 +101,7 @@ def write_run_folder(final: Path, *, summary: dict, scenario_yaml: str, vehicle_
                 fact(_LOG, logging.INFO, "wrote", name)
         (work / LOG).write_text("\n".join([*log, *wrote.lines]) + "\n", encoding="utf-8")
         names = sorted(p.name for p in work.iterdir())
-        summary = {**summary, "files": names + [SUMMARY], "file_checks": {n: file_check(work / n) for n in names}}
+        summary = {**summary, "files": [*names, SUMMARY], "file_checks": {n: file_check(work / n) for n in names}}
         summary = _json_safe(summary)
         (work / SUMMARY).write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
         replace_dir(work, final)
@@ -155,7 +155,8 @@ def wrote_run(path: Path) -> bool:
 
     path = Path(path)
     summary = _summary_object(path / SUMMARY)
-    if summary is not None and isinstance(summary.get("hsavctl_version"), str) and isinstance(summary.get("files"), list):
+    if (summary is not None and isinstance(summary.get("hsavctl_version"), str)
+            and isinstance(summary.get("files"), list)):
         return True
     return path.parent.name == "runs" and marker_kind(path.parent.parent) == "sweep"
 
@@ -207,8 +208,9 @@ def _check_replaceable(final: Path, files: frozenset[str] = _RUN_FILES, kind: st
                        wrote: Callable[[Path], bool] = wrote_run) -> None:
     if (final.exists() or final.is_symlink()) and not is_replaceable_run_dir(final, files, wrote):
         what = "a folder" if final.is_dir() and not final.is_symlink() else "a file"
+        named = "scenario" if kind == "run" else kind
         raise RunFolderError(f"{final} is {what} that is not an hsavctl {kind} folder; it is left untouched: "
-                             f"move it away, rename the {'scenario' if kind == 'run' else kind} or choose another --out")
+                             f"move it away, rename the {named} or choose another --out")
 
 
 @contextlib.contextmanager

@@ -85,16 +85,15 @@ def damaged_files(run_dir: Path, summary: dict) -> list[str]:
     bad = []
     for name in files:
         path = run_dir / name
-        if Path(name).name != name or not path.is_file():
-            bad.append(name)
-        elif isinstance(checks.get(name), dict) and checks[name] != file_check(path):
+        missing = Path(name).name != name or not path.is_file()
+        if missing or (isinstance(checks.get(name), dict) and checks[name] != file_check(path)):
             bad.append(name)
     if TIMESERIES in files and TIMESERIES not in bad:
         import pyarrow.parquet as pq
 
         try:
             pq.ParquetFile(run_dir / TIMESERIES).close()
-        except Exception:  # pyarrow raises ArrowInvalid, OSError...: any of them means damaged
+        except Exception:  # noqa: BLE001 - pyarrow raises ArrowInvalid, OSError...: any of them means damaged
             bad.append(TIMESERIES)
     return bad
 
@@ -154,7 +153,7 @@ def read_columns(run_dir: Path, columns: Sequence[str] | None = None):
         pf = pq.ParquetFile(path)
         names = pf.schema_arrow.names
         table = pf.read(columns=names if columns is None else [c for c in columns if c in names])
-    except Exception as exc:  # pyarrow raises ArrowInvalid, OSError...: the file is not usable
+    except Exception as exc:  # noqa: BLE001 - pyarrow raises ArrowInvalid, OSError...: the file is not usable
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise RunFolderError(f"{path}: cannot read the time series ({first}); run the scenario again.") from None
     units = {f.name: (f.metadata or {}).get(b"unit", b"").decode() for f in table.schema}

@@ -47,7 +47,7 @@ class MetricsTable:
                 for row in self.cells()]  # long reasons: in full in the Markdown
         widths = [max(len(r[i]) for r in [header, *body]) for i in range(len(header))]
         line = lambda r: "  ".join(c.ljust(w) if i < 2 else c.rjust(w)  # noqa: E731
-                                   for i, (c, w) in enumerate(zip(r, widths))).rstrip()
+                                   for i, (c, w) in enumerate(zip(r, widths, strict=True))).rstrip()
         return "\n".join([line(header), "  ".join("-" * w for w in widths), *map(line, body)])
 
     def as_markdown(self) -> str:
@@ -143,7 +143,7 @@ def compare_runs(run_dirs: Sequence[Path], *, labels: Sequence[str] | None = Non
     md = png.with_suffix(".md")
     here = png.parent.resolve()
     runs_md = "\n".join(f"- **{lab}**: `{os.path.relpath(r.path.resolve(), here)}` ({r.scenario_name}, {r.status})"
-                        for lab, r in zip(labels, runs))
+                        for lab, r in zip(labels, runs, strict=True))
     write_text_atomic(md, f"# Comparison: {', '.join(labels)}\n\n{runs_md}\n\n![Overlaid responses]({png.name})\n\n"
                           f"{table.as_markdown()}\n")
     return png, md, table

@@ -42,7 +42,7 @@ def _read(folder: Path) -> dict[str, np.ndarray]:
 
     try:
         table = pq.read_table(folder / TABLE)
-    except Exception as exc:  # a damaged or foreign file
+    except Exception as exc:  # noqa: BLE001 - a damaged or foreign file (pyarrow raises ArrowInvalid, OSError...)
         raise InputError(f"{folder / TABLE}: cannot read the envelope table ({exc}); run `hsavctl envelope` "
                          "again.") from None
     cols = {name: np.asarray(table.column(name).to_pylist()) for name in table.column_names}
@@ -74,7 +74,7 @@ def _heat_map(cols: dict[str, np.ndarray], name: str, path: Path) -> Path:
     matplotlib_api()
     fig, axes = new_figure(1, len(gammas), width_in=3.6 * len(gammas) + 1.0, height_in=3.6)
     mesh = None
-    for ax, g in zip(axes[0], gammas):
+    for ax, g in zip(axes[0], gammas, strict=True):
         grid = np.full((hs.size, vs.size), np.nan)
         untrimmed = []
         for i in np.flatnonzero(cols["flight_path_angle_deg"] == g):
@@ -85,7 +85,7 @@ def _heat_map(cols: dict[str, np.ndarray], name: str, path: Path) -> Path:
         mesh = ax.pcolormesh(vs, hs, np.ma.masked_invalid(grid), cmap=cmap, norm=norm,
                              vmin=None if norm else lo, vmax=None if norm else hi, shading="nearest")
         if untrimmed:
-            ux, uy = zip(*untrimmed)
+            ux, uy = zip(*untrimmed, strict=True)
             ax.scatter(ux, uy, marker="x", s=40, color="black", linewidths=1.2, label="does not trim")
             ax.legend(loc="lower right", fontsize=7)
         ax.set_title(f"flight-path angle {g:g} deg", fontsize=9)

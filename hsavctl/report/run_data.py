@@ -11,8 +11,7 @@ from typing import Any
 import numpy as np
 
 from hsavctl.errors import InputError
-from hsavctl.io import run_folder as RF
-from hsavctl.io import run_folder_read as RR
+from hsavctl.io import run_folder as RF, run_folder_read as RR
 
 __all__ = ["RunData", "load_run", "is_run_dir", "REQUIRED_COLUMNS"]
 

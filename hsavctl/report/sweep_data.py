@@ -5,8 +5,8 @@ tables (also :mod:`hsavctl.report.compare`'s)."""
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
 import textwrap
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -15,8 +15,7 @@ import numpy as np
 
 from hsavctl.sim.metrics import Metric, unit_suffix, unit_text
 from hsavctl.sweep import folder as SF  # the same files, pass rule and numbers as `hsavctl summarize`
-from hsavctl.sweep.summary import SPREAD_PERCENTILES, metric_of, spread
-from hsavctl.sweep.summary import worst_runs as summary_worst_runs
+from hsavctl.sweep.summary import SPREAD_PERCENTILES, metric_of, spread, worst_runs as summary_worst_runs
 
 __all__ = ["SweepData", "load_sweep", "pass_rate_interval", "status_counts", "metric_values", "metric_spreads",
            "worst_runs", "metric_header", "axis_label", "fmt", "criterion_text", "markdown_table", "WORST_RUNS",
@@ -150,7 +149,7 @@ def metric_spreads(sweep: SweepData) -> list[dict[str, Any]]:
     for name in sweep.metrics:
         count, q = spread([_number(r.get(name)) for r in sweep.rows])
         out.append({"metric": name, "unit": unit_text(sweep.unit(name)), "count": count, "null": sweep.runs - count,
-                    **dict(zip(["min", *[f"p{p}" for p in PERCENTILES], "max"], q))})
+                    **dict(zip(["min", *[f"p{p}" for p in PERCENTILES], "max"], q, strict=True))})
     return out
 
 

@@ -317,9 +317,9 @@ def paired_figure(sweep: SweepData):
     FigureCanvasAgg(fig)
     left, right = fig.subplots(1, 2, width_ratios=[1.5, 1.0], sharey=True)
     y = np.arange(len(comps))[::-1]
-    for yi, c in zip(y, comps):
+    for yi, c in zip(y, comps, strict=True):
         start = 0
-        for count, colour, hatch, label in ((c.both, "0.65", None, "both pass"),
+        for count, colour, hatch, _label in ((c.both, "0.65", None, "both pass"),
                                             (c.only_a, sweep.arm_colour(c.a), None, "only A"),
                                             (c.only_b, sweep.arm_colour(c.b), "//", "only B"),
                                             (c.neither, "0.92", None, "neither")):

@@ -16,14 +16,24 @@ from pathlib import Path
 
 from hsavctl.io.atomic import write_text_atomic
 from hsavctl.report import figures as F
-from hsavctl.report.sweep_data import (PERCENTILES, SweepData, criterion_text, fmt, load_sweep, markdown_table,
-                                       metric_header, metric_spreads, pass_rate_interval, status_counts,
-                                       worst_runs)
+from hsavctl.report.sweep_data import (
+    PERCENTILES,
+    SweepData,
+    criterion_text,
+    fmt,
+    load_sweep,
+    markdown_table,
+    metric_header,
+    metric_spreads,
+    pass_rate_interval,
+    status_counts,
+    worst_runs,
+)
 from hsavctl.report.sweep_figures import envelope_figure, histograms_figure, paired_figure, pass_rates_figure
 from hsavctl.sweep.folder import MANIFEST, SUMMARY_TABLE, is_sweep_dir
 
-__all__ = ["SweepData", "is_sweep_dir", "markdown_table", "load_sweep", "pass_rate_interval", "metric_spreads", "worst_runs",
-           "envelope_figure", "histograms_figure", "report_markdown", "write_sweep_report",
+__all__ = ["SweepData", "is_sweep_dir", "markdown_table", "load_sweep", "pass_rate_interval", "metric_spreads",
+           "worst_runs", "envelope_figure", "histograms_figure", "report_markdown", "write_sweep_report",
            "SUMMARY_TABLE", "MANIFEST", "ENVELOPE_PNG", "HISTOGRAMS_PNG", "PASS_RATES_PNG", "PAIRED_PNG", "REPORT_MD",
            "arms_markdown"]
 
@@ -60,8 +70,9 @@ def arms_markdown(sweep: SweepData, *, images: Sequence[str] = (PASS_RATES_PNG, 
     results = sweep.results()
     per_arm, comps, gate_list = results.per_arm(), results.comparisons(), results.gates()
     need = {g.arm: g for g in gate_list if g.kind == "pass_rate"}
-    out = ["## Per arm", "", "Every arm flies the same vehicles (common random numbers). Pass rate with its "
-           "Wilson 95 % interval; a run passes when its status is ok and it meets every criterion.", ""]
+    out = ["## Per arm", "", ("Every arm flies the same vehicles (common random numbers). Pass rate with its "
+                              "Wilson 95 % interval; a run passes when its status is ok and it meets every criterion."),
+           ""]
     rows = []
     for r in per_arm:
         g = need.get(r.arm)
@@ -74,8 +85,8 @@ def arms_markdown(sweep: SweepData, *, images: Sequence[str] = (PASS_RATES_PNG, 
             out += [f"Paired gate: {gate_text(g)}: **{'met' if g.met else 'NOT met'}**.", ""]
     crit = list(per_arm[0].violated) if per_arm else []
     out += ["## Failure probabilities per arm", "",
-            "Each with its Wilson 95 % interval: P(diverged), P(each criterion violated; a null metric violates it, "
-            "a diverged run is judged on its flight until it stopped) and P(any violated) = 1 - pass rate.", ""]
+            ("Each with its Wilson 95 % interval: P(diverged), P(each criterion violated; a null metric violates it, "
+             "a diverged run is judged on its flight until it stopped) and P(any violated) = 1 - pass rate."), ""]
     header = ["arm", "P(diverged)", *[f"P({c} violated)" for c in crit], "P(any violated)"]
     out += [markdown_table(header, [[f"`{r.arm}`", _pct(r.diverged), *[_pct(r.violated[c]) for c in crit],
                                      _pct(r.any_violated)] for r in per_arm]), ""]
@@ -83,9 +94,9 @@ def arms_markdown(sweep: SweepData, *, images: Sequence[str] = (PASS_RATES_PNG, 
         out += [f"![Pass rate per arm and requirement with Wilson intervals]({images[0]})", ""]
     if comps:
         out += ["## Paired comparisons", "",
-                "On the vehicles both arms flew: the 2 x 2 table, the difference of the pass rates A - B with "
-                "its 95 % interval (Newcombe 1998, method 10), McNemar's exact two-sided p-value, and the "
-                "exact one-sided p-value of \"A passes no more often than B\".", ""]
+                ("On the vehicles both arms flew: the 2 x 2 table, the difference of the pass rates A - B with "
+                 "its 95 % interval (Newcombe 1998, method 10), McNemar's exact two-sided p-value, and the "
+                 "exact one-sided p-value of \"A passes no more often than B\"."), ""]
         rows = []
         for c in comps:
             lo, hi = c.difference_interval
@@ -98,8 +109,8 @@ def arms_markdown(sweep: SweepData, *, images: Sequence[str] = (PASS_RATES_PNG, 
             out += [f"![Paired outcomes and differences of the pass rates]({images[1]})", ""]
         metrics = list(comps[0].metrics)
         if metrics:
-            out += ["Median paired difference A - B of each criterion's metric, on the pairs where both are "
-                    "defined, with its 95 % order-statistic interval:", ""]
+            out += [("Median paired difference A - B of each criterion's metric, on the pairs where both are "
+                     "defined, with its 95 % order-statistic interval:"), ""]
             rows = [[f"`{c.a}`", f"`{c.b}`", *[_median(c.metrics[m]) for m in metrics]] for c in comps]
             out += [markdown_table(["A", "B", *[metric_header(sweep, m) for m in metrics]], rows,
                                    ["l", "l"] + ["r"] * len(metrics)), ""]
@@ -123,7 +134,7 @@ def report_markdown(sweep: SweepData, *, out_dir: Path, images: Sequence[str] | 
 
         try:
             desc = (yaml.safe_load(m["sweep_yaml"]) or {}).get("description") or ""
-        except Exception:  # only the description is lost
+        except (yaml.YAMLError, AttributeError):  # not YAML, or not a mapping: only the description is lost
             desc = ""
     if desc:
         lines += [str(desc), ""]
@@ -135,8 +146,8 @@ def report_markdown(sweep: SweepData, *, out_dir: Path, images: Sequence[str] | 
         facts.append("parameters " + ", ".join(f"`{p}`" for p in sweep.parameters))
     lines += ["; ".join(facts) + ".", "", "## Outcome", ""]
     counts = status_counts(sweep)
-    lines += [markdown_table(["status", "runs"], [[s, str(c)] for s, c in counts.items()] + [["total", str(sweep.runs)]]),
-              ""]
+    rows = [[s, str(c)] for s, c in counts.items()]
+    lines += [markdown_table(["status", "runs"], [*rows, ["total", str(sweep.runs)]]), ""]
     if sweep.arms:
         lines += arms_markdown(sweep, images=images[2:])
     else:
@@ -151,7 +162,7 @@ def report_markdown(sweep: SweepData, *, out_dir: Path, images: Sequence[str] | 
             lines.append(f"- `{criterion_text(name, bounds)}`{tally}")
         lines.append("")
     for img, alt in zip(images[:2], ("Altitude and velocity change of every run, with the envelope",
-                                     "Histograms of the metrics, criteria as vertical lines")):
+                                     "Histograms of the metrics, criteria as vertical lines"), strict=False):
         lines += [f"![{alt}]({img})", ""]
     lines += ["## Metric percentiles", ""]
     pcols = [f"p{p}" for p in PERCENTILES]

@@ -74,8 +74,8 @@ def _sweep_file(plan: TunePlan, *, name: str, base: str, overrides: list[str]) -
 def validate(plan: TunePlan, tune_dir: Path, *, executor, resume: bool, on_progress=None) -> dict:
     """Run both validation sweeps; return ``{"best": {...}, "base": {...}}`` pass rates and intervals."""
     from hsavctl.io.atomic import write_text_atomic
-    from hsavctl.sweep.loop import run_sweep
     from hsavctl.sweep.expand import load_sweep
+    from hsavctl.sweep.loop import run_sweep
 
     folder = tune_dir / VALIDATION
     folder.mkdir(parents=True, exist_ok=True)

@@ -75,7 +75,8 @@ class TunePlan:
         return [to_unit(values[n], g.low, g.high, g.log) for n, g in self.tune.parameters.items()]
 
     def decode(self, x: Sequence[float]) -> dict[str, float]:
-        return {n: from_unit(u, g.low, g.high, g.log) for (n, g), u in zip(self.tune.parameters.items(), x)}
+        return {n: from_unit(u, g.low, g.high, g.log)
+                for (n, g), u in zip(self.tune.parameters.items(), x, strict=True)}
 
     def scenario(self, gains: Mapping[str, float], draw: Mapping[str, Any] = (), *,
                  extra: Sequence[str] = ()) -> Scenario:

@@ -76,7 +76,7 @@ def _resolved(plan: TunePlan) -> dict[str, str]:
     from hsavctl.config.loader import resolved_yaml
 
     texts = (resolved_yaml(plan.scenario(plan.start)), resolved_yaml(plan.vehicle))
-    return dict(zip(RESOLVED, texts))
+    return dict(zip(RESOLVED, texts, strict=True))
 
 
 def _prepare(plan: TunePlan, tune_dir: Path, resume: bool) -> None:
@@ -115,8 +115,8 @@ def _prepare(plan: TunePlan, tune_dir: Path, resume: bool) -> None:
 
 
 def tune(path: Path | str, *, out: Path | str = "results", executor="local", workers: int | None = None,
-         scheduler: str | None = None, resume: bool = False, on_generation: Callable[[int, list[dict], float], None] | None = None,
-         on_progress=None) -> TuneOutcome:
+         scheduler: str | None = None, resume: bool = False,
+         on_generation: Callable[[int, list[dict], float], None] | None = None, on_progress=None) -> TuneOutcome:
     """Tune the gains of a tune file and validate the best ones.
 
     Args:
@@ -142,8 +142,8 @@ def tune(path: Path | str, *, out: Path | str = "results", executor="local", wor
     """
     from hsavctl.io.ownership import claim
     from hsavctl.provenance import provenance
-    from hsavctl.sweep.executors import close_executor
     from hsavctl.sweep.bookkeeping import _folder_lock, _utc, _versions
+    from hsavctl.sweep.executors import close_executor
     from hsavctl.tuning import finish, search
 
     if executor is None or isinstance(executor, str):  # made here, so stopped here

@@ -22,8 +22,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from hsavctl.errors import RunFolderError
 from hsavctl import logs
+from hsavctl.errors import RunFolderError
 from hsavctl.io.atomic import atomic_path
 from hsavctl.tuning.generation import run_generation
 from hsavctl.tuning.plan import TunePlan
@@ -80,7 +80,7 @@ def read_history(path: Path) -> list[dict]:
         if path.is_symlink() or not path.is_file():
             raise OSError("not a regular file")
         table = pq.read_table(path)
-    except Exception as exc:  # pyarrow raises ArrowInvalid, OSError...: the file is not usable
+    except Exception as exc:  # noqa: BLE001 - pyarrow raises ArrowInvalid, OSError...: the file is not usable
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise RunFolderError(f"{path}: damaged, cannot be read as a tune's history ({first}); {again}") from None
     missing = [c for c in _REQUIRED if c not in table.column_names]
@@ -125,7 +125,7 @@ def _replay(plan: TunePlan, rows: list[dict], path: Path):
         done = sorted(by_generation[g], key=lambda r: r["candidate"])
         xs = es.ask()
         if [r["candidate"] for r in done] != list(range(population)) or any(
-                plan.decode(x) != {n: r.get(n) for n in plan.names} for x, r in zip(xs, done)):
+                plan.decode(x) != {n: r.get(n) for n in plan.names} for x, r in zip(xs, done, strict=True)):
             raise RunFolderError(f"{path}: generation {g} is not what this tune file draws; "
                                  "remove the tune folder to start again")
         es.tell(xs, [float(r["cost"]) for r in done])
@@ -168,7 +168,7 @@ def search(plan: TunePlan, *, tune_dir: Path, executor, resume: bool,
         costs = [e.cost for e in evaluations]
         es.tell(xs, costs)
         new = []
-        for c, (gains, e) in enumerate(zip(candidates, evaluations)):
+        for c, (gains, e) in enumerate(zip(candidates, evaluations, strict=True)):
             row = {"generation": g, "candidate": c, **gains, "cost": e.cost, "pass_rate": e.pass_rate,
                    "passed": e.passed, "runs": e.runs, "failure_upper": e.failure_upper,
                    **{f"mean_{k}": v for k, v in e.means.items()}, **state,
@@ -185,6 +185,6 @@ def search(plan: TunePlan, *, tune_dir: Path, executor, resume: bool,
         if on_generation:
             on_generation(g, new, walls[-1])
         g += 1
-    stop = {k: v for k, v in dict(es.stop()).items()} if es.countiter > 0 else {}
+    stop = dict(es.stop()) if es.countiter > 0 else {}
     return SearchResult(rows=rows, generations=g, resumed_from=start, stop=stop,
                         mean=plan.decode(es.mean), wall_by_generation=walls, runs_computed=computed)

@@ -92,5 +92,5 @@ _UNCERTAIN = ("mass", "pitch_inertia", "density", "c_l", "c_d", "c_t", "c_m_alph
 
 def _factors(uncertainty) -> dict[str, float]:
     if uncertainty is None:
-        return {k: 1.0 for k in _UNCERTAIN}
+        return dict.fromkeys(_UNCERTAIN, 1.0)
     return {k: 1.0 + float(getattr(uncertainty, k)) for k in _UNCERTAIN}
