@@ -91,8 +91,8 @@ class RunLogFormatter(logging.Formatter):
     indented by four spaces. A record that is not a fact gives ``<logger> = <message>``."""
 
     def format(self, record: logging.LogRecord) -> str:
-        key = getattr(record, "fact", None)
-        value = record.fact_value if key is not None else record.getMessage()
+        key = getattr(record, "fact", None)  # the attributes fact() puts on its records (extra=)
+        value = getattr(record, "fact_value", None) if key is not None else record.getMessage()
         line = run_log_line(_utc(record.created), record.levelname, key if key is not None else record.name, value)
         return "\n".join([line, *(f"    {t}" for t in getattr(record, "trailer", ()))])
 
@@ -137,11 +137,11 @@ class JsonFormatter(logging.Formatter):
     def format(self, record: logging.LogRecord) -> str:
         out: dict[str, Any] = {"time": _utc(record.created), "level": record.levelname, "logger": record.name,
                                "message": record.getMessage()}
-        if getattr(record, "fact", None) is not None:
-            out["fact"] = record.fact
-            out["value"] = _json_value(record.fact_value)
-        if getattr(record, "run_id", None) is not None:
-            out["run_id"] = record.run_id
+        if (fact := getattr(record, "fact", None)) is not None:
+            out["fact"] = fact
+            out["value"] = _json_value(getattr(record, "fact_value", None))
+        if (run := getattr(record, "run_id", None)) is not None:
+            out["run_id"] = run
         for k, v in (getattr(record, "fields", None) or {}).items():
             out[k] = _json_value(v)
         if record.exc_info:

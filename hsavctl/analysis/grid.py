@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from pydantic import Field, field_validator, model_validator
@@ -42,10 +43,19 @@ class Axis(Strict):
             raise ValueError(f"count {self.count} needs start != stop, got {self.start} twice")
         return self
 
+    def _spaced(self) -> tuple[float, float, int]:
+        """start, stop and count, all set when there are no ``values`` (``_one_form``)."""
+        assert self.start is not None and self.stop is not None and self.count is not None
+        return self.start, self.stop, self.count
+
     def points(self) -> list[float]:
         if self.values is not None:
             return [float(v) for v in self.values]
-        return [float(v) for v in np.linspace(self.start, self.stop, self.count)]
+        return [float(v) for v in np.linspace(*self._spaced())]
+
+    def size(self) -> int:
+        """The number of points, without building them."""
+        return len(self.values) if self.values is not None else self._spaced()[2]
 
 
 class Limits(Strict):
@@ -149,7 +159,7 @@ def grid(env: Envelope) -> list[tuple[float, float, float]]:
 
 
 def _blank(h: float, v: float, g: float, mach: float, reason: str) -> dict:
-    row = dict.fromkeys(COLUMNS, math.nan)
+    row: dict[str, Any] = dict.fromkeys(COLUMNS, math.nan)
     row.update(altitude_ft=h, velocity_ft_s=v, flight_path_angle_deg=g, mach=mach, trimmed=False, reason=reason,
                altitude_elevator_rhp_zero=False, flight_path_angle_elevator_rhp_zero=False,
                controllability_rank=0, observability_rank=0)

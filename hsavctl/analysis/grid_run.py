@@ -49,11 +49,7 @@ def _chunks(points: list, n: int) -> list[list]:
 
 def point_count(env: Envelope) -> int:
     """The grid's points, counted without building the grid."""
-    axes = (env.altitude_ft, env.velocity_ft_s, env.flight_path_angle_deg)
-    n = 1
-    for axis in axes:
-        n *= len(axis.values) if axis.values is not None else axis.count
-    return n
+    return env.altitude_ft.size() * env.velocity_ft_s.size() * env.flight_path_angle_deg.size()
 
 
 def estimate_s(points: int, workers: int) -> float:

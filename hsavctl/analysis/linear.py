@@ -161,7 +161,7 @@ class LinearModel:
         bj, ci = b[:, [j]], c[[i], :]
         am = M.minimal(a, bj, ci)[0] if minimal else a
         # Roots below ZERO_EIG_RTOL of ||A|| (scaled) are at the origin (the height mode's in level flight).
-        origin = M.ZERO_EIG_RTOL * max(np.linalg.norm(a, 2), 1e-300)
+        origin = M.ZERO_EIG_RTOL * max(float(np.linalg.norm(a, 2)), 1e-300)
         at_origin = lambda r: 0j if abs(r) < origin else r  # noqa: E731
         poles = np.sort_complex(np.array([at_origin(M._clean(complex(p))) for p in np.linalg.eigvals(am)]))
         zs = M.siso_zeros(a, bj, ci, output, input, reduce=minimal)

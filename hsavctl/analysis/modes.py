@@ -121,7 +121,7 @@ def reachable_basis(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Orthonormal basis of the controllable subspace (Krylov subspace of (A, B)), grown one block at
     a time with SVD deflation (an orthogonal staircase; no powers of A are formed)."""
     n = a.shape[0]
-    ref = max(np.linalg.norm(a, 2), np.linalg.norm(b, 2), 1e-300)
+    ref = max(float(np.linalg.norm(a, 2)), float(np.linalg.norm(b, 2)), 1e-300)
     u, s, _ = np.linalg.svd(b, full_matrices=False)
     q = u[:, s > RANK_RTOL * ref]
     block = q
@@ -161,7 +161,7 @@ def siso_zeros(a: np.ndarray, b: np.ndarray, c: np.ndarray, output: str, input_:
         return ZeroSet(output, input_, (), 0, None, ())
     # Relative degree: the first non-zero Markov parameter C A^(k-1) B, measured against the
     # size it would have (||C|| ||A||^(k-1) ||B||).
-    na, nb, nc = np.linalg.norm(am, 2), np.linalg.norm(bm), np.linalg.norm(cm)
+    na, nb, nc = float(np.linalg.norm(am, 2)), float(np.linalg.norm(bm)), float(np.linalg.norm(cm))
     r = None
     v = bm[:, 0]
     for k in range(1, n + 1):
@@ -242,7 +242,7 @@ def grouped_modes(a: np.ndarray, state_names: list[str], groups: dict[str, str],
     modes = []
     for j in range(len(w)):
         share = {g: float(sum(pf[i, j] for i, s in enumerate(state_names) if groups[s] == g)) for g in names}
-        top = max(share, key=share.get)
+        top = max(share, key=share.__getitem__)
         modes.append(Mode(top, _clean(complex(w[j])), {s: float(pf[i, j]) for i, s in enumerate(state_names)}))
     modes.sort(key=lambda m: (-m.eigenvalue.real, -m.eigenvalue.imag))
     return modes

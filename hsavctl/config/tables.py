@@ -48,8 +48,8 @@ def read_csv_table(csv_path: Path) -> list[tuple[float, float]]:
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        line = raw.count(b"\n", 0, exc.start) + 1
-        raise ValueError(f"{csv_path}:{line}: not UTF-8 text; save the file as UTF-8") from None
+        bad_line = raw.count(b"\n", 0, exc.start) + 1
+        raise ValueError(f"{csv_path}:{bad_line}: not UTF-8 text; save the file as UTF-8") from None
     for number, line in enumerate(text.splitlines(), start=1):
         if not line.strip() or line.lstrip().startswith("#"):
             continue

@@ -9,10 +9,11 @@ import types
 import typing
 from collections.abc import Collection, Mapping, Sequence
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, TypeGuard, TypeVar
 
 from pydantic import BaseModel, Discriminator, Tag, ValidationError
 from pydantic.fields import FieldInfo
+from pydantic_core import ErrorDetails
 
 from hsavctl.config.messages import LineMap, line_of, num, show, under, where
 from hsavctl.errors import ScenarioError
@@ -31,7 +32,7 @@ def _unwrap(tp: Any) -> tuple[Any, list]:
     return tp, meta
 
 
-def _is_model(tp: Any) -> bool:
+def _is_model(tp: Any) -> TypeGuard[type[BaseModel]]:
     return isinstance(tp, type) and issubclass(tp, BaseModel)
 
 
@@ -145,7 +146,7 @@ def _expected(ctx_text: str) -> str:
     return ctx_text.replace(" or ", ", ")
 
 
-def _describe(err: dict, root: type[BaseModel], path: list[str]) -> tuple[list[str], str]:
+def _describe(err: ErrorDetails, root: type[BaseModel], path: list[str]) -> tuple[list[str], str]:
     """(path, text) of one pydantic error, in words a scenario author can act on."""
     kind = err["type"]
     ctx = err.get("ctx") or {}
@@ -226,7 +227,7 @@ def _describe(err: dict, root: type[BaseModel], path: list[str]) -> tuple[list[s
 _MAPPING_KINDS = ("model_type", "model_attributes_type", "dict_type")
 
 
-def _union_branches(root: type[BaseModel], errors: list[dict]) -> list[dict]:
+def _union_branches(root: type[BaseModel], errors: list[ErrorDetails]) -> list[ErrorDetails]:
     """The errors without a union member's "expected a mapping" for a value that is not one, when
     another member of that union says what is wrong with it (``weight: nan`` of ``Term | float``
     is "must be a finite number", not "expected a mapping")."""

@@ -44,7 +44,7 @@ def looks_like_path(ref: str) -> bool:
 
 def list_vehicles() -> list[str]:
     """The vehicle names available without a path, sorted."""
-    names = set()
+    names: set[str] = set()
     for folder in VEHICLE_DIRS:
         if folder.is_dir():
             names.update(p.stem for p in folder.iterdir() if p.suffix in _SUFFIXES and p.is_file())

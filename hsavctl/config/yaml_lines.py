@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import yaml
 
@@ -58,7 +58,7 @@ class LineLoader(yaml.SafeLoader):
         self.lines[""] = node.start_mark.line + 1
         return self._build(node, "", frozenset()), self.lines
 
-    def _fail(self, node: yaml.Node, path: str, text: str) -> None:
+    def _fail(self, node: yaml.Node, path: str, text: str) -> NoReturn:
         raise ScenarioError(where(self.display, node.start_mark.line + 1, path) + text)
 
     def _build(self, node: yaml.Node, path: str, active: frozenset[int]) -> Any:
@@ -85,7 +85,7 @@ class LineLoader(yaml.SafeLoader):
             return self._mapping(node, path, active)
         self._fail(node, path, "unsupported YAML node")  # pragma: no cover - PyYAML has no others
 
-    def _tag_not_allowed(self, node: yaml.Node, path: str) -> None:
+    def _tag_not_allowed(self, node: yaml.Node, path: str) -> NoReturn:
         raise ScenarioError(where(self.display, node.start_mark.line + 1)
                             + f"tag '{_tag_text(node.tag)}' is not allowed (only plain YAML data)")
 

@@ -110,11 +110,12 @@ def load_falsify(path: Path | str) -> FalsifyPlan:
             _fail(display, lines, key, f"a scale must be a positive number, got {scale}")
     scales = {}
     for metric, criterion in falsify.criteria.items():
-        scale = falsify.margin.scales.get(metric, default_scale(criterion))
-        if scale is None:
+        given = falsify.margin.scales.get(metric, default_scale(criterion))
+        if given is None:
             _fail(display, lines, f"criteria.{metric}", f"its bound is 0, which cannot scale its slack; "
                   f"give 'margin: {{scales: {{{metric}: S}}}}' in the metric's unit")
-        scales[metric] = float(scale)
+        else:
+            scales[metric] = float(given)
     text = path.read_text(encoding="utf-8-sig")
     return FalsifyPlan(falsify=falsify, path=path, text=text, base_path=base_path, base_data=base_data,
                        vehicle=vehicle, scales=scales)

@@ -18,6 +18,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from hsavctl.errors import InputError
 from hsavctl.falsification.plan import FalsifyPlan, load_falsify
@@ -165,7 +166,7 @@ def falsify(path: Path | str, *, out: Path | str = "results", executor="local", 
         worst_dir, rerun = _rerun_worst(plan, scenario, falsify_dir)
         again = grade(rerun, plan.falsify.criteria, plan.scales, scenario.simulation.duration_s).margin
         opt = plan.falsify.optimizer
-        summary = {
+        summary: dict[str, Any] = {
             "name": plan.falsify.name, "falsify_file": str(plan.path), "falsify_yaml": plan.text,
             "base": str(plan.base_path),
             "search_box": {n: r.model_dump() for n, r in plan.falsify.search.items()},

@@ -53,7 +53,7 @@ class RecordingWriter:
 
     def __init__(self) -> None:
         try:
-            self._proc: subprocess.Popen | None = subprocess.Popen(
+            self._proc: subprocess.Popen[str] | None = subprocess.Popen(
                 [sys.executable, "-m", "hsavctl.io.recording_worker"], stdin=subprocess.PIPE,
                 stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
         except OSError:
@@ -64,15 +64,17 @@ class RecordingWriter:
         proc, self._proc = self._proc, None
         if proc is None:
             return False
+        stdin, stdout = proc.stdin, proc.stdout
+        assert stdin is not None and stdout is not None  # both are pipes (__init__)
         try:
-            if proc.stdout.readline().strip() != "ready":
+            if stdout.readline().strip() != "ready":
                 return False
-            proc.stdin.write(json.dumps({"columns": str(columns_path), "out": str(out), "run_id": run_id,
-                                         "scenario_yaml": str(scenario_yaml_path), "title": title}) + "\n")
-            proc.stdin.flush()
+            stdin.write(json.dumps({"columns": str(columns_path), "out": str(out), "run_id": run_id,
+                                    "scenario_yaml": str(scenario_yaml_path), "title": title}) + "\n")
+            stdin.flush()
             # "done" comes after the recording was renamed into place: the worker's interpreter
             # teardown (~0.15 s of rerun's threads) is of no use, so it is not waited for.
-            return proc.stdout.readline().strip() == "done"
+            return stdout.readline().strip() == "done"
         except (OSError, ValueError):
             return False
         finally:
@@ -90,8 +92,9 @@ class RecordingWriter:
                 proc.kill()
             proc.wait()
             for stream in (proc.stdin, proc.stdout):
-                with contextlib.suppress(OSError):
-                    stream.close()
+                if stream is not None:
+                    with contextlib.suppress(OSError):
+                        stream.close()
 
     def __enter__(self) -> RecordingWriter:
         return self

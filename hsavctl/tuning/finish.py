@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
+from typing import Any
 
 from hsavctl.tuning.plan import TunePlan
 
@@ -54,7 +55,7 @@ def _sweep_file(plan: TunePlan, *, name: str, base: str, overrides: list[str]) -
     v = plan.tune.validation
     if plan.tune.vehicles.set is not None:
         vehicles = str((plan.path.parent / plan.tune.vehicles.set).resolve())
-        sampling = {"method": "grid", "vehicles": vehicles}
+        sampling: dict[str, Any] = {"method": "grid", "vehicles": vehicles}
         what = f"the {len(plan.vehicle_set or ())} vehicles of the set {plan.tune.vehicles.set}"
     else:
         sampling = {"method": "monte-carlo", "samples": v.vehicles, "seed": v.seed}

@@ -70,11 +70,11 @@ def evaluate(plan: TunePlan, rows: Sequence[Mapping[str, Any]]) -> Evaluation:
         values = []
         for r in rows:
             v = r.get(metric)
-            finite = isinstance(v, (int, float)) and math.isfinite(v)
+            x = float(v) if isinstance(v, (int, float)) and math.isfinite(v) else None  # None: not finite
             if term.cap is not None:
-                values.append(min(float(v), term.cap) if finite else term.cap)
-            elif finite:
-                values.append(float(v))
+                values.append(min(x, term.cap) if x is not None else term.cap)
+            elif x is not None:
+                values.append(x)
         mean = sum(values) / len(values) if values else math.nan
         means[metric] = mean
         cost += term.weight * mean if values else math.inf
@@ -91,7 +91,7 @@ def _sweep_plan(plan: TunePlan, generation: int, candidates: Sequence[Mapping[st
     from hsavctl.sweep.expand import RunSpec, SweepPlan, unique_runs
     from hsavctl.sweep.schema import Parameter
 
-    per = plan.tune.vehicles.per_generation
+    per = plan.per_generation
     seed = generation_seed(plan.tune.vehicles.seed, generation)
     vehicles = plan.vehicle_sweep(seed=seed, samples=per, name=generation_name(generation))
     draws = [dict(r) for r in plan.vehicle_set] if plan.vehicle_set is not None else draw_samples(vehicles)
@@ -129,7 +129,7 @@ def run_generation(plan: TunePlan, generation: int, candidates: Sequence[Mapping
     outcome = run_sweep(sweep_plan, out=tune_dir / GENERATIONS, executor=executor, resume=True,
                         recording=False, on_progress=on_progress)
     by_id = {r["run_id"]: r for r in pq.read_table(outcome.sweep_dir / "summary.parquet").to_pylist()}
-    per = plan.tune.vehicles.per_generation
+    per = plan.per_generation
     evaluations = [evaluate(plan, [by_id[i] for i in ids[c * per:(c + 1) * per]])
                    for c in range(len(candidates))]
     manifest = json.loads((outcome.sweep_dir / "manifest.json").read_text(encoding="utf-8"))

@@ -79,7 +79,7 @@ def tune_memory_problem(tune, scenario) -> tuple[str, str] | None:
         "history": (("optimizer.generations", opt.generations), ("optimizer.population", opt.population)),
         "validation": (("validation.vehicles", vehicles),),
     }
-    largest = max(parts, key=parts.get)
+    largest = max(parts, key=parts.__getitem__)
     key = max(factors[largest], key=lambda kv: kv[1])[0]
     what = (f"a generation's {opt.population * per:,} runs (optimizer.population x vehicles.per_generation) "
             f"{gib(parts['generation'])}, the history's {opt.population * opt.generations:,} candidates "

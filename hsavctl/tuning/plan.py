@@ -71,6 +71,13 @@ class TunePlan:
     def names(self) -> list[str]:
         return list(self.tune.parameters)
 
+    @property
+    def per_generation(self) -> int:
+        """The vehicles of each generation (with ``vehicles.set``, the set's size: :func:`load_tune`)."""
+        per = self.tune.vehicles.per_generation
+        assert per is not None  # Vehicles requires it without a set; _with_set sets it with one
+        return per
+
     def encode(self, values: Mapping[str, float]) -> list[float]:
         return [to_unit(values[n], g.low, g.high, g.log) for n, g in self.tune.parameters.items()]
 
@@ -78,10 +85,10 @@ class TunePlan:
         return {n: from_unit(u, g.low, g.high, g.log)
                 for (n, g), u in zip(self.tune.parameters.items(), x, strict=True)}
 
-    def scenario(self, gains: Mapping[str, float], draw: Mapping[str, Any] = (), *,
+    def scenario(self, gains: Mapping[str, float], draw: Mapping[str, Any] | None = None, *,
                  extra: Sequence[str] = ()) -> Scenario:
         """The base scenario with ``gains``, a vehicle ``draw`` and ``extra`` KEY=VALUE settings."""
-        settings = [_setting(k, v) for k, v in {**dict(gains), **dict(draw)}.items()] + list(extra)
+        settings = [_setting(k, v) for k, v in {**dict(gains), **dict(draw or {})}.items()] + list(extra)
         return Scenario.model_validate(apply_overrides(self.base_data, settings))
 
     def vehicle_sweep(self, *, seed: int, samples: int, name: str) -> Sweep:
@@ -165,8 +172,12 @@ def load_tune(path: Path | str) -> TunePlan:
         if p.kind == "values":
             _fail(display, lines, key, "vehicles are drawn: give 'uniform: [low, high]' or "
                   "'normal: {mean: M, std: S}'")
-        probe_values(base_data, key, name, p.uniform if p.kind == "uniform" else [p.normal.mean],
-                     display=display, lines=lines, base_dir=base_path.parent)
+        if p.uniform is not None:
+            probe = p.uniform
+        else:
+            assert p.normal is not None  # exactly one of values, uniform and normal (Parameter)
+            probe = [p.normal.mean]
+        probe_values(base_data, key, name, probe, display=display, lines=lines, base_dir=base_path.parent)
     vehicle_set = None
     if tune.vehicles.set is not None:
         tune, vehicle_set = _with_set(tune, path, base_data, base_path, display, lines)
@@ -186,6 +197,7 @@ def _with_set(tune: Tune, path: Path, base_data: dict, base_path: Path, display:
     from hsavctl.sweep.vehicle_set import load_vehicle_set
 
     key = "vehicles.set"
+    assert tune.vehicles.set is not None  # load_tune calls this for a tune with a set
     rows = load_vehicle_set(path.parent / tune.vehicles.set, where=_where(display, lines, key))
     for name in rows[0]:
         if name in tune.parameters:

@@ -83,6 +83,7 @@ def pack(vehicle: Vehicle, uncertainty=None) -> np.ndarray:
     x = SimpleNamespace(vehicle=vehicle, factors=_factors(uncertainty))
     p = np.zeros(P.N_PARAMS)
     for entry in VEHICLE:
+        assert entry.fill is not None  # every vehicle parameter is filled from the vehicle file
         p[getattr(P, entry.name)] = entry.fill(x)
     return p
 
