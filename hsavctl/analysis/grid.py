@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from pydantic import Field, field_validator, model_validator
@@ -42,10 +43,19 @@ class Axis(Strict):
             raise ValueError(f"count {self.count} needs start != stop, got {self.start} twice")
         return self
 
+    def _spaced(self) -> tuple[float, float, int]:
+        """start, stop and count, all set when there are no ``values`` (``_one_form``)."""
+        assert self.start is not None and self.stop is not None and self.count is not None
+        return self.start, self.stop, self.count
+
     def points(self) -> list[float]:
         if self.values is not None:
             return [float(v) for v in self.values]
-        return [float(v) for v in np.linspace(self.start, self.stop, self.count)]
+        return [float(v) for v in np.linspace(*self._spaced())]
+
+    def size(self) -> int:
+        """The number of points, without building them."""
+        return len(self.values) if self.values is not None else self._spaced()[2]
 
 
 class Limits(Strict):
@@ -111,8 +121,8 @@ COLUMNS: dict[str, tuple[str, str]] = {
     "altitude_elevator_rhp_zero": ("-", "True where altitude / elevator has a right-half-plane zero"),
     "altitude_elevator_max_zero_real_1_s": ("1/s", "Largest real part of the altitude / elevator zeros"),
     "flight_path_angle_elevator_rhp_zero": ("-", "True where flight-path angle / elevator has a right-half-plane zero"),
-    "flight_path_angle_elevator_max_zero_real_1_s": ("1/s", "Largest real part of the flight-path angle / "
-                                                             "elevator zeros"),
+    "flight_path_angle_elevator_max_zero_real_1_s": ("1/s",
+                                                     "Largest real part of the flight-path angle / elevator zeros"),
     "controllability_rank": ("-", "Rank of the controllability matrix (7 = controllable)"),
     "observability_rank": ("-", "Rank of the observability matrix (7 = observable)"),
 }
@@ -149,7 +159,7 @@ def grid(env: Envelope) -> list[tuple[float, float, float]]:
 
 
 def _blank(h: float, v: float, g: float, mach: float, reason: str) -> dict:
-    row = {k: math.nan for k in COLUMNS}
+    row: dict[str, Any] = dict.fromkeys(COLUMNS, math.nan)
     row.update(altitude_ft=h, velocity_ft_s=v, flight_path_angle_deg=g, mach=mach, trimmed=False, reason=reason,
                altitude_elevator_rhp_zero=False, flight_path_angle_elevator_rhp_zero=False,
                controllability_rank=0, observability_rank=0)
@@ -200,7 +210,7 @@ def analyse_point(p: np.ndarray, h: float, v: float, g: float, limits: Limits | 
     hm = [m for m in modes if m.name == "height mode"]
     if hm:
         row["height_mode_1_s"] = hm[0].eigenvalue.real
-    for zs, key in zip(lm.channel_zeros, ("altitude_elevator", "flight_path_angle_elevator")):
+    for zs, key in zip(lm.channel_zeros, ("altitude_elevator", "flight_path_angle_elevator"), strict=True):
         row[f"{key}_rhp_zero"] = zs.any_right_half_plane
         if zs.zeros:
             row[f"{key}_max_zero_real_1_s"] = max(z.value.real for z in zs.zeros)

@@ -49,11 +49,7 @@ def _chunks(points: list, n: int) -> list[list]:
 
 def point_count(env: Envelope) -> int:
     """The grid's points, counted without building the grid."""
-    axes = (env.altitude_ft, env.velocity_ft_s, env.flight_path_angle_deg)
-    n = 1
-    for axis in axes:
-        n *= len(axis.values) if axis.values is not None else axis.count
-    return n
+    return env.altitude_ft.size() * env.velocity_ft_s.size() * env.flight_path_angle_deg.size()
 
 
 def estimate_s(points: int, workers: int) -> float:
@@ -179,8 +175,8 @@ def write_envelope(folder: Path, env: Envelope, vehicle, rows: list[dict], *, wa
 
     from hsavctl.config.loader import resolved_yaml
     from hsavctl.io.parquet import build_table
-    from hsavctl.provenance import provenance
     from hsavctl.io.run_folder import partial_dir, replace_dir  # the run folder's replace-when-complete
+    from hsavctl.provenance import provenance
 
     work = partial_dir(folder, FILES, "envelope", wrote_envelope)
     try:

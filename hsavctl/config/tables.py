@@ -3,6 +3,7 @@ scenario is loaded, so that the resolved scenario saved beside the results is se
 
 from __future__ import annotations
 
+import itertools
 import math
 from pathlib import Path
 
@@ -47,8 +48,8 @@ def read_csv_table(csv_path: Path) -> list[tuple[float, float]]:
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        line = raw.count(b"\n", 0, exc.start) + 1
-        raise ValueError(f"{csv_path}:{line}: not UTF-8 text; save the file as UTF-8") from None
+        bad_line = raw.count(b"\n", 0, exc.start) + 1
+        raise ValueError(f"{csv_path}:{bad_line}: not UTF-8 text; save the file as UTF-8") from None
     for number, line in enumerate(text.splitlines(), start=1):
         if not line.strip() or line.lstrip().startswith("#"):
             continue
@@ -66,7 +67,7 @@ def read_csv_table(csv_path: Path) -> list[tuple[float, float]]:
         rows.append((t, v))
     if not rows:
         raise ValueError(f"{csv_path}: no (time, value) rows")
-    if any(b[0] < a[0] for a, b in zip(rows, rows[1:])):
+    if any(b[0] < a[0] for a, b in itertools.pairwise(rows)):
         raise ValueError(f"{csv_path}: times must be in ascending order")
     return rows
 

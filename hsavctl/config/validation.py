@@ -9,10 +9,11 @@ import types
 import typing
 from collections.abc import Collection, Mapping, Sequence
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, TypeGuard, TypeVar
 
 from pydantic import BaseModel, Discriminator, Tag, ValidationError
 from pydantic.fields import FieldInfo
+from pydantic_core import ErrorDetails
 
 from hsavctl.config.messages import LineMap, line_of, num, show, under, where
 from hsavctl.errors import ScenarioError
@@ -31,7 +32,7 @@ def _unwrap(tp: Any) -> tuple[Any, list]:
     return tp, meta
 
 
-def _is_model(tp: Any) -> bool:
+def _is_model(tp: Any) -> TypeGuard[type[BaseModel]]:
     return isinstance(tp, type) and issubclass(tp, BaseModel)
 
 
@@ -54,9 +55,7 @@ class _Union:
             self.members.append((tag, member))
         disc = field_discriminator
         for m in meta:
-            if isinstance(m, Discriminator):
-                disc = m.discriminator
-            elif isinstance(m, FieldInfo) and m.discriminator is not None:
+            if isinstance(m, Discriminator) or (isinstance(m, FieldInfo) and m.discriminator is not None):
                 disc = m.discriminator
         if isinstance(disc, Discriminator):
             disc = disc.discriminator
@@ -147,7 +146,7 @@ def _expected(ctx_text: str) -> str:
     return ctx_text.replace(" or ", ", ")
 
 
-def _describe(err: dict, root: type[BaseModel], path: list[str]) -> tuple[list[str], str]:
+def _describe(err: ErrorDetails, root: type[BaseModel], path: list[str]) -> tuple[list[str], str]:
     """(path, text) of one pydantic error, in words a scenario author can act on."""
     kind = err["type"]
     ctx = err.get("ctx") or {}
@@ -177,8 +176,8 @@ def _describe(err: dict, root: type[BaseModel], path: list[str]) -> tuple[list[s
         tags = ", ".join(repr(t) for t in target.tags())
         what = next((p for p in reversed(path) if not p.isdigit()), "the")
         if key in value:
-            return path + [key], f"unknown {what} {key} {show(value[key])}; expected one of {tags}"
-        return path + [key], f"required key missing; set it to one of {tags}"
+            return [*path, key], f"unknown {what} {key} {show(value[key])}; expected one of {tags}"
+        return [*path, key], f"required key missing; set it to one of {tags}"
     if kind == "finite_number":
         return path, f"must be a finite number{got}"
     bounds = {"greater_than": ("gt", "must be greater than"),
@@ -230,17 +229,17 @@ def _describe(err: dict, root: type[BaseModel], path: list[str]) -> tuple[list[s
 _MAPPING_KINDS = ("model_type", "model_attributes_type", "dict_type")
 
 
-def _union_branches(root: type[BaseModel], errors: list[dict]) -> list[dict]:
+def _union_branches(root: type[BaseModel], errors: list[ErrorDetails]) -> list[ErrorDetails]:
     """The errors without a union member's "expected a mapping" for a value that is not one, when
     another member of that union says what is wrong with it (``weight: nan`` of ``Term | float``
     is "must be a finite number", not "expected a mapping")."""
     paths = [tuple(_data_path(root, e["loc"])) for e in errors]
     keep = []
-    for err, at in zip(errors, paths):
+    for err, at in zip(errors, paths, strict=True):
         scalar = not isinstance(err.get("input"), (dict, type(None)))
         if (err["type"] in _MAPPING_KINDS and scalar and len(err["loc"]) > len(at)
                 and any(p == at and e is not err and e["type"] not in _MAPPING_KINDS
-                        for e, p in zip(errors, paths))):
+                        for e, p in zip(errors, paths, strict=True))):
             continue
         keep.append(err)
     return keep

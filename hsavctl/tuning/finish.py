@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
+from typing import Any
 
 from hsavctl.tuning.plan import TunePlan
 
@@ -54,7 +55,7 @@ def _sweep_file(plan: TunePlan, *, name: str, base: str, overrides: list[str]) -
     v = plan.tune.validation
     if plan.tune.vehicles.set is not None:
         vehicles = str((plan.path.parent / plan.tune.vehicles.set).resolve())
-        sampling = {"method": "grid", "vehicles": vehicles}
+        sampling: dict[str, Any] = {"method": "grid", "vehicles": vehicles}
         what = f"the {len(plan.vehicle_set or ())} vehicles of the set {plan.tune.vehicles.set}"
     else:
         sampling = {"method": "monte-carlo", "samples": v.vehicles, "seed": v.seed}
@@ -74,8 +75,8 @@ def _sweep_file(plan: TunePlan, *, name: str, base: str, overrides: list[str]) -
 def validate(plan: TunePlan, tune_dir: Path, *, executor, resume: bool, on_progress=None) -> dict:
     """Run both validation sweeps; return ``{"best": {...}, "base": {...}}`` pass rates and intervals."""
     from hsavctl.io.atomic import write_text_atomic
-    from hsavctl.sweep.loop import run_sweep
     from hsavctl.sweep.expand import load_sweep
+    from hsavctl.sweep.loop import run_sweep
 
     folder = tune_dir / VALIDATION
     folder.mkdir(parents=True, exist_ok=True)

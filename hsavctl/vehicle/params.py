@@ -83,6 +83,7 @@ def pack(vehicle: Vehicle, uncertainty=None) -> np.ndarray:
     x = SimpleNamespace(vehicle=vehicle, factors=_factors(uncertainty))
     p = np.zeros(P.N_PARAMS)
     for entry in VEHICLE:
+        assert entry.fill is not None  # every vehicle parameter is filled from the vehicle file
         p[getattr(P, entry.name)] = entry.fill(x)
     return p
 
@@ -92,5 +93,5 @@ _UNCERTAIN = ("mass", "pitch_inertia", "density", "c_l", "c_d", "c_t", "c_m_alph
 
 def _factors(uncertainty) -> dict[str, float]:
     if uncertainty is None:
-        return {k: 1.0 for k in _UNCERTAIN}
+        return dict.fromkeys(_UNCERTAIN, 1.0)
     return {k: 1.0 + float(getattr(uncertainty, k)) for k in _UNCERTAIN}
