@@ -9,7 +9,10 @@
    (another checkout's venv) alternate, A B A B, ``--rounds`` times each: every built-in kind goes
    through the law interface now, and the other checkout is the one before it.
 2. The ``linear`` kind against a copy of it loaded from a file of one's own
-   (benchmarks/peers/linear_law_copy.py: the same gain and arithmetic), alternated in one process.
+   (benchmarks/peers/linear_law_copy.py: the same gain and arithmetic), alternated in one process:
+   per RHS evaluation of a whole run (the integrator's work per evaluation grows with the state,
+   and the copy's run carries its two integrators beside the linear kind's unused two), and the
+   compiled right-hand side alone, called from a compiled loop.
 
 Prints the CPU and one line per figure.
 """
@@ -57,6 +60,50 @@ def fig1(reps: int) -> dict:
     return {"ns_per_rhs_evaluation": ns, "rhs_evaluations": evals}
 
 
+def rhs_only(scenario, vehicle, evaluations: int = 200_000) -> float:
+    """ns per call of the run's compiled right-hand side alone, called ``evaluations`` times at the
+    initial state from a compiled loop (no integrator around it)."""
+    import time
+
+    import numpy as np
+    from numba import njit
+
+    from hsavctl.control import layout as L
+    from hsavctl.sim import core
+    from hsavctl.sim.driver import build_problem
+    from hsavctl.sim.rhs import rhs_of
+
+    prob = build_problem(scenario, vehicle)
+    rhs = rhs_of(prob.law, prob.ctrl)
+    loop = _loop(rhs)
+    y, dy = prob.y0.copy(), np.zeros_like(prob.y0)
+    aux = np.zeros(L.N_AUX + prob.law.sizes.law_signals)
+    s, u = np.zeros(L.N_SCRATCH), np.zeros(core.N_INPUT)
+    u[core.U_H_CMD], u[core.U_V_CMD] = prob.ctrl[L.H_TRIM] + 100.0, prob.ctrl[L.V_TRIM]
+    loop(prob.law, 10, y, u, prob.plant, prob.ctrl, dy, aux, s)  # compiles
+    t0 = time.perf_counter()
+    loop(prob.law, evaluations, y, u, prob.plant, prob.ctrl, dy, aux, s)
+    return (time.perf_counter() - t0) / evaluations * 1e9
+
+
+_LOOPS: dict = {}
+
+
+def _loop(rhs):
+    from numba import njit
+
+    if rhs not in _LOOPS:
+        def loop(law, n, y, u, p, c, dy, aux, s):
+            acc = 0.0
+            for i in range(n):
+                rhs(law, 1e-3 * i, y, u, p, c, dy, aux, s)
+                acc += dy[0]
+            return acc
+
+        _LOOPS[rhs] = njit(loop)
+    return _LOOPS[rhs]
+
+
 def linear_copy(reps: int, rounds: int) -> dict:
     """The built-in linear kind and its copy from a file, alternated ``rounds`` times."""
     from hsavctl.config.loader import load_scenario_and_vehicle
@@ -65,12 +112,15 @@ def linear_copy(reps: int, rounds: int) -> dict:
     copy = load_scenario_and_vehicle(REPO / "scenarios" / "fig1-linear.yaml",
                                      [f"controller.kind={HERE / 'peers' / 'linear_law_copy.py'}:LinearCopy"])
     out: dict[str, list] = {"built-in": [], "copy": []}
+    alone: dict[str, list] = {"built-in": [], "copy": []}
     for _ in range(rounds):
         for name, (scen, veh) in (("built-in", built_in), ("copy", copy)):
             out[name].append(ns_per_rhs(scen, veh, reps))
+            alone[name].append(rhs_only(scen, veh))
     med = {k: statistics.median(v[0] for v in vals) for k, vals in out.items()}
-    return {"built_in_ns_per_rhs": med["built-in"], "copy_ns_per_rhs": med["copy"],
-            "copy_over_built_in": med["copy"] / med["built-in"],
+    rhs = {k: statistics.median(vals) for k, vals in alone.items()}
+    return {"run_ns_per_rhs": med, "run_copy_over_built_in": med["copy"] / med["built-in"],
+            "rhs_alone_ns": rhs, "rhs_alone_copy_over_built_in": rhs["copy"] / rhs["built-in"],
             "rhs_evaluations": {k: v[0][1] for k, v in out.items()}}
 
 
