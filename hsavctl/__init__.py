@@ -26,7 +26,7 @@ _set_numba_cache_dir(__version__)  # before numba is imported: see hsavctl/numba
 
 _EXPORTS = {
     "load_scenario": "hsavctl.api", "scenario_from_dict": "hsavctl.api", "trim": "hsavctl.api",
-    "simulate": "hsavctl.api", "write_run": "hsavctl.api", "open_run": "hsavctl.api",
+    "simulate": "hsavctl.api", "write_run": "hsavctl.api", "run_to_folder": "hsavctl.api", "open_run": "hsavctl.api",
     "run_sweep": "hsavctl.api", "open_sweep": "hsavctl.api", "vehicle_of": "hsavctl.api",
     "Run": "hsavctl.results", "RunStatus": "hsavctl.results",
     "SweepResults": "hsavctl.sweep.results", "PassRate": "hsavctl.sweep.folder",

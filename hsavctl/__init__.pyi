@@ -15,6 +15,7 @@ from hsavctl.api import simulate as simulate
 from hsavctl.api import trim as trim
 from hsavctl.api import vehicle_of as vehicle_of
 from hsavctl.api import write_run as write_run
+from hsavctl.api import run_to_folder as run_to_folder
 from hsavctl.config.schema import Scenario as Scenario
 from hsavctl.errors import HsavError as HsavError
 from hsavctl.errors import InputError as InputError

@@ -1,6 +1,6 @@
 """hsavctl's public API, re-exported as ``hsavctl.<name>``: load or build a scenario, trim,
 simulate, write and open run folders, run and open sweeps. The CLI's commands are thin wrappers
-over these functions.
+over these functions: argument parsing, one call, printing.
 
 Units: ft, ft/s, s, rad (angles given in degrees end in ``_deg``). Every error is an
 :class:`~hsavctl.errors.HsavError`; invalid input is an :class:`~hsavctl.errors.InputError` whose
@@ -9,7 +9,6 @@ message names ``file:line: key:``, exactly as the CLI prints it.
 
 from __future__ import annotations
 
-import collections
 import math
 import os
 import re
@@ -17,26 +16,22 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from hsavctl.errors import InputError, RunFolderError
+from hsavctl.errors import InputError
 
 if TYPE_CHECKING:
     from hsavctl.config.schema import Scenario
     from hsavctl.results import Run
+    from hsavctl.runner import OnError
     from hsavctl.sweep.loop import Progress
     from hsavctl.sweep.expand import SweepPlan
     from hsavctl.sweep.results import SweepResults
     from hsavctl.vehicle.params import Vehicle
     from hsavctl.vehicle.trim import Trim
 
-__all__ = ["load_scenario", "scenario_from_dict", "trim", "simulate", "write_run", "open_run", "run_sweep",
-           "open_sweep", "vehicle_of"]
+__all__ = ["load_scenario", "scenario_from_dict", "trim", "simulate", "write_run", "run_to_folder", "open_run",
+           "run_sweep", "open_sweep", "vehicle_of"]
 
 Overrides = Mapping[str, Any] | Sequence[str] | None
-
-# The vehicle each scenario was loaded with (by id; the scenario is held so that the id stays its
-# own), so that simulate(scenario) finds a vehicle given by a path relative to the scenario file.
-_VEHICLES: collections.OrderedDict[int, tuple[Any, Any]] = collections.OrderedDict()
-_MAX_REMEMBERED = 256
 
 _PLAIN_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,119}$")
 """A run folder's name: a scenario name's rule (no path separator, no leading dot)."""
@@ -73,26 +68,26 @@ def _vehicle_arg(name: str, value: Any, *, names_too: bool = True):
                      f"got {_kind(value)}")
 
 
-def _remember(scenario: Scenario, vehicle: Vehicle) -> Scenario:
-    _VEHICLES[id(scenario)] = (scenario, vehicle)
-    _VEHICLES.move_to_end(id(scenario))
-    while len(_VEHICLES) > _MAX_REMEMBERED:
-        _VEHICLES.popitem(last=False)
-    return scenario
-
-
 def vehicle_of(scenario: Scenario) -> Vehicle:
     """The vehicle ``scenario`` flies: the one it was loaded with (:func:`load_scenario`,
-    :func:`scenario_from_dict`), else ``scenario.vehicle`` looked up from the current folder."""
-    from hsavctl.config.vehicles import load_vehicle
+    :func:`scenario_from_dict`, :func:`open_run`), also after ``scenario.model_copy(...)``; a copy
+    whose ``vehicle`` names another is looked up from the folder the scenario was loaded from. A
+    scenario never loaded (``Scenario.model_validate``) looks its vehicle up from the current folder.
 
-    known = _VEHICLES.get(id(scenario))
-    if known is not None and known[0] is scenario:
-        return known[1]
-    try:
-        return load_vehicle(scenario.vehicle, Path.cwd())
-    except InputError as exc:
-        raise InputError(f"scenario {scenario.name}: vehicle: {exc}") from None
+    Raises:
+        InputError: ``scenario <name>: vehicle: ...``, no such vehicle.
+    """
+    from hsavctl.config.loader import vehicle_of as of
+
+    return of(_scenario_arg("scenario", scenario))
+
+
+def _check_overrides(overrides: Overrides) -> None:
+    if overrides is not None and not isinstance(overrides, Mapping) and (
+            isinstance(overrides, (str, bytes)) or not isinstance(overrides, Sequence)
+            or not all(isinstance(o, str) for o in overrides)):
+        raise InputError(f"overrides: expected a mapping {{key: value}} or a list of 'key=value' strings, "
+                         f"got {_kind(overrides)}")
 
 
 def load_scenario(path: Path | str, overrides: Overrides = None) -> Scenario:
@@ -110,15 +105,11 @@ def load_scenario(path: Path | str, overrides: Overrides = None) -> Scenario:
         ScenarioError: ``<file>:<line>: <dotted.key>: <what is wrong>``, or ``<file>: --set <key>: ...``
             for an override, the same message as the CLI.
     """
-    from hsavctl.config.loader import load_scenario_and_vehicle
+    from hsavctl.config.loader import load
 
     path = _path_arg("path", path)
-    if overrides is not None and not isinstance(overrides, Mapping) and (
-            isinstance(overrides, (str, bytes)) or not isinstance(overrides, Sequence)
-            or not all(isinstance(o, str) for o in overrides)):
-        raise InputError(f"overrides: expected a mapping {{key: value}} or a list of 'key=value' strings, "
-                         f"got {_kind(overrides)}")
-    return _remember(*load_scenario_and_vehicle(path, overrides or ()))
+    _check_overrides(overrides)
+    return load(path, overrides or ()).scenario
 
 
 def scenario_from_dict(data: Mapping[str, Any], base_dir: Path | str = ".") -> Scenario:
@@ -131,11 +122,11 @@ def scenario_from_dict(data: Mapping[str, Any], base_dir: Path | str = ".") -> S
     Raises:
         ScenarioError: ``<dict>: <dotted.key>: <what is wrong>``.
     """
-    from hsavctl.config.loader import scenario_and_vehicle_from_dict
+    from hsavctl.config.loader import from_dict
 
     if not isinstance(data, Mapping):
         raise InputError(f"data: expected a mapping of a scenario's keys, got {_kind(data)}")
-    return _remember(*scenario_and_vehicle_from_dict(data, _path_arg("base_dir", base_dir)))
+    return from_dict(data, _path_arg("base_dir", base_dir)).scenario
 
 
 def trim(altitude_ft: float, velocity_ft_s: float, flight_path_angle_deg: float = 0.0,
@@ -172,28 +163,36 @@ def trim(altitude_ft: float, velocity_ft_s: float, flight_path_angle_deg: float 
     return found
 
 
-def simulate(scenario: Scenario, vehicle: Vehicle | None = None) -> Run:
+def simulate(scenario: Scenario, vehicle: Vehicle | None = None, *, on_error: OnError = "raise") -> Run:
     """Trim the vehicle, simulate the closed loop and compute the metrics. Writes no files.
 
     Args:
-        scenario: a validated scenario (:func:`load_scenario`, :func:`scenario_from_dict`).
+        scenario: a validated scenario (:func:`load_scenario`, :func:`scenario_from_dict`, or a
+            ``model_copy`` of one).
         vehicle: the vehicle; default :func:`vehicle_of` the scenario.
+        on_error: ``"raise"``: an exception raised while simulating (no trim, a bug) is raised;
+            ``"record"``: it is the reason of a Run with status ``failed`` (as sweeps record it).
 
     Returns:
         A :class:`~hsavctl.results.Run`: ``status`` (ok / diverged / failed), ``reason``, ``metrics``,
-        ``trim``, ``scenario``, ``columns`` and ``units``. The first call in a process with an empty
-        cache compiles the core (about 5-20 s, said on stderr).
+        ``trim``, ``scenario``, ``columns`` and ``units``. A divergence is ``diverged`` and a budget
+        that ran out (steps, wall time) ``failed``, in both modes. The first call in a process with
+        an empty cache compiles the core (about 5-20 s, said on stderr).
 
     Raises:
-        InputError: ``scenario`` is not a Scenario, or ``vehicle`` not a Vehicle.
-        TrimError: no trim exists at the scenario's initial condition.
+        InputError: ``scenario`` is not a Scenario, ``vehicle`` not a Vehicle, or ``on_error``
+            neither ``"raise"`` nor ``"record"``.
+        TrimError: no trim exists at the scenario's initial condition (``on_error="raise"``).
     """
+    from hsavctl.config.loader import LoadedScenario
+    from hsavctl.runner import check_on_error
     from hsavctl.runner import simulate as run_simulation
 
     scenario = _scenario_arg("scenario", scenario)
     if vehicle is not None:
         _vehicle_arg("vehicle", vehicle, names_too=False)
-    return run_simulation(scenario, vehicle if vehicle is not None else vehicle_of(scenario))
+    on_error = check_on_error(on_error)
+    return run_simulation(LoadedScenario.of(scenario, vehicle), on_error=on_error)
 
 
 def write_run(run: Run, out_dir: Path | str, *, run_id: str | None = None, recording: bool | None = None) -> Path:
@@ -217,12 +216,65 @@ def write_run(run: Run, out_dir: Path | str, *, run_id: str | None = None, recor
     if not isinstance(run, Run):
         raise InputError(f"run: expected a Run (from hsavctl.simulate or hsavctl.open_run), got {_kind(run)}")
     out_dir = _path_arg("out_dir", out_dir)
-    if run_id is not None and not (isinstance(run_id, str) and _PLAIN_NAME.match(run_id)):
-        raise InputError(f"run_id: {run_id!r} is not a plain name (letters, digits and ._-, starting with a "
-                         "letter or digit, at most 120): it names a folder inside out_dir")
+    _check_run_id(run_id)
     if recording is not None and not isinstance(recording, bool):
         raise InputError(f"recording: expected True, False or None, got {_kind(recording)}")
     return write(run, out_dir, run_id=run_id, recording=recording)
+
+
+def run_to_folder(scenario: Path | str | Scenario, out_dir: Path | str = "results", overrides: Overrides = None,
+                  *, run_id: str | None = None, recording: bool | None = None, on_error: OnError = "raise") -> Run:
+    """What ``hsavctl run SCENARIO --out OUT_DIR`` does: load, simulate and write the run folder
+    ``out_dir/<run_id or scenario name>/``; returns the Run, its ``path`` that folder.
+
+    Args:
+        scenario: a scenario file, or a Scenario (then ``overrides`` must be None).
+        out_dir: the folder that receives the run folder.
+        overrides: as :func:`load_scenario`'s.
+        run_id: the run folder's name (default: the scenario's name), a plain name.
+        recording: False for no recording.rrd; None as the scenario's ``outputs`` say. The
+            recording is written by a helper process started before the scenario is loaded.
+        on_error: as :func:`simulate`'s; with ``"record"`` a failed run's folder is written.
+
+    Raises:
+        ScenarioError: an invalid scenario file. TrimError: no trim at its initial condition
+            (``<file>: initial: ...``); nothing is written. RunFolderError: something hsavctl did
+            not write is at the run folder's place; checked before the run.
+    """
+    import contextlib
+
+    from hsavctl.config.loader import LoadedScenario, load
+    from hsavctl.errors import TrimError
+    from hsavctl.io.recording_worker import RecordingWriter
+    from hsavctl.runner import check_on_error, execute
+
+    out_dir = _path_arg("out_dir", out_dir)
+    _check_run_id(run_id)
+    on_error = check_on_error(on_error)
+    if recording is not None and not isinstance(recording, bool):
+        raise InputError(f"recording: expected True, False or None, got {_kind(recording)}")
+    path = None
+    if not isinstance(scenario, (str, os.PathLike)):
+        scenario = _scenario_arg("scenario", scenario)
+        if overrides is not None:
+            raise InputError("overrides: only with a scenario file; a Scenario takes model_copy(update=...)")
+    else:
+        path = _path_arg("scenario", scenario)
+        _check_overrides(overrides)
+    # Started first: it imports rerun on the other core while this process loads and simulates.
+    with contextlib.nullcontext() if recording is False else RecordingWriter() as writer:
+        loaded = load(path, overrides or ()) if path is not None else LoadedScenario.of(scenario)
+        try:
+            return execute(loaded, out_root=out_dir, run_id=run_id, recording=recording, recording_writer=writer,
+                           on_error=on_error)
+        except TrimError as exc:  # no trim at the initial condition: invalid input, nothing written
+            raise TrimError(f"{path or loaded.scenario.name}: initial: {exc}") from None
+
+
+def _check_run_id(run_id: Any) -> None:
+    if run_id is not None and not (isinstance(run_id, str) and _PLAIN_NAME.match(run_id)):
+        raise InputError(f"run_id: {run_id!r} is not a plain name (letters, digits and ._-, starting with a "
+                         "letter or digit, at most 120): it names a folder inside out_dir")
 
 
 def open_run(run_dir: Path | str) -> Run:
@@ -232,39 +284,9 @@ def open_run(run_dir: Path | str) -> Run:
     Raises:
         RunFolderError: not a run folder, or an incomplete or damaged one.
     """
-    import yaml
-    from pydantic import ValidationError
+    from hsavctl.runner import open_run as read
 
-    from hsavctl.config.schema import Scenario
-    from hsavctl.io import run_folder as RF
-    from hsavctl.io import run_folder_read as RR
-    from hsavctl.results import Run, RunStatus, metrics_from_json
-    from hsavctl.vehicle.params import Vehicle
-
-    run_dir = _path_arg("run_dir", run_dir)
-    summary = RR.read_summary(run_dir)
-    RR.check_intact(run_dir, summary)
-    try:
-        scenario = Scenario.model_validate(yaml.safe_load(RR.read_text(run_dir, RF.SCENARIO) or ""))
-        vehicle = Vehicle.model_validate(yaml.safe_load(RR.read_text(run_dir, RF.VEHICLE) or ""))
-        status = RunStatus(summary.get("status"))
-    except (yaml.YAMLError, ValidationError, ValueError) as exc:
-        raise RunFolderError(f"{run_dir}: cannot read the run back ({str(exc).splitlines()[0]}); "
-                             "was it written by another version of hsavctl?") from None
-    columns: dict = {}
-    units: dict = {}
-    descriptions: dict = {}
-    if RF.TIMESERIES in summary.get("files", []):
-        from hsavctl.io.parquet import column_to_numpy
-
-        table, units, descriptions = RR.read_columns(run_dir)
-        columns = {name: column_to_numpy(table.column(name)) for name in table.column_names}
-    details = {k: v for k, v in summary.items()
-               if k not in ("status", "reason", "metrics", "metric_units", "trim", "files")}
-    log = (RR.read_text(run_dir, RF.LOG) or "").splitlines()
-    return Run(scenario=scenario, vehicle=vehicle, status=status, reason=str(summary.get("reason") or ""),
-               metrics=metrics_from_json(summary.get("metrics")), trim=summary.get("trim") or {},
-               columns=columns, units=units, descriptions=descriptions, details=details, log=log, path=run_dir)
+    return read(_path_arg("run_dir", run_dir))
 
 
 def run_sweep(sweep: Path | str | SweepPlan, out: Path | str, workers: int = 1, executor: str = "local",

@@ -1,6 +1,12 @@
-"""One run: from a validated scenario to a :class:`~hsavctl.results.Run` (:func:`simulate`), and from
-a Run to a complete run folder (:func:`write_run`, through :mod:`hsavctl.io.run_folder`).
-:func:`execute` does both, as ``hsavctl run`` and the sweep workers need.
+"""One run: from a :class:`~hsavctl.config.loader.LoadedScenario` to a :class:`~hsavctl.results.Run`
+(:func:`simulate`), and from a Run to a complete run folder (:func:`write_run`, through
+:mod:`hsavctl.io.run_folder`). :func:`execute` does both, as ``hsavctl run`` (through
+:func:`hsavctl.api.run_to_folder`), the sweep workers and the falsification need.
+
+``on_error`` says what an exception raised while simulating does: ``"raise"`` (the API's default)
+lets it through; ``"record"`` (sweeps, tunes, falsification) makes it the outcome of a Run with
+status ``failed``. A divergence, a step budget or a wall-time budget that runs out are outcomes of
+the simulation in both modes, never exceptions.
 """
 
 from __future__ import annotations
@@ -13,18 +19,24 @@ import time
 import traceback
 from collections.abc import Callable
 from pathlib import Path
+from typing import Literal
 
 from hsavctl import __version__, logs
-from hsavctl.config.loader import resolved_yaml, scenario_hash
-from hsavctl.config.schema import Scenario
-from hsavctl.errors import TrimError
+from hsavctl.config.loader import LoadedScenario, resolved_yaml, saved_scenario
+from hsavctl.errors import InputError, TrimError
 from hsavctl.io import run_folder as RF
-from hsavctl.io import run_folder_read as RR
 from hsavctl.provenance import provenance
 from hsavctl.results import Run, RunStatus
-from hsavctl.vehicle.params import Vehicle
 
-EXIT_OK, EXIT_RUN_FAILED = 0, 1
+OnError = Literal["raise", "record"]
+ON_ERROR: tuple[OnError, ...] = ("raise", "record")
+
+
+def check_on_error(on_error: object) -> OnError:
+    """``on_error`` if it is ``"raise"`` or ``"record"``, else :class:`InputError`."""
+    if on_error not in ON_ERROR:
+        raise InputError(f"on_error: expected 'raise' or 'record', got {on_error!r}")
+    return on_error  # type: ignore[return-value]
 
 
 def _preload_recording() -> None:
@@ -47,14 +59,16 @@ def start_preload() -> threading.Thread:
     return _PRELOAD
 
 
-def simulate(scenario: Scenario, vehicle: Vehicle) -> Run:
+def simulate(loaded: LoadedScenario, *, on_error: OnError = "raise") -> Run:
     """Trim, simulate the closed loop and compute the metrics of one scenario. No files are written.
 
-    A numerical failure or a bug inside the simulation gives a Run with status ``failed`` and the
-    error as its reason; a divergence gives ``diverged`` and the columns up to that time.
+    A divergence gives status ``diverged`` and the columns up to that time; a budget that runs out
+    (steps, wall time) or a step size below its floor gives ``failed`` with its reason. An exception
+    (no trim, a bug) is raised with ``on_error="raise"``; with ``"record"`` it is the reason of a
+    ``failed`` Run without columns, and run.log holds it.
 
     Raises:
-        TrimError: no trim exists at the scenario's initial condition (invalid input).
+        TrimError: no trim exists at the scenario's initial condition (``on_error="raise"``).
     """
     from hsavctl import compile_notice
 
@@ -64,33 +78,37 @@ def simulate(scenario: Scenario, vehicle: Vehicle) -> Run:
     t_start = time.perf_counter()
     c_start = compile_notice.compile_seconds()
     with logs.collect() as collected:
-        run = _simulate(scenario, vehicle, t_start, c_start)
+        run = _simulate(loaded, t_start, c_start, on_error)
     run.log = collected.lines
     return run
 
 
-def _simulate(scenario: Scenario, vehicle: Vehicle, t_start: float, c_start: float) -> Run:
+def _simulate(loaded: LoadedScenario, t_start: float, c_start: float, on_error: OnError) -> Run:
     """:func:`simulate`'s work; its facts (:func:`hsavctl.logs.fact`) are the run's run.log."""
     from hsavctl import compile_notice
     from hsavctl.sim.columns import COLUMNS
     from hsavctl.sim.driver import simulate_scenario
     from hsavctl.sim.metrics import compute_metrics
 
-    s_hash = scenario_hash(scenario, vehicle)
-    details = {"scenario_name": scenario.name, **provenance(), "scenario_hash": s_hash,
+    scenario, vehicle = loaded.scenario, loaded.vehicle
+    details = {"scenario_name": scenario.name, **provenance(), "scenario_hash": loaded.hash,
                "created_utc": RF.utc_now()}
-    for key, value in (("hsavctl_version", __version__), ("scenario_name", scenario.name), ("scenario_hash", s_hash)):
+    for key, value in (("hsavctl_version", __version__), ("scenario_name", scenario.name),
+                       ("scenario_hash", loaded.hash)):
         _fact(key, value)
     units = {k: v[0] for k, v in COLUMNS.items()}
     descriptions = {k: v[1] for k, v in COLUMNS.items()}
     try:
         result = simulate_scenario(scenario, vehicle)
-    except TrimError:
-        raise
-    except Exception as exc:  # a bug or a numerical failure: record it as the run's outcome
+    except Exception as exc:
+        if on_error == "raise":
+            raise
         reason = f"{type(exc).__name__}: {exc}"
-        _fact("simulation_failed", reason, level=logging.ERROR,
-              trailer=traceback.format_exc().rstrip().splitlines())
+        if isinstance(exc, TrimError):  # no trim at the initial condition: its reason says why
+            _fact("trim_failed", str(exc), level=logging.ERROR)
+        else:  # a bug or a numerical failure: its traceback goes to run.log
+            _fact("simulation_failed", reason, level=logging.ERROR,
+                  trailer=traceback.format_exc().rstrip().splitlines())
         return Run(scenario=scenario, vehicle=vehicle, status=RunStatus.FAILED, reason=reason, metrics={},
                    trim={}, columns={}, units=units, descriptions=descriptions, details=details)
     trim = result.trim.as_dict()
@@ -127,8 +145,12 @@ def _fact(key: str, value, *, level: int = logging.INFO, trailer=()) -> None:
 
 
 def write_run(run: Run, out_root: Path, *, run_id: str | None = None, recording: bool | None = None,
-              timeseries: bool | None = None, recording_writer=None, decimate: int = 1) -> Path:
+              timeseries: bool | None = None, recording_writer=None, decimate: int = 1,
+              scenario_yaml: str | None = None) -> Path:
     """Write ``run`` into ``out_root/<run_id or scenario name>/`` and return that folder.
+
+    ``scenario_yaml`` is the text scenario.yaml saves (:attr:`LoadedScenario.resolved_yaml
+    <hsavctl.config.loader.LoadedScenario.resolved_yaml>`); None: made from ``run.scenario``.
 
     ``recording`` / ``timeseries`` override the scenario's ``outputs`` block when not None (a run
     without columns, a failed one, writes neither). ``recording_writer`` (a
@@ -143,7 +165,7 @@ def write_run(run: Run, out_root: Path, *, run_id: str | None = None, recording:
     final = Path(out_root) / rid
     want_ts = (scenario.outputs.timeseries if timeseries is None else timeseries) and bool(run.columns)
     want_rec = (scenario.outputs.recording if recording is None else recording) and bool(run.columns)
-    scen_yaml = resolved_yaml(saved_scenario(scenario))
+    scen_yaml = scenario_yaml if scenario_yaml is not None else resolved_yaml(saved_scenario(scenario))
     meta = {**provenance(), "scenario_yaml": scen_yaml, "scenario_hash": run.details.get("scenario_hash", ""),
             "status": run.status.value, "reason": run.reason, "created_utc": run.details.get("created_utc", ""),
             "run_id": rid}
@@ -176,16 +198,6 @@ def write_run(run: Run, out_root: Path, *, run_id: str | None = None, recording:
     return final
 
 
-def saved_scenario(scenario: Scenario) -> Scenario:
-    """The scenario as scenario.yaml saves it: a vehicle given by a path is the run folder's own
-    vehicle.yaml (found beside scenario.yaml wherever it is run from); a vehicle name stays."""
-    from hsavctl.config.vehicles import looks_like_path
-
-    if looks_like_path(scenario.vehicle):
-        return scenario.model_copy(update={"vehicle": RF.VEHICLE})
-    return scenario
-
-
 _SUMMARY_ORDER = ("scenario_name", "run_id", "status", "reason", "hsavctl_version", "python_version", "numpy_version",
                   "numba_version", "llvmlite_version", "cpu_model", "scenario_hash", "created_utc",
                   "stop_time_s", "trim", "integrator", "network_fit_relative_rms", "metrics",
@@ -214,39 +226,81 @@ def _recording(run: Run, work: Path, rid: str, scen_yaml: str, have_ts: bool, wr
     write_recording(work / RF.RECORDING, run.columns, run_id=rid, scenario_yaml=scen_yaml, title=title)
 
 
-def execute(scenario: Scenario, vehicle: Vehicle, *, out_root: Path, run_id: str | None = None,
+def execute(loaded: LoadedScenario, *, out_root: Path, run_id: str | None = None,
             recording: bool | None = None, timeseries: bool | None = None, recording_writer=None,
-            keep_series: Callable[[Run], bool] | None = None, decimate: int = 1) -> dict:
-    """Simulate ``scenario`` and write its run folder ``out_root/<run_id or name>/``; return the
-    summary (also written as summary.json). See :func:`simulate` and :func:`write_run`.
+            keep_series: Callable[[Run], bool] | None = None, decimate: int = 1,
+            on_error: OnError = "raise") -> Run:
+    """Simulate ``loaded`` and write its run folder ``out_root/<run_id or name>/``; return the Run,
+    its ``path`` that folder. See :func:`simulate` and :func:`write_run`.
 
-    ``keep_series``, given the simulated run, says whether it writes its time series and recording
-    at all (a sweep's ``outputs.timeseries``, :mod:`hsavctl.sweep.outputs`)."""
+    What is at the folder's place is checked first (:func:`hsavctl.io.run_folder.check_replaceable`):
+    a folder hsavctl did not write stops the run before it is simulated. ``keep_series``, given the
+    simulated run, says whether it writes its time series and recording at all (a sweep's
+    ``outputs.timeseries``, :mod:`hsavctl.sweep.outputs`).
+
+    Raises:
+        RunFolderError: something hsavctl did not write is at the run folder's place.
+        TrimError: with ``on_error="raise"``, no trim at the initial condition; nothing is written.
+    """
+    scenario = loaded.scenario
+    rid = run_id or scenario.name
+    RF.check_replaceable(Path(out_root) / rid)
     want_rec = scenario.outputs.recording if recording is None else recording
     if want_rec and recording_writer is None:
         start_preload()
-    with logs.run_id(run_id or scenario.name):
-        try:
-            run = simulate(scenario, vehicle)
-        except TrimError as exc:  # checked before a CLI run; inside a sweep it is the run's failure
-            with logs.collect() as collected:
-                _fact("trim_failed", str(exc), level=logging.ERROR)
-            run = Run(scenario=scenario, vehicle=vehicle, status=RunStatus.FAILED, reason=f"TrimError: {exc}",
-                      metrics={}, trim={}, columns={}, units={},
-                      details={"scenario_name": scenario.name, **provenance(),
-                               "scenario_hash": scenario_hash(scenario, vehicle), "created_utc": RF.utc_now()},
-                      log=collected.lines)
+    with logs.run_id(rid):
+        run = simulate(loaded, on_error=on_error)
         if keep_series is not None and not keep_series(run):
             recording = timeseries = False
         folder = write_run(run, out_root, run_id=run_id, recording=recording, timeseries=timeseries,
-                           recording_writer=recording_writer, decimate=decimate)
-        logs.event(_LOG, logging.INFO, "run %s: %s%s -> %s", run_id or scenario.name, run.status.value,
+                           recording_writer=recording_writer, decimate=decimate, scenario_yaml=loaded.resolved_yaml)
+        logs.event(_LOG, logging.INFO, "run %s: %s%s -> %s", rid, run.status.value,
                    f" ({run.reason})" if run.reason else "", folder, status=run.status.value, folder=str(folder))
-    return RR.read_summary(folder)
+    return run
 
 
-def exit_code(summary: dict) -> int:
-    return EXIT_OK if summary.get("status") == "ok" else EXIT_RUN_FAILED
+def open_run(run_dir: Path) -> Run:
+    """Read a complete run folder back into a :class:`~hsavctl.results.Run` (same columns, metrics,
+    resolved scenario and vehicle as the Run that was written). Its scenario flies the folder's
+    vehicle.yaml (:func:`hsavctl.config.loader.vehicle_of`) from any current folder.
+
+    Raises:
+        RunFolderError: not a run folder, or an incomplete or damaged one.
+    """
+    import yaml
+    from pydantic import ValidationError
+
+    from hsavctl.config.loader import Origin
+    from hsavctl.config.schema import Scenario
+    from hsavctl.errors import RunFolderError
+    from hsavctl.io import run_folder_read as RR
+    from hsavctl.results import metrics_from_json
+    from hsavctl.vehicle.params import Vehicle
+
+    summary = RR.read_summary(run_dir)
+    RR.check_intact(run_dir, summary)
+    try:
+        scenario = Scenario.model_validate(yaml.safe_load(RR.read_text(run_dir, RF.SCENARIO) or ""))
+        vehicle = Vehicle.model_validate(yaml.safe_load(RR.read_text(run_dir, RF.VEHICLE) or ""))
+        status = RunStatus(summary.get("status"))
+    except (yaml.YAMLError, ValidationError, ValueError) as exc:
+        raise RunFolderError(f"{run_dir}: cannot read the run back ({str(exc).splitlines()[0]}); "
+                             "was it written by another version of hsavctl?") from None
+    scenario._origin = Origin(Path(run_dir).resolve(), scenario.vehicle, vehicle)
+    columns: dict = {}
+    units: dict = {}
+    descriptions: dict = {}
+    if RF.TIMESERIES in summary.get("files", []):
+        from hsavctl.io.parquet import column_to_numpy
+
+        table, units, descriptions = RR.read_columns(run_dir)
+        columns = {name: column_to_numpy(table.column(name)) for name in table.column_names}
+    details = {k: v for k, v in summary.items()
+               if k not in ("status", "reason", "metrics", "metric_units", "trim", "files")}
+    log = (RR.read_text(run_dir, RF.LOG) or "").splitlines()
+    return Run(scenario=scenario, vehicle=vehicle, status=status, reason=str(summary.get("reason") or ""),
+               metrics=metrics_from_json(summary.get("metrics")), trim=summary.get("trim") or {},
+               columns=columns, units=units, descriptions=descriptions, details=details, log=log, path=run_dir)
 
 
-__all__ = ["simulate", "write_run", "execute", "exit_code", "start_preload", "EXIT_OK", "EXIT_RUN_FAILED"]
+__all__ = ["simulate", "write_run", "execute", "open_run", "check_on_error", "start_preload", "OnError"]

@@ -198,3 +198,90 @@ def test_vehicle_loading_does_not_import_the_scenario_loader():
     code = "import sys, hsavctl.config.vehicles; print('hsavctl.config.loader' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def _scenario_with_its_own_vehicle(folder, mass_slug: float):
+    """A scenario in ``folder`` whose vehicle is the file beside it, ``heavier.yaml``."""
+    vehicle = (REPO / "configs/vehicles/winged-cone.yaml").read_text()
+    (folder / "heavier.yaml").write_text(vehicle.replace("mass_slug: 9375.0", f"mass_slug: {mass_slug}"))
+    (folder / "own.yaml").write_text(FIG1.read_text().replace("name: fig1-altitude-step", "name: own")
+                                     .replace("vehicle: winged-cone", "vehicle: heavier.yaml"))
+    return folder / "own.yaml"
+
+
+def test_a_model_copy_of_a_loaded_scenario_flies_its_vehicle_from_any_folder(tmp_path, monkeypatch):
+    """docs/api.md: the scenario carries the vehicle it was loaded with through model_copy; the
+    current folder, even one with a file of the same name, plays no part."""
+    (tmp_path / "here").mkdir()
+    (tmp_path / "elsewhere").mkdir()
+    loaded = hsavctl.load_scenario(_scenario_with_its_own_vehicle(tmp_path / "here", 9500.0),
+                                   {"simulation.duration_s": 1})
+    _scenario_with_its_own_vehicle(tmp_path / "elsewhere", 9999.0)  # a decoy in the current folder
+    monkeypatch.chdir(tmp_path / "elsewhere")
+    copy = loaded.model_copy(update={"name": "copied"})
+    assert hsavctl.vehicle_of(copy).mass_slug == 9500.0
+    run = hsavctl.simulate(copy)
+    assert run.vehicle.mass_slug == 9500.0 and run.scenario.name == "copied"
+    folder = hsavctl.write_run(run, tmp_path / "out", recording=False)
+    assert hsavctl.vehicle_of(hsavctl.open_run(folder).scenario).mass_slug == 9500.0
+    # another vehicle named in the copy is looked up from the folder the scenario was loaded from
+    (tmp_path / "here/lighter.yaml").write_text((tmp_path / "here/heavier.yaml").read_text()
+                                                 .replace("mass_slug: 9500.0", "mass_slug: 9000.0"))
+    assert hsavctl.vehicle_of(loaded.model_copy(update={"vehicle": "lighter.yaml"})).mass_slug == 9000.0
+    # a scenario validated without loading looks its vehicle up from the current folder
+    plain = hsavctl.Scenario.model_validate(loaded.model_dump())
+    assert plain == loaded and hsavctl.vehicle_of(plain).mass_slug == 9999.0
+
+
+def test_simulate_raises_by_default_and_records_on_request(monkeypatch):
+    """docs/api.md, on_error: an exception inside the simulation is raised, or recorded as a failed
+    run; a divergence and a step budget that runs out are results in both modes."""
+    import hsavctl.sim.driver
+
+    no_trim = hsavctl.load_scenario(FIG1, {"initial.flight_path_angle_deg": -10})
+    with pytest.raises(hsavctl.TrimError, match="no trim at altitude 110000 ft"):
+        hsavctl.simulate(no_trim)
+    recorded = hsavctl.simulate(no_trim, on_error="record")
+    assert recorded.status is hsavctl.RunStatus.FAILED and recorded.reason.startswith("TrimError: no trim at altitude")
+    assert recorded.columns == {} and any("trim_failed = no trim" in line for line in recorded.log)
+
+    diverging = hsavctl.load_scenario(FIG1, {"uncertainty.c_m_alpha": 5.0, "simulation.duration_s": 5})
+    budget = hsavctl.load_scenario(FIG1, {"simulation.max_steps": 10})
+    for on_error in ("raise", "record"):
+        assert hsavctl.simulate(diverging, on_error=on_error).status is hsavctl.RunStatus.DIVERGED
+        out_of_steps = hsavctl.simulate(budget, on_error=on_error)
+        assert out_of_steps.status is hsavctl.RunStatus.FAILED and "step budget" in out_of_steps.reason
+
+    def broken(scenario, vehicle):
+        raise ZeroDivisionError("a bug in the machinery")
+
+    monkeypatch.setattr(hsavctl.sim.driver, "simulate_scenario", broken)
+    scenario = hsavctl.load_scenario(FIG1, {"simulation.duration_s": 1})
+    with pytest.raises(ZeroDivisionError, match="a bug in the machinery"):
+        hsavctl.simulate(scenario)
+    run = hsavctl.simulate(scenario, on_error="record")
+    assert run.status is hsavctl.RunStatus.FAILED and run.reason == "ZeroDivisionError: a bug in the machinery"
+    assert any("ZeroDivisionError: a bug in the machinery" in line for line in run.log)
+    with pytest.raises(hsavctl.InputError, match=r"^on_error: expected 'raise' or 'record', got 'ignore'$"):
+        hsavctl.simulate(scenario, on_error="ignore")
+
+
+def test_run_to_folder_is_hsavctl_run(tmp_path):
+    """hsavctl.run_to_folder writes the folder `hsavctl run` writes, bit for bit in its time series."""
+    cli = run_hsavctl("run", str(FIG1), "--out", "cli", "--no-recording", "--set", "simulation.duration_s=2",
+                      cwd=tmp_path)
+    assert cli.returncode == 0, cli.stderr
+    run = hsavctl.run_to_folder(FIG1, tmp_path / "api", ["simulation.duration_s=2"], recording=False)
+    assert run.path == tmp_path / "api/fig1-altitude-step" and run.ok
+    assert sorted(p.name for p in run.path.iterdir()) == sorted(p.name for p in (tmp_path / "cli/fig1-altitude-step").iterdir())
+    assert (run.path / "scenario.yaml").read_text() == (tmp_path / "cli/fig1-altitude-step/scenario.yaml").read_text()
+    assert pq.read_table(run.path / "timeseries.parquet").equals(
+        pq.read_table(tmp_path / "cli/fig1-altitude-step/timeseries.parquet"))
+    with pytest.raises(hsavctl.TrimError, match=rf"^{FIG1}: initial: no trim at altitude"):
+        hsavctl.run_to_folder(FIG1, tmp_path / "none", {"initial.flight_path_angle_deg": -10}, recording=False)
+    assert not (tmp_path / "none").exists()
+    (tmp_path / "mine/fig1-altitude-step").mkdir(parents=True)
+    (tmp_path / "mine/fig1-altitude-step/notes.txt").write_text("mine")
+    with pytest.raises(hsavctl.RunFolderError, match="is a folder that is not an hsavctl run folder"):
+        hsavctl.run_to_folder(hsavctl.load_scenario(FIG1), tmp_path / "mine", recording=False)
+    assert (tmp_path / "mine/fig1-altitude-step/notes.txt").read_text() == "mine"

@@ -269,13 +269,12 @@ def test_dask_executor_gives_the_same_history_as_local(reference, tmp_path):
 def test_fig1_with_the_tuned_gains_meets_the_fig1_criteria(tmp_path):
     """scenarios/fig1-tuned.yaml (the gains of scenarios/tune/dsc-nn-robust.yaml) on the nominal
     vehicle: within 20 ft of the 2000 ft step at 60 s, the elevator within 5 deg after 1 s."""
-    from hsavctl.config.loader import load_scenario_and_vehicle
+    from hsavctl.config.loader import load
     from hsavctl.runner import execute
 
-    scenario, vehicle = load_scenario_and_vehicle(REPO / "scenarios" / "fig1-tuned.yaml")
-    summary = execute(scenario, vehicle, out_root=tmp_path, recording=False, timeseries=False)
-    m = summary["metrics"]
-    assert summary["status"] == "ok"
+    run = execute(load(REPO / "scenarios" / "fig1-tuned.yaml"), out_root=tmp_path, recording=False, timeseries=False)
+    m = run.metrics
+    assert run.status == "ok"
     assert m["altitude_final_error_ft"] <= 20.0
     assert m["elevator_max_abs_after_1s_deg"] <= 5.0
 

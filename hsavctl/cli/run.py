@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import math
 from pathlib import Path
 from typing import List, Optional
@@ -25,33 +24,19 @@ def run(
 
     Exit codes: 0 ok; 1 the run diverged or failed (results still written); 2 invalid input."""
     with handle_errors():
-        from hsavctl.io.recording_worker import RecordingWriter
+        from hsavctl.api import run_to_folder
 
-        # Started first: it imports rerun on the other core while this process works.
-        with (contextlib.nullcontext() if no_recording else RecordingWriter()) as writer:
-            from hsavctl.api import load_scenario, simulate, vehicle_of
-            from hsavctl.errors import InputError, TrimError
-            from hsavctl.io.run_folder import check_replaceable
-            from hsavctl.runner import exit_code, write_run
-
-            scen = load_scenario(scenario, set_ or ())
-            check_replaceable(Path(out) / scen.name)  # before the run: what is there and not ours stays
-            try:
-                result = simulate(scen, vehicle_of(scen))
-            except TrimError as exc:  # no trim at the initial condition: invalid input, nothing written
-                raise InputError(f"{scenario}: initial: {exc}") from None
-            where = write_run(result, out, recording=False if no_recording else None, recording_writer=writer)
-        summary = result.summary
-        code = exit_code(summary)
+        result = run_to_folder(scenario, out, set_ or (), recording=False if no_recording else None)
     if not quiet:
+        summary = result.summary
         m = summary.get("metrics", {})
-        line = f"{summary['status']}: {scen.name} -> {where}"
+        line = f"{summary['status']}: {result.scenario.name} -> {result.path}"
         if summary.get("reason"):
             line += f" ({summary['reason']})"
         typer.echo(line)
         if m:
             typer.echo("  " + headline_line(m))
-    raise typer.Exit(code)
+    raise typer.Exit(0 if result.ok else 1)
 
 
 def headline_names(metrics: dict) -> list[str]:

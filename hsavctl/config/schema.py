@@ -4,9 +4,9 @@ the paper is silent, the choices documented in docs/design-choices.md ("What the
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, PrivateAttr, field_validator, model_validator
 
 from hsavctl.config.controllers import (AltitudeLoop, BacksteppingController, CfVelocityLoop,  # noqa: F401
                                          Compensation, Controller, DscNnCfController, DscNnController,
@@ -267,6 +267,9 @@ class Scenario(Strict):
     sensors: Sensors = Field(default_factory=Sensors, description="Measurement noise and delay")
     simulation: Simulation = Field(default_factory=Simulation, description="Integration and output settings")
     outputs: Outputs = Field(default_factory=Outputs, description="Which files a run writes")
+
+    _origin: Any = PrivateAttr(default=None)
+    """Where the scenario was loaded (:class:`hsavctl.config.loader.Origin`), None when it was not."""
 
     @model_validator(mode="after")
     def _feasible(self):

@@ -100,12 +100,13 @@ def write_worst(plan: FalsifyPlan, row: dict, falsify_dir: Path):
 
 def _rerun_worst(plan: FalsifyPlan, scenario, falsify_dir: Path) -> tuple[Path, dict]:
     """Run worst.yaml's scenario again into ``worst/`` with its time series; ``(folder, summary)``."""
-    from hsavctl.config.loader import load_scenario_and_vehicle
+    from hsavctl.config.loader import load
+    from hsavctl.io.run_folder_read import read_summary
     from hsavctl.runner import execute
 
-    scenario, vehicle = load_scenario_and_vehicle(falsify_dir / WORST)
-    summary = execute(scenario, vehicle, out_root=falsify_dir, run_id=WORST_RUN, recording=False, timeseries=True)
-    return falsify_dir / WORST_RUN, summary
+    run = execute(load(falsify_dir / WORST), out_root=falsify_dir, run_id=WORST_RUN, recording=False,
+                  timeseries=True, on_error="record")
+    return falsify_dir / WORST_RUN, read_summary(falsify_dir / WORST_RUN)
 
 
 def falsify(path: Path | str, *, out: Path | str = "results", executor="local", workers: int | None = None,

@@ -66,12 +66,13 @@ def _check(data: dict, *, display: str, line_map: LineMap, base_dir: Path,
     """``(scenario, vehicle)`` of one run's data, built as ``hsavctl run`` builds a scenario
     (:func:`~hsavctl.config.loader.build_scenario`: its CSV tables are read, its vehicle loaded)."""
     try:
-        return build_scenario(data, display=display, line_map=line_map, base_dir=base_dir)
+        loaded = build_scenario(data, display=display, line_map=line_map, base_dir=base_dir)
     except ScenarioError as exc:
         if not suffix:
             raise
         problems = [p + suffix for p in exc.problems]
         raise ScenarioError("\n".join(problems), problems=problems) from None
+    return loaded.scenario, loaded.vehicle
 
 
 def _fail(display: str, lines: LineMap, key: str, text: str) -> None:

@@ -94,22 +94,24 @@ def run_task(task: RunTask) -> RunResult:
     """Run one task in this process; the run directory is written by the worker itself."""
     if os.environ.get(CRASH_HOOK) == str(task.index):
         os._exit(9)
-    from hsavctl.config.loader import scenario_hash
+    from hsavctl.config.loader import LoadedScenario
     from hsavctl.config.schema import Scenario
+    from hsavctl.io.run_folder_read import read_summary
     from hsavctl.runner import execute
     from hsavctl.vehicle.params import Vehicle
 
     t0 = time.perf_counter()
     where = f"{os.uname().nodename}:{os.getpid()}" if hasattr(os, "uname") else str(os.getpid())
     try:
-        scenario, vehicle = Scenario.model_validate(task.scenario), Vehicle.model_validate(task.vehicle)
-        if scenario_hash(scenario, vehicle) != task.run_id:
-            raise RuntimeError(f"the scenario reached the worker with hash {scenario_hash(scenario, vehicle)}, "
+        loaded = LoadedScenario(Scenario.model_validate(task.scenario), Vehicle.model_validate(task.vehicle))
+        if loaded.hash != task.run_id:
+            raise RuntimeError(f"the scenario reached the worker with hash {loaded.hash}, "
                                f"not {task.run_id}; is the worker's hsavctl the same version?")
         policy = task.outputs
         keep = None if policy is None else (lambda run: policy.keeps(run.status.value, run.metrics))
-        summary = execute(scenario, vehicle, out_root=Path(task.runs_dir), run_id=task.run_id,
-                          recording=task.recording, keep_series=keep, decimate=policy.decimate if policy else 1)
+        run = execute(loaded, out_root=Path(task.runs_dir), run_id=task.run_id, recording=task.recording,
+                      keep_series=keep, decimate=policy.decimate if policy else 1, on_error="record")
+        summary = read_summary(run.path)
     except OutputError as exc:  # the folder cannot be written (a full disk): the sweep stops, not the run fails
         return RunResult(task.index, task.run_id, UNWRITABLE, str(exc), None, time.perf_counter() - t0, where)
     except Exception as exc:  # a bug: no run directory

@@ -129,7 +129,7 @@ class SweepResults:
 
     def run(self, run_id: str) -> Run:
         """One run, opened (see :func:`hsavctl.open_run`)."""
-        from hsavctl.api import open_run
+        from hsavctl.runner import open_run
 
         return open_run(SF.run_dir(self.path, run_id))
 
