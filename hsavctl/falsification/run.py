@@ -106,7 +106,7 @@ def _rerun_worst(plan: FalsifyPlan, scenario, falsify_dir: Path) -> tuple[Path, 
 
     run = execute(load(falsify_dir / WORST), out_root=falsify_dir, run_id=WORST_RUN, recording=False,
                   timeseries=True, on_error="record")
-    return falsify_dir / WORST_RUN, read_summary(falsify_dir / WORST_RUN)
+    return run.path, read_summary(run.path)
 
 
 def falsify(path: Path | str, *, out: Path | str = "results", executor="local", workers: int | None = None,

@@ -7,7 +7,8 @@ Layout of ``DIR/<sweep>/``::
     manifest.json         sweep file text, seed, counts, versions, timings (written last)
 
 The pass rule is here too: a run passes when its status is ``ok`` and it meets every criterion
-(:func:`row_passes`); the pass rate's interval is Wilson's (:func:`pass_rate`).
+(:func:`row_passes`); the pass rate's interval is Wilson's (:func:`pass_rate`); the worst runs are
+ranked by status and then by how far they are beyond a bound (:func:`worst_runs`).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from collections.abc import Collection, Mapping, Sequence
+from collections.abc import Callable, Collection, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -28,7 +29,8 @@ from hsavctl.sweep.stats import Proportion
 
 __all__ = ["RUNS", "SUMMARY_TABLE", "MANIFEST", "run_dir", "is_sweep_dir", "wrote_sweep", "verify_run_dir", "clean_stale",
            "row_passes", "PassRate", "pass_rate", "summary_rows", "write_summary_table", "write_manifest",
-           "remove_outputs", "read_summary_table", "read_manifest", "criteria_bounds"]
+           "remove_outputs", "read_summary_table", "read_manifest", "criteria_bounds",
+           "criterion_excess", "worst_runs"]
 
 RUNS = "runs"
 SUMMARY_TABLE = "summary.parquet"
@@ -296,3 +298,28 @@ def criteria_bounds(table, manifest: Mapping[str, Any]) -> dict[str, dict[str, f
         if c.startswith("pass_") and c[5:] not in criteria:
             criteria[c[5:]] = {"min": None, "max": None}
     return criteria
+
+
+def criterion_excess(value: Any, bounds: Mapping[str, Any]) -> float:
+    """How far ``value`` is beyond its bounds, relative to each bound (> 0 fails; inf when null)."""
+    if _number(value) is None:
+        return math.inf
+    excess = -math.inf
+    for key, sign in (("max", 1.0), ("min", -1.0)):
+        limit = bounds.get(key)
+        if limit is not None:
+            excess = max(excess, sign * (value - limit) / max(abs(limit), 1e-12))
+    return excess
+
+
+def worst_runs(rows: Sequence[Mapping], criteria: Mapping[str, Mapping], count: int,
+               passed: Callable[[Mapping], bool] = lambda r: bool(r["pass"])) -> list[Mapping]:
+    """The ``count`` worst runs: failed, diverged, failing the criteria, then closest to a bound
+    (what both ``hsavctl summarize`` and ``hsavctl report`` list)."""
+    def badness(item):
+        i, r = item
+        rank = {"failed": 0, "diverged": 1}.get(r.get("status"), 2 if not passed(r) else 3)
+        excess = max((criterion_excess(r.get(c), b) for c, b in criteria.items()), default=-math.inf)
+        return rank, -excess, i
+
+    return [r for _, r in sorted(enumerate(rows), key=badness)[:count]]

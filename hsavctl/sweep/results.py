@@ -141,10 +141,8 @@ class SweepResults:
     def worst(self, n: int = 5) -> list[dict[str, Any]]:
         """The ``n`` worst rows: failed, diverged, failing the criteria, then closest to a bound
         (the ranking ``hsavctl summarize`` and ``hsavctl report`` print)."""
-        from hsavctl.sweep.summary import worst_runs
-
         criteria = self.criteria
-        return [dict(r) for r in worst_runs(self.rows(), criteria, n, passed=lambda r: SF.row_passes(r, criteria))]
+        return [dict(r) for r in SF.worst_runs(self.rows(), criteria, n, passed=lambda r: SF.row_passes(r, criteria))]
 
     def __repr__(self) -> str:
         return f"SweepResults({self.name!r}, {self.summary.num_rows} runs, pass rate {self.pass_rate()}, path={str(self.path)!r})"

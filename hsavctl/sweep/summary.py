@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from hsavctl.sweep import folder as SF
+from hsavctl.sweep.folder import criterion_excess, worst_runs  # the ranking, beside the pass rule
 from hsavctl.sweep.stats import Proportion
 
 __all__ = ["MetricSpread", "Probability", "GroupRobustness", "SweepReport", "spread", "grid_axes",
@@ -153,31 +154,6 @@ def spread(values: Sequence[Any]) -> tuple[int, list[float]]:
 
 def _finite(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
-
-def criterion_excess(value: Any, bounds: Mapping[str, Any]) -> float:
-    """How far ``value`` is beyond its bounds, relative to each bound (> 0 fails; inf when null)."""
-    if not _finite(value):
-        return math.inf
-    excess = -math.inf
-    for key, sign in (("max", 1.0), ("min", -1.0)):
-        limit = bounds.get(key)
-        if limit is not None:
-            excess = max(excess, sign * (value - limit) / max(abs(limit), 1e-12))
-    return excess
-
-
-def worst_runs(rows: Sequence[Mapping], criteria: Mapping[str, Mapping], count: int,
-               passed: Callable[[Mapping], bool] = lambda r: bool(r["pass"])) -> list[Mapping]:
-    """The ``count`` worst runs: failed, diverged, failing the criteria, then closest to a bound
-    (what both ``hsavctl summarize`` and ``hsavctl report`` list)."""
-    def badness(item):
-        i, r = item
-        rank = {"failed": 0, "diverged": 1}.get(r.get("status"), 2 if not passed(r) else 3)
-        excess = max((criterion_excess(r.get(c), b) for c, b in criteria.items()), default=-math.inf)
-        return rank, -excess, i
-
-    return [r for _, r in sorted(enumerate(rows), key=badness)[:count]]
 
 
 def load_report(sweep_dir: Path, *, worst: int = 5) -> SweepReport:
