@@ -141,5 +141,5 @@ def apply_tracked(data: Mapping, overrides: Sequence[str]) -> tuple[dict, list[s
 
 
 def drop_lines(lines: LineMap, paths: Collection[str]) -> LineMap:
-    """The line map without entries at or under an overridden path: the file no longer says them."""
+    """The line map without entries at or under an overridden path: the file's lines do not give those values."""
     return {k: v for k, v in lines.items() if not under(k, paths)}
