@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Literal
 
 from hsavctl import __version__, logs
-from hsavctl.config.loader import LoadedScenario, resolved_yaml, saved_scenario
+from hsavctl.config.loader import LoadedScenario
 from hsavctl.errors import InputError, TrimError
 from hsavctl.io import run_folder as RF
 from hsavctl.provenance import provenance
@@ -146,11 +146,11 @@ def _fact(key: str, value, *, level: int = logging.INFO, trailer=()) -> None:
 
 def write_run(run: Run, out_root: Path, *, run_id: str | None = None, recording: bool | None = None,
               timeseries: bool | None = None, recording_writer=None, decimate: int = 1,
-              scenario_yaml: str | None = None) -> Path:
+              loaded: LoadedScenario | None = None) -> Path:
     """Write ``run`` into ``out_root/<run_id or scenario name>/`` and return that folder.
 
-    ``scenario_yaml`` is the text scenario.yaml saves (:attr:`LoadedScenario.resolved_yaml
-    <hsavctl.config.loader.LoadedScenario.resolved_yaml>`); None: made from ``run.scenario``.
+    ``loaded`` is the run's scenario as loaded, whose texts scenario.yaml and vehicle.yaml hold
+    (:class:`~hsavctl.config.loader.LoadedScenario`); None: ``run.scenario`` and ``run.vehicle``.
 
     ``recording`` / ``timeseries`` override the scenario's ``outputs`` block when not None (a run
     without columns, a failed one, writes neither). ``recording_writer`` (a
@@ -165,16 +165,16 @@ def write_run(run: Run, out_root: Path, *, run_id: str | None = None, recording:
     final = Path(out_root) / rid
     want_ts = (scenario.outputs.timeseries if timeseries is None else timeseries) and bool(run.columns)
     want_rec = (scenario.outputs.recording if recording is None else recording) and bool(run.columns)
-    scen_yaml = scenario_yaml if scenario_yaml is not None else resolved_yaml(saved_scenario(scenario))
+    if loaded is None:
+        loaded = LoadedScenario(scenario, run.vehicle)
+    scen_yaml = loaded.resolved_yaml
     meta = {**provenance(), "scenario_yaml": scen_yaml, "scenario_hash": run.details.get("scenario_hash", ""),
             "status": run.status.value, "reason": run.reason, "created_utc": run.details.get("created_utc", ""),
             "run_id": rid}
     series = run
     if decimate > 1 and (want_ts or want_rec):
-        from hsavctl.sweep.outputs import DECIMATE_KEY, decimate_columns
-
-        series = dataclasses.replace(run, columns=decimate_columns(run.columns, decimate))
-        meta[DECIMATE_KEY] = str(decimate)
+        series = dataclasses.replace(run, columns=RF.decimate_columns(run.columns, decimate))
+        meta[RF.DECIMATE_KEY] = str(decimate)
     writers = []
     if want_ts:
         def _timeseries(work: Path) -> None:
@@ -187,11 +187,11 @@ def write_run(run: Run, out_root: Path, *, run_id: str | None = None, recording:
         writers.append((RF.RECORDING, lambda work: _recording(series, work, rid, scen_yaml, want_ts, recording_writer)))
     summary = {"scenario_name": scenario.name, "run_id": rid, **run.summary}
     if series is not run:
-        summary[DECIMATE_KEY] = decimate
+        summary[RF.DECIMATE_KEY] = decimate
     summary = {k: summary[k] for k in _SUMMARY_ORDER if k in summary} | summary
     with logs.collect() as collected:
         _fact("run_id", rid)
-    RF.write_run_folder(final, summary=summary, scenario_yaml=scen_yaml, vehicle_yaml=resolved_yaml(run.vehicle),
+    RF.write_run_folder(final, summary=summary, scenario_yaml=scen_yaml, vehicle_yaml=loaded.vehicle_yaml,
                         log=[*run.log, *collected.lines], writers=writers)
     run.path = final
     run.details["run_id"] = rid
@@ -253,7 +253,7 @@ def execute(loaded: LoadedScenario, *, out_root: Path, run_id: str | None = None
         if keep_series is not None and not keep_series(run):
             recording = timeseries = False
         folder = write_run(run, out_root, run_id=run_id, recording=recording, timeseries=timeseries,
-                           recording_writer=recording_writer, decimate=decimate, scenario_yaml=loaded.resolved_yaml)
+                           recording_writer=recording_writer, decimate=decimate, loaded=loaded)
         logs.event(_LOG, logging.INFO, "run %s: %s%s -> %s", rid, run.status.value,
                    f" ({run.reason})" if run.reason else "", folder, status=run.status.value, folder=str(folder))
     return run

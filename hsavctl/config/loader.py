@@ -91,7 +91,8 @@ def vehicle_of(scenario: Scenario) -> Vehicle:
 class LoadedScenario:
     """A scenario as one value: what :func:`load` and :func:`from_dict` return and a run is given.
 
-    ``hash`` and ``resolved_yaml`` are computed on first use, once."""
+    ``hash``, ``resolved_yaml`` and ``vehicle_yaml`` are computed once: by :func:`load` and
+    :func:`from_dict`, else on first use."""
 
     scenario: Scenario
     """Validated, every default filled in, its CSV tables inlined; it carries its :class:`Origin`."""
@@ -115,6 +116,16 @@ class LoadedScenario:
     def resolved_yaml(self) -> str:
         """What a run folder's scenario.yaml holds: :func:`resolved_yaml` of :func:`saved_scenario`."""
         return resolved_yaml(saved_scenario(self.scenario))
+
+    @functools.cached_property
+    def vehicle_yaml(self) -> str:
+        """What a run folder's vehicle.yaml holds."""
+        return resolved_yaml(self.vehicle)
+
+    def _computed(self) -> LoadedScenario:
+        """``self``, its hash and texts computed (the cached properties filled)."""
+        _ = (self.hash, self.resolved_yaml, self.vehicle_yaml)
+        return self
 
 
 def build_scenario(data: Any, *, display: str, line_map: LineMap, base_dir: Path,
@@ -153,7 +164,7 @@ def load(path: Path | str, overrides: Overrides = ()) -> LoadedScenario:
     data, lines = load_yaml_mapping(path)
     data, set_paths = apply_tracked(data, override_texts(overrides))
     return build_scenario(data, display=str(path), line_map=drop_lines(lines, set_paths),
-                          base_dir=path.parent, overridden=set_paths)
+                          base_dir=path.parent, overridden=set_paths)._computed()
 
 
 def load_scenario_and_vehicle(path: Path | str, overrides: Overrides = ()) -> tuple[Scenario, Vehicle]:
@@ -187,7 +198,7 @@ def from_dict(data: Mapping[str, Any], base_dir: Path | str = ".") -> LoadedScen
     if not isinstance(data, Mapping):
         raise ScenarioError(f"<dict>: a scenario is a mapping, got {type(data).__name__}")
     return build_scenario(json.loads(json.dumps(dict(data), default=_plain)), display="<dict>", line_map={},
-                          base_dir=Path(base_dir))
+                          base_dir=Path(base_dir))._computed()
 
 
 def scenario_and_vehicle_from_dict(data: Mapping[str, Any], base_dir: Path | str = ".") -> tuple[Scenario, Vehicle]:

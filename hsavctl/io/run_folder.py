@@ -30,7 +30,7 @@ import math
 import os
 import shutil
 import uuid
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -40,7 +40,7 @@ from hsavctl.logs import collect, fact, get_logger, run_log_line
 _LOG = get_logger("run")
 
 __all__ = ["TIMESERIES", "RECORDING", "SUMMARY", "SCENARIO", "VEHICLE", "LOG", "utc_now", "log_line",
-           "write_run_folder", "partial_dir", "replace_dir", "check_replaceable", "is_replaceable_run_dir", "wrote_run", "file_check",
+           "DECIMATE_KEY", "decimate_columns", "write_run_folder", "partial_dir", "replace_dir", "check_replaceable", "is_replaceable_run_dir", "wrote_run", "file_check",
            "clean_stale"]
 
 TIMESERIES = "timeseries.parquet"
@@ -49,6 +49,10 @@ SUMMARY = "summary.json"
 SCENARIO = "scenario.yaml"
 VEHICLE = "vehicle.yaml"
 LOG = "run.log"
+
+DECIMATE_KEY = "timeseries_decimate"
+"""summary.json key (and timeseries.parquet schema metadata key) of the decimation factor of the
+run's time series; absent when every sample is kept."""
 
 _STALE_MARKERS = (".partial-", ".old-")  # hidden leftovers of a killed run or of a killed replace
 
@@ -261,3 +265,15 @@ def clean_stale(folder: Path) -> int:
             removed += 1
     return removed
 
+
+def decimate_columns(columns: Mapping[str, Any], every: int) -> dict[str, Any]:
+    """Every ``every``-th sample of each column (1-D arrays of one length), starting with the
+    first, plus the last sample."""
+    import numpy as np
+    if every <= 1 or not columns:
+        return dict(columns)
+    n = len(next(iter(columns.values())))
+    idx = np.arange(0, n, every)
+    if n and idx[-1] != n - 1:
+        idx = np.append(idx, n - 1)
+    return {k: np.asarray(v)[idx] for k, v in columns.items()}

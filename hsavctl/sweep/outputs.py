@@ -20,13 +20,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from hsavctl.io.run_folder import DECIMATE_KEY, decimate_columns  # what a run folder writes
+
 __all__ = ["TIMESERIES_CHOICES", "DECIMATE_KEY", "OutputPolicy", "policy_of", "decimate_columns"]
 
 TIMESERIES_CHOICES = ("all", "failed", "none")
 
-DECIMATE_KEY = "timeseries_decimate"
-"""summary.json key (and timeseries.parquet schema metadata key) of the decimation factor of the
-run's time series; absent when every sample is kept."""
 
 
 def _passes(value: Any, low: float | None, high: float | None) -> bool:
@@ -78,16 +77,3 @@ def policy_of(sweep) -> OutputPolicy:
     """The :class:`OutputPolicy` of a validated :class:`~hsavctl.sweep.schema.Sweep`."""
     return OutputPolicy(timeseries=sweep.timeseries_policy, decimate=sweep.outputs.decimate,
                         criteria={m: (c.min, c.max) for m, c in sweep.criteria.items()})
-
-
-def decimate_columns(columns: Mapping[str, Any], every: int) -> dict[str, Any]:
-    """Every ``every``-th sample of each column (1-D arrays of one length), starting with the
-    first, plus the last sample."""
-    import numpy as np
-    if every <= 1 or not columns:
-        return dict(columns)
-    n = len(next(iter(columns.values())))
-    idx = np.arange(0, n, every)
-    if n and idx[-1] != n - 1:
-        idx = np.append(idx, n - 1)
-    return {k: np.asarray(v)[idx] for k, v in columns.items()}
