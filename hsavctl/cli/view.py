@@ -28,8 +28,6 @@ import typer
 
 from hsavctl.cli.common import fail, handle_errors
 from hsavctl.errors import InputError
-from hsavctl.io.recording import RERUN_VERSION
-from hsavctl.io.run_folder import RECORDING as RECORDING_NAME
 
 HOST = "127.0.0.1"
 RRD_MAGIC = b"RRF"  # the first bytes of every .rrd file (followed by the encoding version, "2" in 0.41)
@@ -52,6 +50,8 @@ def resolve_recording(target: Path) -> Path:
     Raises:
         InputError: when there is no such file, or the file is not a Rerun recording.
     """
+    from hsavctl.io.run_folder import RECORDING as RECORDING_NAME  # imported here: `hsavctl --help` stays fast
+
     if target.is_dir():
         path = target / RECORDING_NAME
         if not path.is_file():
@@ -238,6 +238,8 @@ def view(
 ) -> None:
     """Open a run's Rerun recording in the Rerun Viewer (rerun-sdk 0.41)."""
     with handle_errors():
+        from hsavctl.io.recording import RERUN_VERSION  # imported here: it imports numpy
+
         recording = resolve_recording(target)
         display = has_display()
         if not web and not display:
