@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import functools
 import importlib
 import logging
-import threading
 import time
 import traceback
 from collections.abc import Callable
@@ -38,26 +38,6 @@ def check_on_error(on_error: object) -> OnError:
     if on_error not in ON_ERROR:
         raise InputError(f"on_error: expected 'raise' or 'record', got {on_error!r}")
     return on_error  # type: ignore[return-value]
-
-
-def _preload_recording() -> None:
-    try:
-        importlib.import_module("hsavctl.io.recording").preload()
-    except Exception:  # the real import, later, reports any problem
-        pass
-
-
-_PRELOAD: threading.Thread | None = None
-
-
-def start_preload() -> threading.Thread:
-    """Start importing rerun (~0.3 s) on a thread, once per process: it overlaps with the work
-    that releases the GIL (loading compiled code, the simulation core)."""
-    global _PRELOAD
-    if _PRELOAD is None:
-        _PRELOAD = threading.Thread(target=_preload_recording, daemon=True)
-        _PRELOAD.start()
-    return _PRELOAD
 
 
 def simulate(loaded: LoadedScenario, *, on_error: OnError = "raise") -> Run:
@@ -156,7 +136,8 @@ def write_run(run: Run, out_root: Path, *, run_id: str | None = None, recording:
     ``recording`` / ``timeseries`` override the scenario's ``outputs`` block when not None (a run
     without columns, a failed one, writes neither). ``recording_writer`` (a
     :class:`hsavctl.io.recording_worker.RecordingWriter`) writes the recording in a helper process
-    that imported rerun while this one simulated; without it, or if it fails, it is written here.
+    that imported rerun while this one simulated; without it, or if it fails, it is written here
+    (:func:`hsavctl.io.recording_worker.write_run_recording`).
     ``decimate`` > 1 keeps every ``decimate``-th sample (and the last) of what is written, and
     records the factor as ``timeseries_decimate`` in summary.json and the Parquet metadata; the
     metrics are the run's own, computed on every sample.
@@ -178,14 +159,16 @@ def write_run(run: Run, out_root: Path, *, run_id: str | None = None, recording:
         meta[RF.DECIMATE_KEY] = str(decimate)
     writers = []
     if want_ts:
-        def _timeseries(work: Path) -> None:
-            from hsavctl.io.parquet import write_timeseries
+        from hsavctl.io.parquet import write_timeseries
 
-            write_timeseries(work / RF.TIMESERIES, series.columns, units=run.units, descriptions=run.descriptions,
-                             metadata=meta)
-        writers.append((RF.TIMESERIES, _timeseries))
+        writers.append((RF.TIMESERIES, functools.partial(write_timeseries, columns=series.columns, units=run.units,
+                                                         descriptions=run.descriptions, metadata=meta)))
     if want_rec:
-        writers.append((RF.RECORDING, lambda work: _recording(series, work, rid, scen_yaml, want_ts, recording_writer)))
+        from hsavctl.io.recording_worker import write_run_recording
+
+        writers.append((RF.RECORDING, functools.partial(
+            write_run_recording, columns=series.columns, run_id=rid, scenario_yaml=scen_yaml,
+            title=scenario.description or scenario.name, beside_timeseries=want_ts, writer=recording_writer)))
     summary = {"scenario_name": scenario.name, "run_id": rid, **run.summary}
     if series is not run:
         summary[RF.DECIMATE_KEY] = decimate
@@ -203,28 +186,6 @@ _SUMMARY_ORDER = ("scenario_name", "run_id", "status", "reason", "hsavctl_versio
                   "numba_version", "llvmlite_version", "cpu_model", "scenario_hash", "created_utc",
                   "stop_time_s", "trim", "integrator", "network_fit_relative_rms", "metrics",
                   "metric_units")
-
-
-def _recording(run: Run, work: Path, rid: str, scen_yaml: str, have_ts: bool, writer) -> None:
-    import numpy as np
-
-    title = run.scenario.description or run.scenario.name
-    if writer is not None:
-        cols_path = work / RF.TIMESERIES
-        if not have_ts:
-            cols_path = work / ".columns.npz"
-            np.savez(cols_path, **run.columns)
-        done = writer.write(columns_path=cols_path, out=work / RF.RECORDING, run_id=rid,
-                            scenario_yaml_path=work / RF.SCENARIO, title=title)
-        if not have_ts:
-            cols_path.unlink(missing_ok=True)
-        if done:
-            return
-    if _PRELOAD is not None:
-        _PRELOAD.join()
-    from hsavctl.io.recording import write_recording
-
-    write_recording(work / RF.RECORDING, run.columns, run_id=rid, scenario_yaml=scen_yaml, title=title)
 
 
 def execute(loaded: LoadedScenario, *, out_root: Path, run_id: str | None = None,
@@ -257,6 +218,8 @@ def execute(loaded: LoadedScenario, *, out_root: Path, run_id: str | None = None
 
             writer = stack.enter_context(RecordingWriter())
         elif want_rec:
+            from hsavctl.io.recording_worker import start_preload
+
             start_preload()
         run = simulate(loaded, on_error=on_error)
         if keep_series is not None and not keep_series(run):
@@ -312,4 +275,4 @@ def open_run(run_dir: Path) -> Run:
                columns=columns, units=units, descriptions=descriptions, details=details, log=log, path=run_dir)
 
 
-__all__ = ["simulate", "write_run", "execute", "open_run", "check_on_error", "start_preload", "OnError"]
+__all__ = ["simulate", "write_run", "execute", "open_run", "check_on_error", "OnError"]

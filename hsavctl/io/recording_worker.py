@@ -1,4 +1,6 @@
-"""A helper process that writes one run's recording.
+"""Writing a run's recording: a helper process that imports rerun-sdk while the run is simulated
+(:class:`RecordingWriter`), or, without one, this process after a thread imported rerun
+(:func:`start_preload`); :func:`write_run_recording` is the run folder's writer of recording.rrd.
 
 ``hsavctl run`` starts it first thing, so that importing rerun-sdk (about 0.5 s of Python) happens
 on the second core while the main process loads, trims and simulates. The main process then sends
@@ -9,12 +11,16 @@ the columns) and the recording to write; the worker answers ``done`` or ``error:
 from __future__ import annotations
 
 import contextlib
+import importlib
 import json
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
+
+from hsavctl.io.run_folder import SCENARIO, TIMESERIES
 
 
 def _read_columns(path: Path) -> dict[str, np.ndarray]:
@@ -98,6 +104,49 @@ class RecordingWriter:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _preload_recording() -> None:
+    try:
+        importlib.import_module("hsavctl.io.recording").preload()
+    except Exception:  # the real import, later, reports any problem
+        pass
+
+
+_PRELOAD: threading.Thread | None = None
+
+
+def start_preload() -> threading.Thread:
+    """Start importing rerun (~0.3 s) on a thread, once per process: it overlaps with the work
+    that releases the GIL (loading compiled code, the simulation core)."""
+    global _PRELOAD
+    if _PRELOAD is None:
+        _PRELOAD = threading.Thread(target=_preload_recording, daemon=True)
+        _PRELOAD.start()
+    return _PRELOAD
+
+
+def write_run_recording(path: Path, *, columns: dict[str, np.ndarray], run_id: str, scenario_yaml: str, title: str,
+                        beside_timeseries: bool, writer: RecordingWriter | None) -> None:
+    """Write ``path``, the recording.rrd of a run folder being built (its scenario.yaml beside it):
+    by ``writer``'s helper process, which reads the columns from the timeseries.parquet beside it
+    (``beside_timeseries``) or from an .npz written for it; without a writer, or if the helper
+    fails, in this process."""
+    if writer is not None:
+        cols_path = path.with_name(TIMESERIES) if beside_timeseries else path.with_name(".columns.npz")
+        if not beside_timeseries:
+            np.savez(cols_path, **columns)
+        done = writer.write(columns_path=cols_path, out=path, run_id=run_id,
+                            scenario_yaml_path=path.with_name(SCENARIO), title=title)
+        if not beside_timeseries:
+            cols_path.unlink(missing_ok=True)
+        if done:
+            return
+    if _PRELOAD is not None:
+        _PRELOAD.join()
+    from hsavctl.io.recording import write_recording
+
+    write_recording(path, columns, run_id=run_id, scenario_yaml=scenario_yaml, title=title)
 
 
 if __name__ == "__main__":

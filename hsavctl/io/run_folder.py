@@ -88,8 +88,9 @@ def write_run_folder(final: Path, *, summary: dict, scenario_yaml: str, vehicle_
         summary: what summary.json holds (``files`` is filled in here); NaN and inf become null.
         scenario_yaml, vehicle_yaml: the texts of scenario.yaml and vehicle.yaml.
         log: run.log lines so far (:func:`log_line`); one ``wrote <file>`` line follows per writer.
-        writers: ``(file name, write(folder))`` pairs called in order inside the temporary folder,
-            e.g. the time series, then the recording (which may read the time series).
+        writers: ``(file name, write(path))`` pairs called in order with the file's path inside the
+            temporary folder (which holds scenario.yaml and vehicle.yaml already), e.g. the time
+            series, then the recording (which may read the time series beside it).
 
     Returns:
         The summary as written.
@@ -101,7 +102,7 @@ def write_run_folder(final: Path, *, summary: dict, scenario_yaml: str, vehicle_
         (work / VEHICLE).write_text(vehicle_yaml, encoding="utf-8")
         with collect() as wrote:
             for name, write in writers:
-                write(work)
+                write(work / name)
                 fact(_LOG, logging.INFO, "wrote", name)
         (work / LOG).write_text("\n".join([*log, *wrote.lines]) + "\n", encoding="utf-8")
         names = sorted(p.name for p in work.iterdir())
