@@ -233,7 +233,8 @@ def run_to_folder(scenario: Path | str | Scenario, out_dir: Path | str = "result
         overrides: as :func:`load_scenario`'s.
         run_id: the run folder's name (default: the scenario's name), a plain name.
         recording: False for no recording.rrd; None as the scenario's ``outputs`` say. The
-            recording is written by a helper process that imports rerun while this one simulates.
+            recording is written by a helper process started first, which imports rerun while this
+            one loads and simulates.
         on_error: as :func:`simulate`'s; with ``"record"`` a failed run's folder is written.
 
     Raises:
@@ -241,8 +242,11 @@ def run_to_folder(scenario: Path | str | Scenario, out_dir: Path | str = "result
             (``<file>: initial: ...``); nothing is written. RunFolderError: something hsavctl did
             not write is at the run folder's place; checked before the run.
     """
+    import contextlib
+
     from hsavctl.config.loader import LoadedScenario, load
     from hsavctl.errors import TrimError
+    from hsavctl.io.recording_worker import RecordingWriter
     from hsavctl.runner import check_on_error, execute
 
     out_dir = _path_arg("out_dir", out_dir)
@@ -258,12 +262,14 @@ def run_to_folder(scenario: Path | str | Scenario, out_dir: Path | str = "result
     else:
         path = _path_arg("scenario", scenario)
         _check_overrides(overrides)
-    loaded = load(path, overrides or ()) if path is not None else LoadedScenario.of(scenario)
-    try:
-        return execute(loaded, out_root=out_dir, run_id=run_id, recording=recording, recording_helper=True,
-                       on_error=on_error)
-    except TrimError as exc:  # no trim at the initial condition: invalid input, nothing written
-        raise TrimError(f"{path or loaded.scenario.name}: initial: {exc}") from None
+    # Started first: it imports rerun on the other core while this process loads and simulates.
+    with contextlib.nullcontext() if recording is False else RecordingWriter() as writer:
+        loaded = load(path, overrides or ()) if path is not None else LoadedScenario.of(scenario)
+        try:
+            return execute(loaded, out_root=out_dir, run_id=run_id, recording=recording, recording_writer=writer,
+                           on_error=on_error)
+        except TrimError as exc:  # no trim at the initial condition: invalid input, nothing written
+            raise TrimError(f"{path or loaded.scenario.name}: initial: {exc}") from None
 
 
 def _check_run_id(run_id: Any) -> None:

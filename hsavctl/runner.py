@@ -11,7 +11,6 @@ the simulation in both modes, never exceptions.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import functools
 import importlib
@@ -189,7 +188,7 @@ _SUMMARY_ORDER = ("scenario_name", "run_id", "status", "reason", "hsavctl_versio
 
 
 def execute(loaded: LoadedScenario, *, out_root: Path, run_id: str | None = None,
-            recording: bool | None = None, timeseries: bool | None = None, recording_helper: bool = False,
+            recording: bool | None = None, timeseries: bool | None = None, recording_writer=None,
             keep_series: Callable[[Run], bool] | None = None, decimate: int = 1,
             on_error: OnError = "raise") -> Run:
     """Simulate ``loaded`` and write its run folder ``out_root/<run_id or name>/``; return the Run,
@@ -197,9 +196,9 @@ def execute(loaded: LoadedScenario, *, out_root: Path, run_id: str | None = None
 
     What is at the folder's place is checked first (:func:`hsavctl.io.run_folder.check_replaceable`):
     a folder hsavctl did not write stops the run before it is simulated. A run that writes its
-    recording imports rerun meanwhile: with ``recording_helper`` in a helper process
-    (:class:`hsavctl.io.recording_worker.RecordingWriter`, on the other core: ``hsavctl run``),
-    otherwise on a thread of this process (a sweep's worker, which runs many). ``keep_series``,
+    recording has rerun imported meanwhile: by ``recording_writer``'s helper process
+    (:class:`hsavctl.io.recording_worker.RecordingWriter`, started by ``hsavctl run`` before it
+    loads the scenario), or else on a thread of this process (a sweep's worker). ``keep_series``,
     given the simulated run, says whether it writes its time series and recording at all (a
     sweep's ``outputs.timeseries``, :mod:`hsavctl.sweep.outputs`).
 
@@ -211,21 +210,16 @@ def execute(loaded: LoadedScenario, *, out_root: Path, run_id: str | None = None
     rid = run_id or scenario.name
     RF.check_replaceable(Path(out_root) / rid)
     want_rec = scenario.outputs.recording if recording is None else recording
-    with contextlib.ExitStack() as stack, logs.run_id(rid):
-        writer = None
-        if want_rec and recording_helper:
-            from hsavctl.io.recording_worker import RecordingWriter
+    if want_rec and recording_writer is None:
+        from hsavctl.io.recording_worker import start_preload
 
-            writer = stack.enter_context(RecordingWriter())
-        elif want_rec:
-            from hsavctl.io.recording_worker import start_preload
-
-            start_preload()
+        start_preload()
+    with logs.run_id(rid):
         run = simulate(loaded, on_error=on_error)
         if keep_series is not None and not keep_series(run):
             recording = timeseries = False
         folder = write_run(run, out_root, run_id=run_id, recording=recording, timeseries=timeseries,
-                           recording_writer=writer, decimate=decimate, loaded=loaded)
+                           recording_writer=recording_writer, decimate=decimate, loaded=loaded)
         logs.event(_LOG, logging.INFO, "run %s: %s%s -> %s", rid, run.status.value,
                    f" ({run.reason})" if run.reason else "", folder, status=run.status.value, folder=str(folder))
     return run

@@ -17,13 +17,17 @@ import subprocess
 import sys
 import threading
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from hsavctl.io.run_folder import SCENARIO, TIMESERIES
 
+if TYPE_CHECKING:
+    import numpy as np
+
 
 def _read_columns(path: Path) -> dict[str, np.ndarray]:
+    import numpy as np
+
     if path.suffix == ".npz":
         with np.load(path) as z:
             return {k: z[k] for k in z.files}
@@ -135,6 +139,8 @@ def write_run_recording(path: Path, *, columns: dict[str, np.ndarray], run_id: s
     if writer is not None:
         cols_path = path.with_name(TIMESERIES) if beside_timeseries else path.with_name(".columns.npz")
         if not beside_timeseries:
+            import numpy as np
+
             np.savez(cols_path, **columns)
         done = writer.write(columns_path=cols_path, out=path, run_id=run_id,
                             scenario_yaml_path=path.with_name(SCENARIO), title=title)
