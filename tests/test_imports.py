@@ -109,23 +109,20 @@ def circles(graph: dict[str, set[str]]) -> list[list[str]]:
         if v not in index:
             connect(v)
     found = []
-    for component in components:  # the shortest way back to the first module, by breadth-first search
+    for component in components:  # the shortest way from its first module back to it
         start = min(component)
-        came_from = {start: None}
+        came_from: dict[str, str] = {}
         queue = [start]
-        while queue:
+        while start not in came_from:
             v = queue.pop(0)
-            if start in graph[v]:
-                path = [start]
-                while v is not None:
-                    path.insert(1, v)
-                    v = came_from[v]
-                found.append(path[1:] + [path[1]] if path[1] == start else [start, *path[1:], start])
-                break
             for w in sorted(graph[v] & component):
                 if w not in came_from:
                     came_from[w] = v
                     queue.append(w)
+        path = [start]
+        while path[-1] != start or len(path) == 1:
+            path.append(came_from[path[-1]])
+        found.append(path[::-1])
     return found
 
 
