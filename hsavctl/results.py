@@ -39,7 +39,9 @@ class RunStatus(str, enum.Enum):
         return {"ok": "The run reached its end time inside the envelope.",
                 "diverged": "The state left the envelope or became non-finite; the run stopped there "
                             "(see reason).",
-                "failed": "The simulation raised an error; see reason (and run.log)."}[self.value]
+                "failed": "The run did not finish: a budget ran out (steps, wall time), the step size fell "
+                          "below its floor, or, recorded with on_error='record', the simulation raised an error; "
+                          "see reason (and run.log)."}[self.value]
 
     def __str__(self) -> str:
         return self.value
