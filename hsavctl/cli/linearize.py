@@ -95,7 +95,7 @@ def _check_out(out: Path | None) -> None:
 def _held_at_scenario(scenario: Path, adaptive: bool, given: tuple, out: Path | None):
     """The plant at ``scenario``'s initial condition with that scenario's PI autothrottle closed."""
     from hsavctl.analysis.linear import linearize
-    from hsavctl.config.loader import load_scenario_and_vehicle
+    from hsavctl.api import load_scenario, vehicle_of
 
     if adaptive:
         raise InputError("--adaptive: not with --hold-velocity (only the velocity loop is closed)")
@@ -103,7 +103,8 @@ def _held_at_scenario(scenario: Path, adaptive: bool, given: tuple, out: Path | 
         if value is not None:
             raise InputError(f"{flag}: not with --scenario (the scenario's initial condition is used)")
     _check_out(out)
-    scen, veh = load_scenario_and_vehicle(scenario)
+    scen = load_scenario(scenario)
+    veh = vehicle_of(scen)
     loop = getattr(scen.controller, "velocity", None)
     if loop is None or not hasattr(loop, "kp"):
         raise InputError(f"--hold-velocity: controller kind {scen.controller.kind} has no PI velocity loop")
@@ -142,14 +143,15 @@ def linearize_cmd(
             lm = _held_at_scenario(scenario, adaptive, (altitude_ft, velocity_ft_s), out)
         elif scenario is not None:
             from hsavctl.analysis.closed_loop import linearize_closed_loop
-            from hsavctl.config.loader import load_scenario_and_vehicle
+            from hsavctl.api import load_scenario, vehicle_of
 
             for given, flag in ((altitude_ft, "--altitude-ft"), (velocity_ft_s, "--velocity-ft-s")):
                 if given is not None:
                     raise InputError(f"{flag}: not with --scenario (the scenario's initial condition is used)")
             if out is not None:
                 raise InputError("--out: only for the plant's linear model, not with --scenario")
-            scen, veh = load_scenario_and_vehicle(scenario)
+            scen = load_scenario(scenario)
+            veh = vehicle_of(scen)
             cl = linearize_closed_loop(scen, veh, frozen_weights=not adaptive)
             if as_json:
                 typer.echo(json.dumps(cl.as_dict(), indent=2))
