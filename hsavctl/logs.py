@@ -60,6 +60,11 @@ def _utc(created: float) -> str:
     return _dt.datetime.fromtimestamp(created, _dt.timezone.utc).isoformat(timespec="milliseconds")
 
 
+def utc_now() -> str:
+    """The current UTC time as ISO 8601 to the millisecond (``2026-01-31T12:00:00.123+00:00``)."""
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="milliseconds")
+
+
 def fact(logger: logging.Logger, level: int, key: str, value: Any, *, trailer: Sequence[str] = ()) -> None:
     """Log one fact of a run, ``key = value``: to ``logger``'s handlers if its level allows, and to
     every run log being collected (:func:`collect`) in any case. ``trailer``: lines that follow the

@@ -72,7 +72,7 @@ def _simulate(loaded: LoadedScenario, t_start: float, c_start: float, on_error: 
 
     scenario, vehicle = loaded.scenario, loaded.vehicle
     details = {"scenario_name": scenario.name, **provenance(), "scenario_hash": loaded.hash,
-               "created_utc": RF.utc_now()}
+               "created_utc": logs.utc_now()}
     for key, value in (("hsavctl_version", __version__), ("scenario_name", scenario.name),
                        ("scenario_hash", loaded.hash)):
         _fact(key, value)

@@ -20,7 +20,6 @@ old folder only once the new one is whole.
 from __future__ import annotations
 
 import contextlib
-import datetime as _dt
 import errno
 import fcntl
 import hashlib
@@ -35,7 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from hsavctl.errors import OutputError, RunFolderError
-from hsavctl.logs import collect, fact, get_logger, run_log_line
+from hsavctl.logs import collect, fact, get_logger, run_log_line, utc_now
 
 _LOG = get_logger("run")
 
@@ -55,11 +54,6 @@ DECIMATE_KEY = "timeseries_decimate"
 run's time series; absent when every sample is kept."""
 
 _STALE_MARKERS = (".partial-", ".old-")  # hidden leftovers of a killed run or of a killed replace
-
-
-def utc_now() -> str:
-    """The current UTC time as ISO 8601 to the millisecond (``2026-01-31T12:00:00.123+00:00``)."""
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="milliseconds")
 
 
 def log_line(level: str, key: str, value: Any, *, when: str | None = None) -> str:
