@@ -21,7 +21,7 @@ from hsavctl.errors import InputError
 if TYPE_CHECKING:
     from hsavctl.config.schema import Scenario
     from hsavctl.results import Run
-    from hsavctl.runner import OnError
+    from hsavctl.results import OnError
     from hsavctl.sweep.loop import Progress
     from hsavctl.sweep.expand import SweepPlan
     from hsavctl.sweep.results import SweepResults
@@ -80,6 +80,14 @@ def vehicle_of(scenario: Scenario) -> Vehicle:
     from hsavctl.config.loader import vehicle_of as of
 
     return of(_scenario_arg("scenario", scenario))
+
+
+def _on_error_arg(value: Any) -> OnError:
+    from hsavctl.results import ON_ERROR
+
+    if value not in ON_ERROR:
+        raise InputError(f"on_error: expected 'raise' or 'record', got {value!r}")
+    return value
 
 
 def _check_overrides(overrides: Overrides) -> None:
@@ -185,13 +193,12 @@ def simulate(scenario: Scenario, vehicle: Vehicle | None = None, *, on_error: On
         TrimError: no trim exists at the scenario's initial condition (``on_error="raise"``).
     """
     from hsavctl.config.loader import LoadedScenario
-    from hsavctl.runner import check_on_error
     from hsavctl.runner import simulate as run_simulation
 
     scenario = _scenario_arg("scenario", scenario)
     if vehicle is not None:
         _vehicle_arg("vehicle", vehicle, names_too=False)
-    on_error = check_on_error(on_error)
+    on_error = _on_error_arg(on_error)
     return run_simulation(LoadedScenario.of(scenario, vehicle), on_error=on_error)
 
 
@@ -247,11 +254,11 @@ def run_to_folder(scenario: Path | str | Scenario, out_dir: Path | str = "result
     from hsavctl.config.loader import LoadedScenario, load
     from hsavctl.errors import TrimError
     from hsavctl.io.recording_worker import RecordingWriter
-    from hsavctl.runner import check_on_error, execute
+    from hsavctl.runner import execute
 
     out_dir = _path_arg("out_dir", out_dir)
     _check_run_id(run_id)
-    on_error = check_on_error(on_error)
+    on_error = _on_error_arg(on_error)
     if recording is not None and not isinstance(recording, bool):
         raise InputError(f"recording: expected True, False or None, got {_kind(recording)}")
     path = None

@@ -11,7 +11,7 @@ import enum
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -23,7 +23,12 @@ if TYPE_CHECKING:
     from hsavctl.config.schema import Scenario
     from hsavctl.vehicle.params import Vehicle
 
-__all__ = ["RunStatus", "Run"]
+__all__ = ["RunStatus", "Run", "OnError", "ON_ERROR"]
+
+OnError = Literal["raise", "record"]
+"""What an exception raised while simulating does (``hsavctl.simulate(..., on_error=...)``): it is
+raised, or it is recorded as the reason of a Run with status ``failed``."""
+ON_ERROR: tuple[OnError, ...] = ("raise", "record")
 
 
 class RunStatus(str, enum.Enum):

@@ -19,24 +19,14 @@ import time
 import traceback
 from collections.abc import Callable
 from pathlib import Path
-from typing import Literal
 
 from hsavctl import __version__, logs
 from hsavctl.config.loader import LoadedScenario
-from hsavctl.errors import InputError, TrimError
+from hsavctl.errors import TrimError
 from hsavctl.io import run_folder as RF
 from hsavctl.provenance import provenance
-from hsavctl.results import Run, RunStatus
+from hsavctl.results import OnError, Run, RunStatus
 
-OnError = Literal["raise", "record"]
-ON_ERROR: tuple[OnError, ...] = ("raise", "record")
-
-
-def check_on_error(on_error: object) -> OnError:
-    """``on_error`` if it is ``"raise"`` or ``"record"``, else :class:`InputError`."""
-    if on_error not in ON_ERROR:
-        raise InputError(f"on_error: expected 'raise' or 'record', got {on_error!r}")
-    return on_error  # type: ignore[return-value]
 
 
 def simulate(loaded: LoadedScenario, *, on_error: OnError = "raise") -> Run:
@@ -269,4 +259,4 @@ def open_run(run_dir: Path) -> Run:
                columns=columns, units=units, descriptions=descriptions, details=details, log=log, path=run_dir)
 
 
-__all__ = ["simulate", "write_run", "execute", "open_run", "check_on_error", "OnError"]
+__all__ = ["simulate", "write_run", "execute", "open_run"]
