@@ -10,6 +10,7 @@ from hsavctl.api import (
     load_scenario as load_scenario,
     open_run as open_run,
     open_sweep as open_sweep,
+    run_to_folder as run_to_folder,
     run_sweep as run_sweep,
     scenario_from_dict as scenario_from_dict,
     simulate as simulate,

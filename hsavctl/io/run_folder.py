@@ -20,7 +20,6 @@ old folder only once the new one is whole.
 from __future__ import annotations
 
 import contextlib
-import datetime as _dt
 import errno
 import fcntl
 import hashlib
@@ -30,18 +29,18 @@ import math
 import os
 import shutil
 import uuid
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from hsavctl.errors import OutputError, RunFolderError
-from hsavctl.logs import collect, fact, get_logger, run_log_line
+from hsavctl.logs import collect, fact, get_logger, run_log_line, utc_now
 
 _LOG = get_logger("run")
 
 __all__ = ["TIMESERIES", "RECORDING", "SUMMARY", "SCENARIO", "VEHICLE", "LOG", "utc_now", "log_line",
-           "write_run_folder", "partial_dir", "replace_dir", "check_replaceable", "is_replaceable_run_dir", "wrote_run",
-           "file_check", "clean_stale"]
+           "DECIMATE_KEY", "decimate_columns", "write_run_folder", "partial_dir", "replace_dir", "check_replaceable",
+           "is_replaceable_run_dir", "wrote_run", "file_check", "clean_stale"]
 
 TIMESERIES = "timeseries.parquet"
 RECORDING = "recording.rrd"
@@ -50,12 +49,11 @@ SCENARIO = "scenario.yaml"
 VEHICLE = "vehicle.yaml"
 LOG = "run.log"
 
+DECIMATE_KEY = "timeseries_decimate"
+"""summary.json key (and timeseries.parquet schema metadata key) of the decimation factor of the
+run's time series; absent when every sample is kept."""
+
 _STALE_MARKERS = (".partial-", ".old-")  # hidden leftovers of a killed run or of a killed replace
-
-
-def utc_now() -> str:
-    """The current UTC time as ISO 8601 to the millisecond (``2026-01-31T12:00:00.123+00:00``)."""
-    return _dt.datetime.now(_dt.UTC).isoformat(timespec="milliseconds")
 
 
 def log_line(level: str, key: str, value: Any, *, when: str | None = None) -> str:
@@ -84,8 +82,9 @@ def write_run_folder(final: Path, *, summary: dict, scenario_yaml: str, vehicle_
         summary: what summary.json holds (``files`` is filled in here); NaN and inf become null.
         scenario_yaml, vehicle_yaml: the texts of scenario.yaml and vehicle.yaml.
         log: run.log lines so far (:func:`log_line`); one ``wrote <file>`` line follows per writer.
-        writers: ``(file name, write(folder))`` pairs called in order inside the temporary folder,
-            e.g. the time series, then the recording (which may read the time series).
+        writers: ``(file name, write(path))`` pairs called in order with the file's path inside the
+            temporary folder (which holds scenario.yaml and vehicle.yaml already), e.g. the time
+            series, then the recording (which may read the time series beside it).
 
     Returns:
         The summary as written.
@@ -97,7 +96,7 @@ def write_run_folder(final: Path, *, summary: dict, scenario_yaml: str, vehicle_
         (work / VEHICLE).write_text(vehicle_yaml, encoding="utf-8")
         with collect() as wrote:
             for name, write in writers:
-                write(work)
+                write(work / name)
                 fact(_LOG, logging.INFO, "wrote", name)
         (work / LOG).write_text("\n".join([*log, *wrote.lines]) + "\n", encoding="utf-8")
         names = sorted(p.name for p in work.iterdir())
@@ -263,3 +262,15 @@ def clean_stale(folder: Path) -> int:
             removed += 1
     return removed
 
+
+def decimate_columns(columns: Mapping[str, Any], every: int) -> dict[str, Any]:
+    """Every ``every``-th sample of each column (1-D arrays of one length), starting with the
+    first, plus the last sample."""
+    import numpy as np
+    if every <= 1 or not columns:
+        return dict(columns)
+    n = len(next(iter(columns.values())))
+    idx = np.arange(0, n, every)
+    if n and idx[-1] != n - 1:
+        idx = np.append(idx, n - 1)
+    return {k: np.asarray(v)[idx] for k, v in columns.items()}
