@@ -8,8 +8,9 @@ module-level integers from the tables at import, and numba reads those as compil
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 
 @dataclass(frozen=True)

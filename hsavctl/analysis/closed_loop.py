@@ -14,6 +14,7 @@ import numpy as np
 
 from hsavctl.analysis import modes as M
 
+
 @dataclass(frozen=True)
 class ClosedLoopModel:
     """x' = A x about the closed loop's state at trim (weights frozen)."""
@@ -47,8 +48,7 @@ def _core_vector_field(scenario, vehicle, frozen_weights: bool = True):
     (name, group, typical size). A law of hsavctl/law.py names its own states (``State.name``,
     ``State.mode``). Commands are held at trim (the profiles are evaluated before they start, at
     t = -1 s)."""
-    from hsavctl.control import layout as L
-    from hsavctl.control import plugin
+    from hsavctl.control import layout as L, plugin
     from hsavctl.sim import core
     from hsavctl.sim.driver import build_problem
 

@@ -3,7 +3,7 @@ that picks one by ``kind``. Defaults are the paper's design; see docs/design-cho
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Literal
 
 from pydantic import Discriminator, Field, SerializeAsAny, Tag, ValidationInfo, WrapValidator, field_validator
 from pydantic_core import InitErrorDetails, PydanticCustomError, ValidationError
@@ -238,10 +238,10 @@ def _as_law_errors(errors: list) -> ValidationError:
 
 
 Controller = Annotated[
-    Union[Annotated[DscNnController, Tag("dsc-nn")], Annotated[DscNnCfController, Tag("dsc-nn-cf")],
-          Annotated[DscNominalController, Tag("dsc-nominal")],
-          Annotated[LinearController, Tag("linear")], Annotated[BacksteppingController, Tag("backstepping")],
-          Annotated[OpenLoopController, Tag("open-loop")], Annotated[SerializeAsAny[LawParameters], Tag("law")]],
+    Annotated[DscNnController, Tag("dsc-nn")] | Annotated[DscNnCfController, Tag("dsc-nn-cf")]
+    | Annotated[DscNominalController, Tag("dsc-nominal")]
+    | Annotated[LinearController, Tag("linear")] | Annotated[BacksteppingController, Tag("backstepping")]
+    | Annotated[OpenLoopController, Tag("open-loop")] | Annotated[SerializeAsAny[LawParameters], Tag("law")],
     Discriminator(_controller_tag, custom_error_type="unknown_controller_kind",
                   custom_error_message="unknown controller kind"),
     WrapValidator(law_parameters),

@@ -8,16 +8,26 @@ from typing import Literal
 
 from pydantic import Field, field_validator, model_validator
 
-from hsavctl.config.controllers import (AltitudeLoop, BacksteppingController, CfVelocityLoop,  # noqa: F401
-                                         Compensation, Controller, DscNnCfController, DscNnController,
-                                         DscNominalController, ElevatorChange, LinearController, LqrWeights,
-                                         Network, Networks, OpenLoopController, ThrottleChange, VelocityLoop)
-from hsavctl.config.strict import Strict, _ascending  # noqa: F401
-
+from hsavctl.config.controllers import (  # noqa: F401
+    AltitudeLoop,
+    BacksteppingController,
+    CfVelocityLoop,
+    Compensation,
+    Controller,
+    DscNnCfController,
+    DscNnController,
+    DscNominalController,
+    ElevatorChange,
+    LinearController,
+    LqrWeights,
+    Network,
+    Networks,
+    OpenLoopController,
+    ThrottleChange,
+    VelocityLoop,
+)
 from hsavctl.config.feasibility import check_feasible
-
-
-
+from hsavctl.config.strict import Strict, _ascending
 
 # ---------------------------------------------------------------- initial condition and commands
 

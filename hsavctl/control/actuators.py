@@ -10,9 +10,9 @@ import math
 
 import numpy as np
 
-from hsavctl.jit import compiled
 from hsavctl.control import layout as L
 from hsavctl.control.common import saturate
+from hsavctl.jit import compiled
 
 
 @compiled(inline=True)

@@ -3,19 +3,18 @@ filters, the nominal model's exact derivatives of the virtual controls in their 
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import math
+from typing import NamedTuple
 
 import numpy as np
 
-from hsavctl.jit import compiled
 from hsavctl.control import layout as L
-from hsavctl.sim.records import Sizes
 from hsavctl.control.backstepping_generated import backstepping_law
 from hsavctl.control.common import pi_throttle, report_surfaces
+from hsavctl.jit import compiled
+from hsavctl.sim.records import Sizes
 from hsavctl.vehicle import layout as P
-from hsavctl.vehicle.layout import ALPHA, BETA, BETA_DOT, GAMMA, H, N_PARAMS, Q, V
+from hsavctl.vehicle.layout import ALPHA, BETA, BETA_DOT, GAMMA, N_PARAMS, H, Q, V
 from hsavctl.vehicle.model import thrust_segment
 
 

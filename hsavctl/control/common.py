@@ -7,8 +7,8 @@ import math
 
 import numpy as np
 
-from hsavctl.jit import compiled
 from hsavctl.control import layout as L
+from hsavctl.jit import compiled
 from hsavctl.vehicle.layout import GAMMA, H, V
 
 

@@ -12,13 +12,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from hsavctl.jit import compiled
-from hsavctl.control import actuators
-from hsavctl.control import layout as L
+from hsavctl.control import actuators, layout as L
 from hsavctl.control.common import guidance, report_surfaces, report_terms, saturate
 from hsavctl.control.dsc_nn import DscData, network_inputs
 from hsavctl.control.rbf import rbf_eval_update
-from hsavctl.vehicle.layout import BETA, H, N_PARAMS, V
+from hsavctl.jit import compiled
+from hsavctl.vehicle.layout import BETA, N_PARAMS, H, V
 from hsavctl.vehicle.model import strict_feedback_terms
 
 

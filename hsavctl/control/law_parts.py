@@ -9,8 +9,7 @@ from hsavctl.control.common import saturate
 from hsavctl.jit import compiled
 from hsavctl.law import V_D
 from hsavctl.vehicle.layout import ALPHA, BETA, GAMMA, H, Q, V
-from hsavctl.vehicle.model import aerodynamics, plant_derivatives
-from hsavctl.vehicle.model import strict_feedback_terms as _terms
+from hsavctl.vehicle.model import aerodynamics, plant_derivatives, strict_feedback_terms as _terms
 
 __all__ = ["strict_feedback_terms", "aerodynamics", "plant_derivatives", "velocity_pi", "saturate"]
 

@@ -9,7 +9,7 @@ from hsavctl import declarations as _D
 from hsavctl.control.layout_constants import *  # noqa: F403  (every name is defined there, one a line)
 from hsavctl.control.layout_constants import N_CTRL, S_NET_IN
 from hsavctl.declare import Layout as _Layout
-from hsavctl.vehicle.layout import N_PARAMS, N_PLANT
+from hsavctl.vehicle.layout import N_PARAMS
 
 STATE = _Layout(_D.STATE)
 CTRL = _Layout(_D.CTRL)

@@ -7,10 +7,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from hsavctl.jit import compiled
 from hsavctl.control import layout as L
+from hsavctl.jit import compiled
 from hsavctl.sim.records import Sizes
-from hsavctl.vehicle.layout import H, N_PLANT, V
+from hsavctl.vehicle.layout import N_PLANT, H, V
 
 
 @compiled("fma")  # closed_loop_rhs's

@@ -6,8 +6,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from hsavctl.jit import compiled
 from hsavctl.control import layout as L
+from hsavctl.jit import compiled
 from hsavctl.sim.records import Sizes
 from hsavctl.vehicle.layout import V
 

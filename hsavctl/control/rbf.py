@@ -14,9 +14,8 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
-from hsavctl.jit import compiled
 from hsavctl.control.sobol import scrambled_sobol
-
+from hsavctl.jit import compiled
 
 LOG2E = 1.4426950408889634
 LN2_HI = 6.93147180369123816490e-01  # ln 2 split in two for an exact range reduction (fdlibm)

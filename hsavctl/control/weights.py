@@ -184,7 +184,7 @@ def _build_networks(cfg: Networks, nominal_p: np.ndarray, tr: Trim) -> NetworkSe
 
     if cfg.initial_weights == "zero":
         weights = {n: np.zeros(getattr(cfg, n).nodes) for n in NETWORK_NAMES}
-        return NetworkSet(centres, weights, {n: 0.0 for n in NETWORK_NAMES}, centre, half)
+        return NetworkSet(centres, weights, dict.fromkeys(NETWORK_NAMES, 0.0), centre, half)
 
     # Fit points: a scrambled Sobol set over the box, fixed seed (the fit is part of the design).
     pts = 2.0 * scrambled_sobol(cfg.fit_points, 3, seed=7) - 1.0

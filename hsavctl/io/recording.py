@@ -277,7 +277,7 @@ def preload() -> None:
     """Import rerun ahead of use (~0.3 s). The runner calls it on a thread while the GIL-free
     simulation core runs, so that the import costs no wall time."""
     import pyarrow as pa
-    import rerun  # noqa: F401
+    import rerun
     import rerun.blueprint  # noqa: F401
     import rerun_bindings  # noqa: F401
 

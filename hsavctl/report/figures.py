@@ -25,8 +25,16 @@ from pathlib import Path
 
 import numpy as np
 
-from hsavctl.report.canvas import (INSTALL_HINT, MAX_POINTS, PAPER_RC, decimate, matplotlib_api, new_figure,
-                                   paper_style, save_figure)
+from hsavctl.report.canvas import (
+    INSTALL_HINT,
+    MAX_POINTS,
+    PAPER_RC,
+    decimate,
+    matplotlib_api,
+    new_figure,
+    paper_style,
+    save_figure,
+)
 from hsavctl.report.networks import networks_figure
 from hsavctl.report.panels import ACTUAL_COLOUR, DEG, Panel, Series, _change, _col, _grid_figure, _status_note
 from hsavctl.report.run_data import REQUIRED_COLUMNS, RunData, is_run_dir, load_run

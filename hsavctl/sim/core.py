@@ -3,11 +3,42 @@ Butcher tableaux (:mod:`.tableaux`), the integrators (:mod:`.integrators`) and t
 recorder (:mod:`.recorder`). This module gathers their public names in one place
 (docs/architecture.md)."""
 
-from hsavctl.sim.integrators import (E_ALPHA_MAX, E_H_MAX, E_H_MIN, E_V_MAX, E_V_MIN, N_ENVELOPE,  # noqa: F401
-                                     simulate)
-from hsavctl.sim.recorder import (COL_AUX, COL_MACH, COL_STATE, COL_TIME, COL_TRUE, COL_WNORM, N_COLS,  # noqa: F401
-                                  OUT_AUX, OUT_STATE, ROW_BLOCK)
-from hsavctl.sim.rhs import (MEAS_STATE, N_INPUT, U_ELEV_DELTA, U_H_CMD, U_NOISE_IDX, U_THR_DELTA,  # noqa: F401
-                             U_V_CMD, closed_loop_rhs, command_filter, profile_value, rhs_of, variant)
-from hsavctl.sim.tableaux import (_DOPRI5, _RK54_TABLEAUX, _TSIT5, _TSIT5_DENSE, DOPRI5, INTEGRATOR_DOPRI5,  # noqa: F401
-                                  INTEGRATOR_RK4, INTEGRATOR_TSIT5, TSIT5, Tableau)
+from hsavctl.sim.integrators import E_ALPHA_MAX, E_H_MAX, E_H_MIN, E_V_MAX, E_V_MIN, N_ENVELOPE, simulate  # noqa: F401
+from hsavctl.sim.recorder import (  # noqa: F401
+    COL_AUX,
+    COL_MACH,
+    COL_STATE,
+    COL_TIME,
+    COL_TRUE,
+    COL_WNORM,
+    N_COLS,
+    OUT_AUX,
+    OUT_STATE,
+    ROW_BLOCK,
+)
+from hsavctl.sim.rhs import (  # noqa: F401
+    MEAS_STATE,
+    N_INPUT,
+    U_ELEV_DELTA,
+    U_H_CMD,
+    U_NOISE_IDX,
+    U_THR_DELTA,
+    U_V_CMD,
+    closed_loop_rhs,
+    command_filter,
+    profile_value,
+    rhs_of,
+    variant,
+)
+from hsavctl.sim.tableaux import (  # noqa: F401
+    _DOPRI5,
+    _RK54_TABLEAUX,
+    _TSIT5,
+    _TSIT5_DENSE,
+    DOPRI5,
+    INTEGRATOR_DOPRI5,
+    INTEGRATOR_RK4,
+    INTEGRATOR_TSIT5,
+    TSIT5,
+    Tableau,
+)

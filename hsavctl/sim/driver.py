@@ -11,14 +11,21 @@ from typing import Any
 
 import numpy as np
 
-from hsavctl.config.schema import (BacksteppingController, DscNnCfController, DscNnController, DscNominalController,
-                                   LinearController, OpenLoopController, Profile, Scenario)
-from hsavctl.control import layout as L
-from hsavctl.control import laws, plugin
+from hsavctl.config.schema import (
+    BacksteppingController,
+    DscNnCfController,
+    DscNnController,
+    DscNominalController,
+    LinearController,
+    OpenLoopController,
+    Profile,
+    Scenario,
+)
+from hsavctl.control import laws, layout as L, plugin
 from hsavctl.control.registry import LawError, find_law, where_in
-from hsavctl.law import LawParameters
 from hsavctl.control.weights import NetworkSet, build_networks
 from hsavctl.declarations import NETWORKS, STATUS
+from hsavctl.law import LawParameters
 from hsavctl.sim import core
 from hsavctl.sim.records import Arrays, Events, RunStats, Settings, Sizes
 from hsavctl.vehicle.params import Vehicle, pack

@@ -16,14 +16,23 @@ import math
 import numpy as np
 from numba import njit
 
-from hsavctl.jit import compiled, options
 from hsavctl.control import layout as L
 from hsavctl.control.layout import E_ALPHA_MAX, E_H_MAX, E_H_MIN, E_V_MAX, E_V_MIN, N_ENVELOPE  # noqa: F401
+from hsavctl.jit import compiled, options
 from hsavctl.numba_cache import specialise
-from hsavctl.sim.recorder import N_COLS, ROW_BLOCK, _flush, _record  # noqa: F401
+from hsavctl.sim.recorder import N_COLS, ROW_BLOCK, _flush, _record
 from hsavctl.sim.records import Arrays, Events, RunStats, Settings
-from hsavctl.sim.rhs import (N_INPUT, U_ELEV_DELTA, U_H_CMD, U_NOISE_IDX, U_THR_DELTA, U_V_CMD,  # noqa: F401
-                             closed_loop_rhs, rhs_of, variant)
+from hsavctl.sim.rhs import (
+    N_INPUT,
+    U_ELEV_DELTA,
+    U_H_CMD,
+    U_NOISE_IDX,
+    U_THR_DELTA,
+    U_V_CMD,
+    closed_loop_rhs,
+    rhs_of,
+    variant,
+)
 from hsavctl.sim.tableaux import _RK54_TABLEAUX, _TSIT5_DENSE, INTEGRATOR_RK4, INTEGRATOR_TSIT5
 from hsavctl.vehicle.layout import ALPHA, H, V
 
@@ -203,7 +212,7 @@ def _compiled_core(integrator: int, dense: bool, law_name: str, rhs):
         bi = 0
         k = 1  # the next output row
         fresh = True  # adaptive pair: k1 and aux hold f(y) and aux(y) for the current y and inputs
-        h_first = 1e-4 if 1e-4 < step_s else step_s  # adaptive: small first step after t = 0 and every event
+        h_first = 1e-4 if step_s > 1e-4 else step_s  # adaptive: small first step after t = 0 and every event
         h_next = h_first
         while status == L.OK and k < n_out:
             while bi < nb and breaks[bi] <= t + 1e-9:

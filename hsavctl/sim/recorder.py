@@ -7,9 +7,9 @@ import math
 
 import numpy as np
 
-from hsavctl.jit import compiled
 from hsavctl.control import layout as L
 from hsavctl.declarations import SIGNALS
+from hsavctl.jit import compiled
 from hsavctl.sim.records import Sizes
 from hsavctl.vehicle.layout import ALPHA, BETA, GAMMA, H, Q, V
 from hsavctl.vehicle.model import speed_of_sound, strict_feedback_terms

@@ -10,7 +10,6 @@ import numpy as np
 
 from hsavctl import declarations as _D
 
-
 # Sizes that no block of c or y carries: name, what it is.
 EXTRA_SIZES = (("law_signals", "the number of the law's own recorded signals, after aux's N_AUX slots (hsavctl/law.py)"),)
 

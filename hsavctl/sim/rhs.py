@@ -12,11 +12,10 @@ import math
 import numpy as np
 from numba import njit
 
-from hsavctl.jit import compiled, options
-from hsavctl.control import actuators, laws
-from hsavctl.control import layout as L
+from hsavctl.control import actuators, laws, layout as L
 from hsavctl.control.layout import N_INPUT, U_ELEV_DELTA, U_H_CMD, U_NOISE_IDX, U_THR_DELTA, U_V_CMD  # noqa: F401
 from hsavctl.declarations import MEASURED
+from hsavctl.jit import compiled, options
 from hsavctl.numba_cache import specialise
 from hsavctl.vehicle import layout as P
 from hsavctl.vehicle.model import plant_derivatives
