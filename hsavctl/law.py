@@ -44,12 +44,15 @@ ends the run as ``failed`` with that reason.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, ClassVar, NamedTuple
+from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict
 
 from hsavctl.vehicle.layout_constants import ALPHA, BETA, BETA_DOT, GAMMA, H, Q, V
+
+if TYPE_CHECKING:  # imported on first use by __getattr__ below
+    from hsavctl.control.law_parts import aerodynamics, plant_derivatives, saturate, strict_feedback_terms, velocity_pi
 
 __all__ = ["Law", "LawParameters", "State", "Signal", "TrimPoint", "V", "GAMMA", "H", "ALPHA", "Q", "BETA",
            "BETA_DOT", "H_D", "H_D1", "H_D2", "H_D3", "V_D", "V_D1", "N_REF", "strict_feedback_terms",

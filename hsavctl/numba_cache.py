@@ -179,7 +179,7 @@ def _pickles(data: bytes, count: int) -> bool:
             ops = list(pickletools.genops(stream))
             if not ops or ops[-1][0].name != "STOP":
                 return False
-    except Exception:  # pickletools raises ValueError and others on a cut or scribbled stream
+    except Exception:  # noqa: BLE001 - pickletools raises ValueError and others on a cut or scribbled stream
         return False
     return stream.tell() == len(data)
 

@@ -26,7 +26,7 @@ if TYPE_CHECKING:
 __all__ = ["RunStatus", "Run"]
 
 
-class RunStatus(str, enum.Enum):
+class RunStatus(enum.StrEnum):
     """How a run ended. The values are the strings summary.json and summary.parquet hold."""
 
     OK = "ok"

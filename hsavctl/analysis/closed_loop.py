@@ -31,7 +31,7 @@ class ClosedLoopModel:
 
     @property
     def modes(self) -> list[M.Mode]:
-        return M.grouped_modes(self.A, list(self.states), dict(zip(self.states, self.groups)), self.scale)
+        return M.grouped_modes(self.A, list(self.states), dict(zip(self.states, self.groups, strict=True)), self.scale)
 
     def as_dict(self) -> dict:
         return {"scenario": self.scenario, "controller": self.controller, "states": list(self.states),

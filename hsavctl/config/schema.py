@@ -4,7 +4,8 @@ the paper is silent, the choices documented in docs/design-choices.md ("What the
 
 from __future__ import annotations
 
-from typing import Literal
+from itertools import pairwise
+from typing import Any, Literal
 
 from pydantic import Field, field_validator, model_validator
 
@@ -84,7 +85,7 @@ class Profile(Strict):
     @classmethod
     def _table_sorted(cls, v):
         times = [p[0] for p in v]
-        if any(b < a for a, b in zip(times, times[1:])):
+        if any(b < a for a, b in pairwise(times)):
             raise ValueError("table times must be in ascending order")
         return v
 
@@ -168,21 +169,23 @@ class Actuators(Strict):
         return self
 
 
-_UNC = dict(default=0.0, gt=-1.0, le=10.0)
+def _relative_error(description: str) -> Any:
+    """A field of :class:`Uncertainty`: a relative error in (-1, 10], none by default."""
+    return Field(default=0.0, gt=-1.0, le=10.0, description=description)
 
 
 class Uncertainty(Strict):
     """Relative errors of the simulated plant: each quantity is multiplied by (1 + value)."""
 
-    mass: float = Field(**_UNC, description="Relative error of the mass [-]")
-    pitch_inertia: float = Field(**_UNC, description="Relative error of I_yy [-]")
-    density: float = Field(**_UNC, description="Relative error of the air density [-]")
-    c_l: float = Field(**_UNC, description="Relative error of C_L [-]")
-    c_d: float = Field(**_UNC, description="Relative error of C_D [-]")
-    c_t: float = Field(**_UNC, description="Relative error of C_T [-]")
-    c_m_alpha: float = Field(**_UNC, description="Relative error of C_M(alpha) [-]")
-    c_m_q: float = Field(**_UNC, description="Relative error of C_M(q) [-]")
-    c_e: float = Field(**_UNC, description="Relative error of the elevator effectiveness c_e [-]")
+    mass: float = _relative_error("Relative error of the mass [-]")
+    pitch_inertia: float = _relative_error("Relative error of I_yy [-]")
+    density: float = _relative_error("Relative error of the air density [-]")
+    c_l: float = _relative_error("Relative error of C_L [-]")
+    c_d: float = _relative_error("Relative error of C_D [-]")
+    c_t: float = _relative_error("Relative error of C_T [-]")
+    c_m_alpha: float = _relative_error("Relative error of C_M(alpha) [-]")
+    c_m_q: float = _relative_error("Relative error of C_M(q) [-]")
+    c_e: float = _relative_error("Relative error of the elevator effectiveness c_e [-]")
 
 
 class SensorNoise(Strict):

@@ -104,7 +104,7 @@ def record(found: FoundLaw, sizes: Sizes, values: dict[str, Any], trim: TrimPoin
         spec = hashlib.sha256(repr((tuple(values), arrays)).encode()).hexdigest()[:8]
         base = f"{_identifier(found.cls.__name__)}_{found.digest[:8]}_{spec}"
         module = found.cls.__module__
-        k_type = _named(module, f"{base}_k", [(n, np.ndarray if a else float) for n, a in zip(values, arrays)],
+        k_type = _named(module, f"{base}_k", [(n, np.ndarray if a else float) for n, a in zip(values, arrays, strict=True)],
                         f"The parameters k of {found.kind}.")
         rec = _named(module, f"{base}_record", [("sizes", Sizes), ("k", k_type), ("trim", TrimPoint)],
                      f"The record of {found.kind} in the compiled core.")
@@ -178,7 +178,7 @@ def dry_run(found: FoundLaw, law, x0: np.ndarray, model: np.ndarray) -> None:
             model.copy())
     try:
         got = fn(*args)
-    except Exception as exc:
+    except Exception as exc:  # noqa: BLE001 - a law's own code may raise anything: a LawError at its line
         from hsavctl.control.registry import where_in
 
         raise LawError(f"{where_in(exc, found.source) if found.source else found.kind}: {cls.__name__}.control "

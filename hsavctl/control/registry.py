@@ -96,7 +96,7 @@ def _load_module(path: Path, digest: str):
     except SyntaxError as exc:
         del sys.modules[name]
         raise LawError(f"{exc.filename}:{exc.lineno}: {exc.msg}") from None
-    except Exception as exc:  # the law's own code failed on import: say where, in its file
+    except Exception as exc:  # noqa: BLE001 - the law's own code failed on import: say where, in its file
         del sys.modules[name]
         raise LawError(f"{where_in(exc, path)}: importing the law failed: {type(exc).__name__}: {exc}") from None
     return module
@@ -128,7 +128,7 @@ def _entry_point_law(kind: str) -> FoundLaw:
                          "or a law in a file (<path>.py:<Class>)")
     try:
         cls = points[0].load()
-    except Exception as exc:
+    except Exception as exc:  # noqa: BLE001 - an installed package's import may raise anything
         raise LawError(f"entry point {kind} = {points[0].value}: loading it failed: {type(exc).__name__}: {exc}") from None
     source = Path(inspect.getsourcefile(cls) or "")
     digest = hashlib.sha256(source.read_bytes()).hexdigest()[:16] if source.is_file() else "0" * 16

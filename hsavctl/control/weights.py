@@ -96,7 +96,7 @@ def fit_sources(package_dir: Path = _PACKAGE_DIR) -> list[Path]:
             if m.group(1) and (not base or found[-1] is None or found[-1].name == "__init__.py"):
                 # from hsavctl.package import a, b: a and b may be modules themselves
                 names = (n.split(" as ")[0].strip() for n in m.group(2).split("#")[0].strip("()").split(","))
-                found += [_module_file(package_dir, base + [n]) for n in names if n.isidentifier()]
+                found += [_module_file(package_dir, [*base, n]) for n in names if n.isidentifier()]
             for path in found:
                 if path is not None and path not in seen:
                     seen.add(path)

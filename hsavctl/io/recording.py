@@ -97,7 +97,7 @@ DECLARED_SERIES = _declared_series()
 SERIES = SERIES + DECLARED_SERIES
 
 # Every entity path a full recording holds (series first, then the scenario document).
-RECORDING_ENTITIES: tuple[str, ...] = tuple(s.entity for s in SERIES) + (SCENARIO_ENTITY,)
+RECORDING_ENTITIES: tuple[str, ...] = (*(s.entity for s in SERIES), SCENARIO_ENTITY)
 
 
 def recording_entities() -> list[str]:

@@ -152,6 +152,8 @@ def response_figure(runs: Sequence[RunData], *, labels: Sequence[str] | None = N
     """
     runs = list(runs)
     labels = list(labels) if labels is not None else [r.path.name for r in runs]
+    if len(labels) != len(runs):
+        raise ValueError(f"{len(labels)} labels for {len(runs)} runs")
     primary = stepped_output(runs[0])
     fig_no = "Fig. 2" if primary == "velocity" else "Fig. 1"
     if len(runs) == 1:
@@ -169,7 +171,7 @@ def response_figure(runs: Sequence[RunData], *, labels: Sequence[str] | None = N
                        f"layout of the paper's {fig_no}")
     _, _, Line2D, _ = matplotlib_api()
     runs_legend = [Line2D([], [], color=c, linewidth=2.2, label=lab + _status_note(r, reason=False))
-                   for c, lab, r in zip(colours, labels, runs)]
+                   for c, lab, r in zip(colours, labels, runs, strict=True)]
     fig.legend(handles=runs_legend, loc="outside lower center", ncols=min(len(runs), 3), frameon=False,
                fontsize=PAPER_RC["legend.fontsize"] + 1)
     styles = [Line2D([], [], color="0.3", linestyle="-", label="actual"),

@@ -54,16 +54,16 @@ LOG_SPAN = 30.0
 
 
 _SINGLE_STYLE = {
-    "actual": dict(color=ACTUAL_COLOUR, linestyle="-", linewidth=1.6, zorder=3),
-    "reference": dict(color=REFERENCE_COLOUR, linestyle="--", linewidth=1.4, zorder=4),  # on top: tracking hides it
-    "command": dict(color=COMMAND_COLOUR, linestyle=":", linewidth=1.2, zorder=1),
-    "other": dict(color="C2", linestyle="-.", linewidth=1.2, zorder=2),
+    "actual": {"color": ACTUAL_COLOUR, "linestyle": "-", "linewidth": 1.6, "zorder": 3},
+    "reference": {"color": REFERENCE_COLOUR, "linestyle": "--", "linewidth": 1.4, "zorder": 4},  # on top: tracking hides it
+    "command": {"color": COMMAND_COLOUR, "linestyle": ":", "linewidth": 1.2, "zorder": 1},
+    "other": {"color": "C2", "linestyle": "-.", "linewidth": 1.2, "zorder": 2},
 }
 _OVERLAY_STYLE = {  # colour per run; the role shows in the line style
-    "actual": dict(linestyle="-", linewidth=1.5, zorder=3),
-    "reference": dict(linestyle="--", linewidth=1.1, alpha=0.9, zorder=4),
-    "command": dict(linestyle=":", linewidth=1.0, alpha=0.8, zorder=1),
-    "other": dict(linestyle="-.", linewidth=1.0, alpha=0.8, zorder=2),
+    "actual": {"linestyle": "-", "linewidth": 1.5, "zorder": 3},
+    "reference": {"linestyle": "--", "linewidth": 1.1, "alpha": 0.9, "zorder": 4},
+    "command": {"linestyle": ":", "linewidth": 1.0, "alpha": 0.8, "zorder": 1},
+    "other": {"linestyle": "-.", "linewidth": 1.0, "alpha": 0.8, "zorder": 2},
 }
 
 
@@ -78,7 +78,7 @@ def _draw_panel(ax, panel: Panel, runs: Sequence[RunData], colours: Sequence[str
     single = len(runs) == 1
     lows, highs = [], []
     for s in panel.series:
-        curves = [(run.columns["time_s"], y, colour, i) for i, (run, colour) in enumerate(zip(runs, colours))
+        curves = [(run.columns["time_s"], y, colour, i) for i, (run, colour) in enumerate(zip(runs, colours, strict=True))
                   if (y := s.values(run)) is not None]
         if not single and s.role != "actual" and curves:
             # references and commands the runs share are drawn once, in black, the longest one

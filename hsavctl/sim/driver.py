@@ -111,7 +111,7 @@ def _noise_block(scenario: Scenario) -> np.ndarray:
     sens = scenario.sensors
     if not sens.noise.any():
         return np.zeros(0)
-    n = int(math.floor(scenario.simulation.duration_s * sens.sample_rate_hz + 1e-9)) + 1
+    n = math.floor(scenario.simulation.duration_s * sens.sample_rate_hz + 1e-9) + 1
     sd = sens.noise
     sigma = np.array([sd.velocity_ft_s, math.radians(sd.flight_path_angle_deg), sd.altitude_ft,
                       math.radians(sd.angle_of_attack_deg), math.radians(sd.pitch_rate_deg_s)])
@@ -276,7 +276,7 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     env, _ = _pack(L.ENVELOPE, x)
 
     out_dt = 1.0 / sim.output_rate_hz
-    n_rows = int(round(sim.duration_s * sim.output_rate_hz)) + 1
+    n_rows = round(sim.duration_s * sim.output_rate_hz) + 1
     atol = sim.tolerance * typical_sizes(y0.size)
     if found is not None:
         kind = OWN_LAW
@@ -289,7 +289,7 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     else:
         kind = KINDS[ctl.kind]
         data = laws.law_module(kind).Data
-        offered = {"sizes": sizes, "kind": kind, **dict(zip(_CENTRES, centres))}  # what a law's record may take
+        offered = {"sizes": sizes, "kind": kind, **dict(zip(_CENTRES, centres, strict=True))}  # what a law's record may take
         law = data(**{f: offered[f] for f in data._fields})
         law_columns = ()
     return CoreProblem(
@@ -308,7 +308,7 @@ def _designed(found, params, nominal: np.ndarray, trn: Trim, scenario: Scenario)
         designed = found.cls.design(params, plugin.design_point(nominal, trn, scenario))
     except LawError:
         raise
-    except Exception as exc:
+    except Exception as exc:  # noqa: BLE001 - a law's own code may raise anything: a LawError at its line
         raise LawError(f"{where_in(exc, found.source)}: {found.cls.__name__}.design failed: "
                        f"{type(exc).__name__}: {exc}") from None
     if not isinstance(designed, dict):
@@ -335,11 +335,11 @@ def _pack(layout, x) -> tuple[np.ndarray, dict[str, int]]:
     for b in blocks:
         v[o:o + b.size] = b
         o += b.size
-    return v, {e.name: b.size for e, b in zip(layout.variable, blocks)}
+    return v, {e.name: b.size for e, b in zip(layout.variable, blocks, strict=True)}
 
 
 def run_problem(prob: CoreProblem, *, max_steps: int = 0,
-                max_wall_time_s: float | None = None) -> tuple[np.ndarray, int, np.ndarray, float]:
+                max_wall_time_s: float | None = None) -> tuple[np.ndarray, int, RunStats, float]:
     """Run the compiled core; returns (output (N_COLS x rows), status code, stats, wall time [s]).
     The wall time leaves out the time numba spent compiling meanwhile (compile_notice.compile_seconds).
 
@@ -360,7 +360,7 @@ def run_problem(prob: CoreProblem, *, max_steps: int = 0,
     def call() -> None:
         try:
             result.append(core.simulate(prob.law, settings, arrays, out, stop))
-        except BaseException as exc:  # raised again on the waiting thread, below
+        except BaseException as exc:  # noqa: BLE001 - raised again on the waiting thread, below
             raised.append(exc)
 
     from hsavctl.compile_notice import compile_seconds

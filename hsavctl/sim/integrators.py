@@ -98,7 +98,7 @@ def _set_inputs(u: np.ndarray, c: np.ndarray, n: int, t: float, ev: Events) -> N
     u[U_ELEV_DELTA] = _event_value(ev.el_t, ev.el_v, t, 0.0)
     u[U_THR_DELTA] = _event_value(ev.th_t, ev.th_v, t, 0.0)
     if n > 0:
-        i = int(math.floor(t * c[L.NOISE_RATE] + 1e-9))
+        i = math.floor(t * c[L.NOISE_RATE] + 1e-9)
         u[U_NOISE_IDX] = i if i < n - 1 else n - 1  # min(n - 1, i)
 
 
@@ -152,7 +152,6 @@ def _core(integrator: int, dense_output: bool, law, c: np.ndarray):
 
 def _compiled_core(integrator: int, dense: bool, law_name: str, rhs):
     def simulate_core(law, settings, arrays, out, stop):
-        duration_s = settings.duration_s
         step_s, output_dt_s, rtol, max_steps = settings.step_s, settings.output_dt_s, settings.rtol, settings.max_steps
         y0, atol, p, c, env, breaks = arrays.y0, arrays.atol, arrays.p, arrays.c, arrays.envelope, arrays.breaks
         ev = arrays.events
@@ -229,7 +228,7 @@ def _compiled_core(integrator: int, dense: bool, law_name: str, rhs):
             if integrator == INTEGRATOR_RK4:
                 seg_t0 = t
                 length = seg_end - seg_t0
-                m = int(math.ceil(length / step_s - 1e-9))
+                m = math.ceil(length / step_s - 1e-9)
                 if m < 1:
                     m = 1
                 h = length / m

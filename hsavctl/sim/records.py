@@ -4,14 +4,15 @@ built at import from the blocks' ``record`` in hsavctl/declarations.py)."""
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
 from hsavctl import declarations as _D
 
 # Sizes that no block of c or y carries: name, what it is.
-EXTRA_SIZES = (("law_signals", "the number of the law's own recorded signals, after aux's N_AUX slots (hsavctl/law.py)"),)
+EXTRA_SIZES = (("law_signals",
+                "the number of the law's own recorded signals, after aux's N_AUX slots (hsavctl/law.py)"),)
 
 
 def _sizes_record() -> type:
@@ -30,7 +31,25 @@ def _sizes_record() -> type:
     return cls
 
 
-Sizes = _sizes_record()
+if TYPE_CHECKING:
+    class Sizes(NamedTuple):
+        """The type checker's view of the ``Sizes`` that :func:`_sizes_record` builds (its fields in
+        its order: tests/test_sizes_view.py compares them)."""
+
+        prof_h: int
+        prof_v: int
+        noise_off: int
+        noise_n: int
+        n_gf1: int
+        n_g1: int
+        n_gf3: int
+        n_g3: int
+        ext: int
+        law_y: int
+        law_n: int
+        law_signals: int
+else:
+    Sizes = _sizes_record()
 
 
 class Events(NamedTuple):

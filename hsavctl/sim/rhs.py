@@ -162,7 +162,7 @@ def _variant(law, c: np.ndarray):
     """(name, law's controls, switches) of the run's right-hand side: see :func:`variant`."""
     name, controls = laws.binding(law)
     on = parts(law, c)
-    return "_".join([name] + [p for p, f in zip(PARTS, on) if f]), controls, on
+    return "_".join([name] + [p for p, f in zip(PARTS, on, strict=True) if f]), controls, on
 
 
 def variant(law, c: np.ndarray) -> str:
@@ -178,7 +178,7 @@ def rhs_of(law, c: np.ndarray):
     directly, and the optional parts it has (one compiled variant for each combination used)."""
     name, controls, on = _variant(law, c)
     if name not in _RHS:
-        flags = {p.upper(): flag for p, flag in zip(PARTS, on)}
+        flags = {p.upper(): flag for p, flag in zip(PARTS, on, strict=True)}
         _RHS[name] = njit(**options("fma"))(
             specialise(_closed_loop_rhs, name, law_controls=controls, **flags))
     return _RHS[name]
