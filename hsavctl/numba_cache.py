@@ -5,9 +5,10 @@ numba caches each compiled function beside its own source file and invalidates i
 that file changes, not when a function it calls (in another module) does. The compiled core
 spans several modules, so the cache lives in a folder named after a hash of all of them: any
 change to any compiled source starts a fresh cache. The files are found, not listed: every
-module of the package that imports numba (or hsavctl/jit.py) is hashed, with the package's modules that those
-import at their top level (transitively: the declaration tables behind the layout constants,
-hsavctl/declarations.py), so a new compiled module is covered without an edit here. Imports nothing but the standard library (it runs before numba loads).
+module of the package that imports numba (or hsavctl/jit.py) is hashed, with the package's modules
+that those import at their top level (transitively: the declaration tables behind the layout
+constants, hsavctl/declarations.py), so a new compiled module is covered without an edit here.
+Imports nothing but the standard library (it runs before numba loads).
 """
 
 from __future__ import annotations

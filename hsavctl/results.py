@@ -109,7 +109,8 @@ class Run:
         try:
             import pandas  # noqa: F401
         except ImportError:
-            raise MissingExtraError("Run.to_pandas needs pandas; install it with pip install 'hsavctl[pandas]'") from None
+            raise MissingExtraError("Run.to_pandas needs pandas; install it with "
+                                    "pip install 'hsavctl[pandas]'") from None
         return self.to_arrow().to_pandas()
 
     def to_polars(self):
@@ -117,7 +118,8 @@ class Run:
         try:
             import polars
         except ImportError:
-            raise MissingExtraError("Run.to_polars needs polars; install it with pip install 'hsavctl[polars]'") from None
+            raise MissingExtraError("Run.to_polars needs polars; install it with "
+                                    "pip install 'hsavctl[polars]'") from None
         return polars.from_arrow(self.to_arrow())
 
     def __repr__(self) -> str:

@@ -40,7 +40,8 @@ def _network(name: str, nodes: int, width: float, what: str) -> type[Network]:
         "__annotations__": {"nodes": int, "width": float},
         "__doc__": f"RBF network approximating {what}.",
         "nodes": Field(default=nodes, gt=0, le=5000, description="Number of Gaussian nodes"),
-        "width": Field(default=width, ge=1e-3, le=1e3, description="Width eta of the Gaussians, in scaled input units [-]"),
+        "width": Field(default=width, ge=1e-3, le=1e3,
+                       description="Width eta of the Gaussians, in scaled input units [-]"),
     })
 
 
@@ -59,7 +60,8 @@ class Networks(Strict):
         default="sobol", description="Layout of the centres over the scaled input box [-1, 1]^d")
     centre_seed: int = Field(default=2010, ge=0, description="Seed of the scrambled Sobol centres")
     initial_weights: Literal["nominal", "zero"] = Field(
-        default="nominal", description="nominal: least-squares fit to the nominal model over the box; zero: all weights 0")
+        default="nominal",
+        description="nominal: least-squares fit to the nominal model over the box; zero: all weights 0")
     flight_path_angle_range_deg: float = Field(
         default=10.0, gt=0, description="Half range of x1 = gamma mapped to [-1, 1], about trim [deg]")
     pitch_angle_range_deg: float = Field(
@@ -152,8 +154,10 @@ class LqrWeights(Strict):
     pitch_rate_deg_s: float = Field(default=1.0, ge=1e-6, description="Acceptable pitch rate [deg/s]")
     throttle: float = Field(default=1.0, ge=1e-6, description="Acceptable throttle change [-]")
     throttle_rate_1_s: float = Field(default=10.0, ge=1e-6, description="Acceptable throttle rate [1/s]")
-    altitude_integral_ft_s: float = Field(default=200.0, ge=1e-6, description="Acceptable integral of the altitude error [ft s]")
-    velocity_integral_s: float = Field(default=4.0, ge=1e-6, description="Acceptable integral of the scaled velocity error [s]")
+    altitude_integral_ft_s: float = Field(default=200.0, ge=1e-6,
+                                          description="Acceptable integral of the altitude error [ft s]")
+    velocity_integral_s: float = Field(default=4.0, ge=1e-6,
+                                       description="Acceptable integral of the scaled velocity error [s]")
     elevator_deg: float = Field(default=2.0, ge=1e-6, description="Acceptable elevator change [deg]")
     throttle_cmd: float = Field(default=0.5, ge=1e-6, description="Acceptable throttle command change [-]")
 
@@ -164,7 +168,8 @@ class LinearController(Strict):
 
     kind: Literal["linear"] = "linear"
     weights: LqrWeights = Field(default_factory=LqrWeights, description="LQR weights (Bryson's rule)")
-    velocity_error_scale_ft_s: float = Field(default=5.0, gt=0, description="Scale of the velocity error integrated [ft/s]")
+    velocity_error_scale_ft_s: float = Field(default=5.0, gt=0,
+                                             description="Scale of the velocity error integrated [ft/s]")
 
 
 class ElevatorChange(Strict):

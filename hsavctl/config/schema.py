@@ -43,7 +43,8 @@ class Initial(Strict):
 class CommandFilter(Strict):
     natural_frequency_rad_s: float = Field(default=0.4, gt=0, le=100,
                                            description="Natural frequency of the third-order command filter [rad/s]")
-    damping: float = Field(default=0.9, gt=0, le=10, description="Damping of the command filter's second-order part [-]")
+    damping: float = Field(default=0.9, gt=0, le=10,
+                           description="Damping of the command filter's second-order part [-]")
 
 
 class AltitudeStep(Strict):
@@ -77,9 +78,11 @@ class Profile(Strict):
     ramps: list[Ramp] = Field(default_factory=list, description="Linear ramps")
     sinusoids: list[Sinusoid] = Field(default_factory=list, description="Sinusoids, e.g. 100 sin(0.3 t) ft")
     table: list[tuple[float, float]] = Field(
-        default_factory=list, description="(time_s, value) points, linear in between, 0 before the first, held after the last")
+        default_factory=list,
+        description="(time_s, value) points, linear in between, 0 before the first, held after the last")
     table_csv: str | None = Field(
-        default=None, description="CSV file (columns: time, value; header optional) read into `table` when the scenario is loaded; relative to the scenario file")
+        default=None, description="CSV file (columns: time, value; header optional) read into `table` when the "
+                                  "scenario is loaded; relative to the scenario file")
 
     @field_validator("table")
     @classmethod
@@ -135,15 +138,20 @@ class Actuators(Strict):
         default=None, gt=0, description="Elevator rate limit (first- or second-order model); none: no limit [deg/s]")
     elevator_natural_frequency_rad_s: float = Field(
         default=50.0, gt=0, le=1e4, description="Natural frequency w_a of the second-order elevator [rad/s]")
-    elevator_damping: float = Field(default=0.7, gt=0, le=10, description="Damping ratio zeta_a of the second-order elevator [-]")
-    throttle_model: ActuatorModel = Field(default="ideal", description="Model of the throttle command channel, as elevator_model")
+    elevator_damping: float = Field(default=0.7, gt=0, le=10,
+                                    description="Damping ratio zeta_a of the second-order elevator [-]")
+    throttle_model: ActuatorModel = Field(default="ideal",
+                                          description="Model of the throttle command channel, as elevator_model")
     throttle_min: float = Field(default=0.0, ge=0, description="Lowest throttle command [-]")
     throttle_max: float = Field(default=3.0, gt=0, description="Highest throttle command [-]")
     throttle_rate_max_1_s: float | None = Field(
-        default=None, gt=0, description="Throttle-command rate limit (first- or second-order model); none: no limit [1/s]")
+        default=None, gt=0,
+        description="Throttle-command rate limit (first- or second-order model); none: no limit [1/s]")
     throttle_natural_frequency_rad_s: float = Field(
-        default=50.0, gt=0, le=1e4, description="Natural frequency of the second-order throttle command channel [rad/s]")
-    throttle_damping: float = Field(default=0.7, gt=0, le=10, description="Damping ratio of the second-order throttle command channel [-]")
+        default=50.0, gt=0, le=1e4,
+        description="Natural frequency of the second-order throttle command channel [rad/s]")
+    throttle_damping: float = Field(default=0.7, gt=0, le=10,
+                                    description="Damping ratio of the second-order throttle command channel [-]")
     rate_limit_time_constant_s: float = Field(
         default=0.005, gt=0, le=1.0, description="Time constant T of a first-order actuator (both channels) [s]")
 
@@ -240,8 +248,10 @@ class Simulation(Strict):
                     "(fewer steps, most at high output rates); false ends a step at every output time, as dopri5 "
                     "and rk4 always do")
     tolerance: float = Field(default=1e-9, ge=1e-13, le=1e-2,
-                             description="tsit5, dopri5: relative local error tolerance (absolute = tolerance x a typical size per state) [-]")
-    output_rate_hz: float = Field(default=100.0, gt=0, le=100_000, description="Rows per second in the time series [Hz]")
+                             description="tsit5, dopri5: relative local error tolerance (absolute = tolerance x "
+                                         "a typical size per state) [-]")
+    output_rate_hz: float = Field(default=100.0, gt=0, le=100_000,
+                                  description="Rows per second in the time series [Hz]")
     max_steps: int | None = Field(default=None, ge=1, description="Step budget: the run fails when it needs more "
                                   "steps; none: 100,000 per simulated second plus 100,000 [-]")
     max_wall_time_s: float | None = Field(default=None, gt=0, description="Wall-time budget of the core: the run "
@@ -276,7 +286,8 @@ class Scenario(Strict):
     commands: Commands = Field(default_factory=Commands, description="Altitude and velocity commands")
     controller: Controller = Field(default_factory=DscNnController, description="Controller")
     actuators: Actuators = Field(default_factory=Actuators, description="Actuator limits")
-    uncertainty: Uncertainty = Field(default_factory=Uncertainty, description="Plant errors the controller does not know")
+    uncertainty: Uncertainty = Field(default_factory=Uncertainty,
+                                     description="Plant errors the controller does not know")
     sensors: Sensors = Field(default_factory=Sensors, description="Measurement noise and delay")
     simulation: Simulation = Field(default_factory=Simulation, description="Integration and output settings")
     outputs: Outputs = Field(default_factory=Outputs, description="Which files a run writes")

@@ -47,8 +47,8 @@ class BacksteppingData(NamedTuple):
 
 
 @compiled(inline=True)
-def controls(law: BacksteppingData, t: float, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float, dy: np.ndarray,
-             aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
+def controls(law: BacksteppingData, t: float, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float,
+             dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     """(elevator, throttle) commands of kind backstepping: the law above, the PI loop."""
     elev_cmd = backstepping_elevator(y, c, h_cmd, v_cmd, aux)
     thr_cmd = pi_throttle(y, c, dy, aux)

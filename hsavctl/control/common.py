@@ -44,7 +44,8 @@ def guidance(y: np.ndarray, c: np.ndarray, aux: np.ndarray) -> tuple[float, floa
 
 @compiled(inline=True)
 def pi_throttle(y: np.ndarray, c: np.ndarray, dy: np.ndarray, aux: np.ndarray) -> float:
-    """beta_c = beta_ff + k_p e + k_i int(e), e = (V_d - V) / scale (paper's PI law; the error's unit: docs/design-choices.md)."""
+    """beta_c = beta_ff + k_p e + k_i int(e), e = (V_d - V) / scale (paper's PI law; the error's unit:
+    docs/design-choices.md)."""
     err_ft_s = y[L.V_REF] - y[V]
     e = err_ft_s / c[L.V_ERR_SCALE]
     dy[L.V_INT] = e

@@ -109,8 +109,8 @@ class DscData(NamedTuple):
 
 
 @compiled(inline=True)
-def controls(law: DscData, t: float, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float, dy: np.ndarray,
-             aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
+def controls(law: DscData, t: float, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float,
+             dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     """(elevator, throttle) commands of kinds dsc-nn and dsc-nominal: the DSC, the PI loop."""
     networks = law.sizes.n_gf1 > 0  # dsc-nn: every network has nodes; dsc-nominal: none
     elev_cmd = dsc_elevator(networks, y, c, law.c_gf1, law.c_g1, law.c_gf3, law.c_g3, dy, aux, s)

@@ -20,8 +20,8 @@ class OpenLoopData(NamedTuple):
 
 
 @compiled(inline=True)
-def controls(law: OpenLoopData, t: float, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float, dy: np.ndarray,
-             aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
+def controls(law: OpenLoopData, t: float, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float,
+             dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     """(elevator, throttle): trim plus the schedule's current changes u[U_ELEV_DELTA], u[U_THR_DELTA]."""
     elev_cmd = c[L.ELEV_TRIM] + u[L.U_ELEV_DELTA]
     thr_cmd = c[L.THR_TRIM] + u[L.U_THR_DELTA]

@@ -104,8 +104,8 @@ def record(found: FoundLaw, sizes: Sizes, values: dict[str, Any], trim: TrimPoin
         spec = hashlib.sha256(repr((tuple(values), arrays)).encode()).hexdigest()[:8]
         base = f"{_identifier(found.cls.__name__)}_{found.digest[:8]}_{spec}"
         module = found.cls.__module__
-        k_type = _named(module, f"{base}_k", [(n, np.ndarray if a else float) for n, a in zip(values, arrays, strict=True)],
-                        f"The parameters k of {found.kind}.")
+        k_fields = [(n, np.ndarray if a else float) for n, a in zip(values, arrays, strict=True)]
+        k_type = _named(module, f"{base}_k", k_fields, f"The parameters k of {found.kind}.")
         rec = _named(module, f"{base}_record", [("sizes", Sizes), ("k", k_type), ("trim", TrimPoint)],
                      f"The record of {found.kind} in the compiled core.")
         _RECORDS[key] = (rec, k_type)
@@ -158,7 +158,8 @@ def compile_error(exc: BaseException, found: FoundLaw) -> LawError:
             where = f"{found.source}:{line}"
             break
     lines = [ln.strip() for ln in text.splitlines()]
-    first = next((ln for ln in lines if ln and not ln.startswith(("Failed in", "File", "During"))), lines[0] if lines else "")
+    first = next((ln for ln in lines if ln and not ln.startswith(("Failed in", "File", "During"))),
+                 lines[0] if lines else "")
     return LawError(f"{where}: {found.cls.__name__}.control does not compile (numba {type(exc).__name__}): {first}")
 
 

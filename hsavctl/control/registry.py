@@ -73,8 +73,10 @@ def _file_law(kind: str, base_dir: Path) -> FoundLaw:
     module = _load_module(path, digest)
     cls = getattr(module, cls_name, None)
     if cls is None:
-        found = sorted(n for n, v in vars(module).items() if isinstance(v, type) and issubclass(v, Law) and v is not Law)
-        raise LawError(f"{path}: no class {cls_name} in the file" + (f" (its laws: {', '.join(found)})" if found else ""))
+        found = sorted(n for n, v in vars(module).items()
+                       if isinstance(v, type) and issubclass(v, Law) and v is not Law)
+        raise LawError(f"{path}: no class {cls_name} in the file"
+                       + (f" (its laws: {', '.join(found)})" if found else ""))
     law = FoundLaw(check_law(cls, canonical), canonical, path, digest)
     _FOUND[canonical] = (stamp, law)
     return law
@@ -129,7 +131,8 @@ def _entry_point_law(kind: str) -> FoundLaw:
     try:
         cls = points[0].load()
     except Exception as exc:  # noqa: BLE001 - an installed package's import may raise anything
-        raise LawError(f"entry point {kind} = {points[0].value}: loading it failed: {type(exc).__name__}: {exc}") from None
+        raise LawError(f"entry point {kind} = {points[0].value}: loading it failed: "
+                       f"{type(exc).__name__}: {exc}") from None
     source = Path(inspect.getsourcefile(cls) or "")
     digest = hashlib.sha256(source.read_bytes()).hexdigest()[:16] if source.is_file() else "0" * 16
     return FoundLaw(check_law(cls, kind), kind, source if source.is_file() else None, digest)

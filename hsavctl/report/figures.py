@@ -40,8 +40,8 @@ from hsavctl.report.panels import ACTUAL_COLOUR, DEG, Panel, Series, _change, _c
 from hsavctl.report.run_data import REQUIRED_COLUMNS, RunData, is_run_dir, load_run
 
 __all__ = ["RunData", "load_run", "is_run_dir", "matplotlib_api", "paper_style", "response_figure",
-           "internals_figure", "networks_figure", "controller_kind", "paper_note", "save_figure", "write_run_figures", "RESPONSE_PNG",
-           "INTERNALS_PNG", "NETWORKS_PNG",
+           "internals_figure", "networks_figure", "controller_kind", "paper_note", "save_figure", "write_run_figures",
+           "RESPONSE_PNG", "INTERNALS_PNG", "NETWORKS_PNG",
            # re-exported from run_data and canvas
            "REQUIRED_COLUMNS", "INSTALL_HINT", "MAX_POINTS", "PAPER_RC", "decimate", "new_figure"]
 
@@ -132,7 +132,8 @@ def paper_note(run: RunData) -> str:
     if stepped_output(run) != "velocity" or "throttle" not in run.columns:
         return ""
     peak = float(np.nanmax(run.columns["throttle"]))
-    vel = (run.scenario.get("controller") or {}).get("velocity") if isinstance(run.scenario.get("controller"), dict) else None
+    ctl = run.scenario.get("controller")
+    vel = ctl.get("velocity") if isinstance(ctl, dict) else None
     scale = vel.get("error_scale_ft_s") if isinstance(vel, dict) else None
     unit = f"PI error in units of {scale:g} ft/s" if isinstance(scale, (int, float)) else "this run's PI error"
     return (f"Differs from the paper's Fig. 2: its throttle reaches about {PAPER_FIG2_THROTTLE_MAX:g}, here {peak:.2f} "

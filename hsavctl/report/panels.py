@@ -55,7 +55,8 @@ LOG_SPAN = 30.0
 
 _SINGLE_STYLE = {
     "actual": {"color": ACTUAL_COLOUR, "linestyle": "-", "linewidth": 1.6, "zorder": 3},
-    "reference": {"color": REFERENCE_COLOUR, "linestyle": "--", "linewidth": 1.4, "zorder": 4},  # on top: tracking hides it
+    # on top: tracking hides it
+    "reference": {"color": REFERENCE_COLOUR, "linestyle": "--", "linewidth": 1.4, "zorder": 4},
     "command": {"color": COMMAND_COLOUR, "linestyle": ":", "linewidth": 1.2, "zorder": 1},
     "other": {"color": "C2", "linestyle": "-.", "linewidth": 1.2, "zorder": 2},
 }
@@ -78,7 +79,8 @@ def _draw_panel(ax, panel: Panel, runs: Sequence[RunData], colours: Sequence[str
     single = len(runs) == 1
     lows, highs = [], []
     for s in panel.series:
-        curves = [(run.columns["time_s"], y, colour, i) for i, (run, colour) in enumerate(zip(runs, colours, strict=True))
+        curves = [(run.columns["time_s"], y, colour, i)
+                  for i, (run, colour) in enumerate(zip(runs, colours, strict=True))
                   if (y := s.values(run)) is not None]
         if not single and s.role != "actual" and curves:
             # references and commands the runs share are drawn once, in black, the longest one

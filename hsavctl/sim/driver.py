@@ -289,7 +289,8 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     else:
         kind = KINDS[ctl.kind]
         data = laws.law_module(kind).Data
-        offered = {"sizes": sizes, "kind": kind, **dict(zip(_CENTRES, centres, strict=True))}  # what a law's record may take
+        # what a law's record may take
+        offered = {"sizes": sizes, "kind": kind, **dict(zip(_CENTRES, centres, strict=True))}
         law = data(**{f: offered[f] for f in data._fields})
         law_columns = ()
     return CoreProblem(
@@ -348,7 +349,8 @@ def run_problem(prob: CoreProblem, *, max_steps: int = 0,
     what a SIGTERM handler raises), it sets the core's stop flag, which the core reads every step,
     waits for it and lets the exception go on.
     """
-    out = np.full((core.N_COLS + len(prob.law_columns), prob.n_rows), np.nan)  # signal-major: each column a contiguous row
+    # signal-major: each column a contiguous row
+    out = np.full((core.N_COLS + len(prob.law_columns), prob.n_rows), np.nan)
     stop = np.zeros(1, dtype=np.int64)  # set by this thread to stop the core at its next step
     settings = Settings(integrator=prob.integrator, dense_output=prob.dense_output, duration_s=prob.duration_s,
                         step_s=prob.step_s, output_dt_s=prob.output_dt_s, rtol=prob.rtol, max_steps=int(max_steps))

@@ -371,7 +371,8 @@ def _compiled_core(integrator: int, dense: bool, law_name: str, rhs):
             _record(blk, out, rows, t, y, aux, sizes, p)
             rows += 1
         _flush(blk, out, rows - rows % ROW_BLOCK, rows % ROW_BLOCK)  # the last, partial block
-        if (status == L.NONFINITE or status == L.STEP_FLOOR) and (aux[L.A_LAW_FAULT] != 0.0 or auxo[L.A_LAW_FAULT] != 0.0):
+        if (status == L.NONFINITE or status == L.STEP_FLOOR) and (aux[L.A_LAW_FAULT] != 0.0
+                                                                  or auxo[L.A_LAW_FAULT] != 0.0):
             status = L.LAW_NONFINITE  # the law's command, not the vehicle, went non-finite
         return RunStats(rows, t, steps, sat_e, sat_t, rejected, nfev, status)
 

@@ -37,8 +37,10 @@ METRICS: dict[str, Metric] = {
     "throttle_max": Metric("1", "largest throttle setting", True),
     "throttle_min": Metric("1", "smallest throttle setting"),
     "flight_path_angle_max_abs_deg": Metric("deg", "largest |flight-path angle|"),
-    "altitude_max_abs_error_ft": Metric("ft", "largest |altitude - filtered altitude reference| (what the controller tracks)"),
-    "altitude_max_abs_error_to_step_ft": Metric("ft", "largest |altitude - raw altitude command| (the unfiltered step)"),
+    "altitude_max_abs_error_ft": Metric("ft", "largest |altitude - filtered altitude reference| "
+                                              "(what the controller tracks)"),
+    "altitude_max_abs_error_to_step_ft": Metric("ft", "largest |altitude - raw altitude command| "
+                                                      "(the unfiltered step)"),
     "velocity_max_abs_error_ft_s": Metric("ft/s", "largest |velocity - velocity command|", True),
     "altitude_tracking_rms_ft": Metric("ft", "RMS of altitude - filtered altitude reference"),
     "velocity_tracking_rms_ft_s": Metric("ft/s", "RMS of velocity - filtered velocity reference"),

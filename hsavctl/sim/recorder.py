@@ -1,5 +1,6 @@
 """The output recorder: one row per output time (time, the recorded states, the auxiliary signals,
-the networks' weight norms, Mach, the plant's f1/g1, 1/g1, f3/g3 and 1/g3), gathered in row blocks and written column-major."""
+the networks' weight norms, Mach, the plant's f1/g1, 1/g1, f3/g3 and 1/g3), gathered in row blocks
+and written column-major."""
 
 from __future__ import annotations
 
@@ -15,8 +16,9 @@ from hsavctl.vehicle.layout import ALPHA, BETA, GAMMA, H, Q, V
 from hsavctl.vehicle.model import speed_of_sound, strict_feedback_terms
 
 # Output row: time, the recorded states (in the state's order), the recorded auxiliary signals
-# (in their slots' order), four weight norms, Mach, the plant's four strict-feedback terms: what declarations.SIGNALS records. The
-# command filters' higher derivatives and the delay and actuator states are not recorded (at
+# (in their slots' order), four weight norms, Mach, the plant's four strict-feedback terms: what
+# declarations.SIGNALS records. The command filters' higher derivatives and the delay and actuator
+# states are not recorded (at
 # 600 s and 1 kHz each row costs 4.8 MB).
 OUT_STATE = L.STATE.recorded(SIGNALS)
 OUT_AUX = tuple(L.__dict__[sg.aux] for sg in SIGNALS if sg.aux is not None and sg.column is not None)
