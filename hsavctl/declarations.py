@@ -21,12 +21,21 @@ states in order. The order of c, of the auxiliary slots and of the columns is fr
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 from hsavctl.declare import Entry, Kind, Signal, Status
 
 _MEAS = ("V", "GAMMA", "H", "ALPHA", "Q")  # the measured plant states, in channel order
 ACTUATOR_MODELS = {"ideal": 0, "first-order": 1, "second-order": 2}  # actuators.*_model -> c[ELEV_MODEL] etc.
 _NETS = ("gf1", "g1", "gf3", "g3")
+
+
+def _weights_of(network: str) -> Callable[[Any], Any]:
+    """The ``fill`` of a network's weight block: its initial weights."""
+    return lambda x: x.weights[network]
+
+
 # What each network stands for in the strict-feedback form (paper eqs. 8-10): name, unit suffix, unit.
 _TERMS = (("gf1", "rad", "rad", "f1/g1"), ("g1", "s", "s", "1/g1"), ("gf3", "rad", "rad", "f3/g3"),
           ("g3", "s2", "s^2", "1/g3"))
@@ -113,7 +122,7 @@ STATE = (
     Entry("THR_ACT", "1", "rate-limited throttle command", fill=lambda x: x.tr.throttle,
           label="throttle_actuator", mode="actuators", scale=0.01),
     # The networks' weights (dsc-nn), W_gf1, W_g1, W_gf3, W_g3; empty for the other kinds.
-    *(Entry(f"W_{n.upper()}", "1", f"weights of the {n} network", size=None, fill=lambda x, n=n: x.weights[n],
+    *(Entry(f"W_{n.upper()}", "1", f"weights of the {n} network", size=None, fill=_weights_of(n),
             label=f"{n}_weight", mode=f"network {n}", scale=1e-3, record=((f"n_{n}", "length"),)) for n in _NETS),
     # -- actuators and dsc-nn-cf: the optional block (OPTIONAL below), after the weights and only in
     # the runs that use it (a second-order channel, or kind dsc-nn-cf): states always present would
@@ -130,7 +139,7 @@ STATE = (
 PLANT = ("V", "GAMMA", "H", "ALPHA", "Q", "BETA", "BETA_DOT")  # the vehicle's own states, first
 
 # The optional state block EXT, indices relative to its start (sim/records.py Sizes.ext).
-OPTIONAL = (
+OPTIONAL: tuple[Entry, ...] = (
     Entry("X_ELEV_RATE", "rad/s", "rate of the second-order elevator (control/actuators.py)",
           label="elevator_actuator_rate_rad_s"),
     Entry("X_THR_RATE", "1/s", "rate of the second-order throttle command channel", label="throttle_actuator_rate_1_s"),

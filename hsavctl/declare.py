@@ -82,6 +82,7 @@ class Layout:
         self.offset: dict[str, int] = {}
         o = start
         for e in self.fixed:
+            assert e.size is not None  # the fixed entries: those of a size
             self.offset[e.name] = o
             o += e.size
         self.end = o  # the first index after the fixed entries

@@ -18,8 +18,10 @@ import os
 import re
 import sys
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 from types import FunctionType
+from typing import Any
 
 PACKAGE = Path(__file__).parent
 
@@ -265,12 +267,14 @@ def atexit_record(folder: str) -> None:
     atexit.register(record_whole, folder)
 
 
-def specialise(fn: FunctionType, suffix: str, **names) -> FunctionType:
+def specialise(fn: Callable[..., Any], suffix: str, **names: Any) -> FunctionType:
     """A copy of the plain Python function ``fn`` whose global ``names`` are the values given, named
     ``<qualname>_<suffix>``, for numba to compile: numba freezes a global at compile time, so a
     callee bound this way is a direct call (or inlined), chosen in Python. Each copy compiles, and
     is cached, on its own (numba's cache index is named after the qualified name); its closure and
     defaults are ``fn``'s."""
+    if not isinstance(fn, FunctionType):
+        raise TypeError(f"specialise needs a plain Python function, got {type(fn).__name__}")
     glb = dict(fn.__globals__)
     glb.update(names)
     new = FunctionType(fn.__code__, glb, fn.__name__, fn.__defaults__, fn.__closure__)

@@ -99,8 +99,9 @@ class Run:
         metadata (``b"unit"``, ``b"description"``) -- the table timeseries.parquet holds."""
         from hsavctl.io.parquet import build_table
 
-        meta = {k: str(self.details[k]) for k in ("hsavctl_version", "scenario_hash", "created_utc", "run_id")
-                if k in self.details}
+        meta: dict[str, str] = {k: str(self.details[k])
+                                for k in ("hsavctl_version", "scenario_hash", "created_utc", "run_id")
+                                if k in self.details}
         return build_table(self.columns, units=self.units, descriptions=self.descriptions,
                            metadata={**meta, "status": self.status.value, "reason": self.reason})
 

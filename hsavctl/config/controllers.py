@@ -31,24 +31,42 @@ class Network(Strict):
     sigma: float = Field(default=0.001, ge=0, description="sigma-modification coefficient [-]")
 
 
-def _network(name: str, nodes: int, width: float, what: str) -> type[Network]:
-    """A Network whose defaults are the paper's node count and this project's width, so that a
-    scenario may set one field of one network (``controller.networks.gf1.width: 1.0``)."""
-    return type(name, (Network,), {
-        "__module__": __name__,  # so that scenarios pickle (sweep workers)
-        "__qualname__": name,
-        "__annotations__": {"nodes": int, "width": float},
-        "__doc__": f"RBF network approximating {what}.",
-        "nodes": Field(default=nodes, gt=0, le=5000, description="Number of Gaussian nodes"),
-        "width": Field(default=width, ge=1e-3, le=1e3,
-                       description="Width eta of the Gaussians, in scaled input units [-]"),
-    })
+def _nodes(default: int) -> Any:
+    return Field(default=default, gt=0, le=5000, description="Number of Gaussian nodes")
 
 
-Gf1Network = _network("Gf1Network", 41, 1.0, "f1/g1 on (x1, x2)")
-G1Network = _network("G1Network", 201, 0.6, "1/g1 on (x1, x2)")
-Gf3Network = _network("Gf3Network", 41, 1.2, "f3/g3 on (x1, x2, x3)")
-G3Network = _network("G3Network", 5, 1.5, "1/g3 on (x1, x2)")
+def _width(default: float) -> Any:
+    return Field(default=default, ge=1e-3, le=1e3, description="Width eta of the Gaussians, in scaled input units [-]")
+
+
+# Each network's defaults are the paper's node count and this project's width, so that a scenario
+# may set one field of one network (``controller.networks.gf1.width: 1.0``).
+class Gf1Network(Network):
+    """RBF network approximating f1/g1 on (x1, x2)."""
+
+    nodes: int = _nodes(41)
+    width: float = _width(1.0)
+
+
+class G1Network(Network):
+    """RBF network approximating 1/g1 on (x1, x2)."""
+
+    nodes: int = _nodes(201)
+    width: float = _width(0.6)
+
+
+class Gf3Network(Network):
+    """RBF network approximating f3/g3 on (x1, x2, x3)."""
+
+    nodes: int = _nodes(41)
+    width: float = _width(1.2)
+
+
+class G3Network(Network):
+    """RBF network approximating 1/g3 on (x1, x2)."""
+
+    nodes: int = _nodes(5)
+    width: float = _width(1.5)
 
 
 class Networks(Strict):

@@ -12,6 +12,7 @@ import hashlib
 import math
 import re
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -22,7 +23,7 @@ from hsavctl.control.registry import FoundLaw, LawError, _identifier
 from hsavctl.jit import options
 from hsavctl.law import DesignPoint, Law, TrimPoint
 from hsavctl.numba_cache import specialise
-from hsavctl.sim.records import Sizes
+from hsavctl.sim.records import LawRecord, Sizes
 from hsavctl.vehicle.layout import N_PARAMS, N_PLANT, V
 
 
@@ -50,7 +51,7 @@ def _law_controls(law, t, y, u, c, h_cmd, v_cmd, dy, aux, s):
     return elev, thr
 
 
-user_control = None  # bound per law by :func:`controls_of`
+user_control: Callable[..., tuple[float, float]] = None  # type: ignore[assignment]  # bound per law by :func:`controls_of`
 
 
 class Binding(NamedTuple):
@@ -67,7 +68,7 @@ _BINDINGS: dict[type, tuple[FoundLaw, Binding]] = {}  # record type -> its law a
 def _named(module_name: str, name: str, fields: list[tuple[str, Any]], doc: str) -> type:
     """A NamedTuple class registered as ``<module>.<name>``: numba's cache index pickles the
     argument types by name, and the law's module is loaded again under the same name."""
-    cls = NamedTuple(name, fields)
+    cls = NamedTuple(name, fields)  # type: ignore[misc]  # a record type per law, built at run time
     cls.__module__ = module_name
     cls.__qualname__ = name
     cls.__doc__ = doc
@@ -94,7 +95,7 @@ def parameter_values(law: type[Law], params, designed: dict[str, Any]) -> dict[s
     return out
 
 
-def record(found: FoundLaw, sizes: Sizes, values: dict[str, Any], trim: TrimPoint) -> tuple:
+def record(found: FoundLaw, sizes: Sizes, values: dict[str, Any], trim: TrimPoint) -> LawRecord:
     """The law's record for the core: its run's sizes, ``k`` and the nominal trim."""
     arrays = tuple(isinstance(v, np.ndarray) for v in values.values())
     key = (found.kind, found.digest, tuple(values), arrays)

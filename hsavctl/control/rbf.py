@@ -54,7 +54,7 @@ def exp_nonpositive(x: float) -> float:
     q47 = p45 + r2 * p67
     q811 = p89 + r2 * p1011
     p = 1.0 + (r + (r2 * p23 + r4 * (q47 + r4 * (q811 + r4 * (1.0 / 479001600.0)))))
-    return p * _bits_as_float64((np.int64(kf) + 1023) << 52)
+    return p * _bits_as_float64((np.int64(kf) + 1023) << 52)  # type: ignore[call-arg]  # a numba intrinsic
 
 
 @compiled("vector", called_from="python")
@@ -138,6 +138,8 @@ def least_squares_weights(centres: np.ndarray, eta: float, s: np.ndarray, target
     if s_exact is None:
         w = np.linalg.solve(a, b)
     else:
+        if target_exact is None:
+            raise ValueError("s_exact needs target_exact, the value the fit must take there")
         phi0 = basis_matrix(centres, eta, np.atleast_2d(s_exact))[0]
         n = a.shape[0]
         kkt = np.zeros((n + 1, n + 1))

@@ -157,7 +157,7 @@ def check_law(cls, kind: str) -> type[Law]:
     for what, items, kind_of in (("states", cls.states, State), ("signals", cls.signals, Signal)):
         if not isinstance(items, tuple) or not all(isinstance(i, kind_of) for i in items):
             raise LawError(f"{at}: {cls.__name__}.{what} must be a tuple of hsavctl.law.{kind_of.__name__}")
-    names = [i.name for i in (*cls.states, *cls.signals)]
+    names = [i.name for i in cls.states] + [i.name for i in cls.signals]
     bad = [n for n in names if not n.isidentifier() or keyword.iskeyword(n) or n != n.lower()]
     if bad:
         raise LawError(f"{at}: {cls.__name__}: state and signal names are lower-case identifiers with their unit, "

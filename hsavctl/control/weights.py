@@ -14,6 +14,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -157,7 +158,7 @@ def _store(key: str, ns: NetworkSet) -> None:
     try:
         folder.mkdir(parents=True, exist_ok=True)
         tmp = folder / f".{key}.{os.getpid()}.npz"
-        arrays = {f"c_{n}": ns.centres[n] for n in NETWORK_NAMES}
+        arrays: dict[str, Any] = {f"c_{n}": ns.centres[n] for n in NETWORK_NAMES}
         arrays.update({f"w_{n}": ns.weights[n] for n in NETWORK_NAMES})
         arrays.update({f"rms_{n}": np.float64(ns.fit_rms[n]) for n in NETWORK_NAMES})
         np.savez(tmp, scale_centre=ns.scale_centre, scale_half=ns.scale_half, **arrays)

@@ -125,8 +125,8 @@ def _blueprint(present: set[str]):
         return rrb.TimeSeriesView(name=name, contents=[f"+ {e}" for e in wanted]) if wanted else None
 
     def grid(name: str, *views):
-        views = [v for v in views if v is not None]
-        return rrb.Grid(*views, name=name, grid_columns=2) if views else None
+        shown = [v for v in views if v is not None]
+        return rrb.Grid(*shown, name=name, grid_columns=2) if shown else None
 
     tabs = [t for t in (
         grid("Fig. 1: tracking",
@@ -246,7 +246,7 @@ def write_recording(path: Path, columns: dict[str, np.ndarray], *, run_id: str, 
     with atomic_path(path) as tmp:
         rec = rr.RecordingStream(APPLICATION_ID, recording_id=run_id, send_properties=True)
         try:
-            if not rec.is_enabled():
+            if not rr.is_enabled(rec):
                 raise HsavError("Rerun logging is disabled (RERUN=off in the environment), so no "
                                 f"recording can be written to {path}; unset RERUN or set RERUN=on.")
             rec.save(tmp)

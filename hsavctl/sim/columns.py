@@ -4,22 +4,27 @@ The single source for Parquet, Rerun and reports."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from hsavctl.control import layout as L
 from hsavctl.declarations import SIGNALS
+from hsavctl.declare import Signal
 from hsavctl.sim import core
 
 # name: (unit, description), in the Parquet file's order.
 COLUMNS: dict[str, tuple[str, str]] = {sg.column: (sg.unit, sg.description) for sg in SIGNALS if sg.column}
 
 
-def _source(sg) -> int | tuple[str, str] | None:
-    """The output row of a recorded signal, or the two columns a Python-derived one sums."""
+def _source(sg: Signal) -> int | tuple[str, ...]:
+    """The output row of a recorded signal, or (kind, the columns) of one Python derives."""
     if sg.state is not None:
         return core.COL_STATE + core.OUT_STATE.index(L.STATE.offset[sg.state])
     if sg.aux is not None:
         return core.COL_AUX + core.OUT_AUX.index(getattr(L, sg.aux))
+    if sg.computed is None:
+        raise ValueError(f"{sg.column}: a recorded signal needs aux, state or computed")
     kind, _, arg = sg.computed.partition(":")
     if kind in _DERIVED:
         return (kind, *arg.split(","))
@@ -30,7 +35,7 @@ def _source(sg) -> int | tuple[str, str] | None:
 
 
 # Columns Python derives from others (declarations.SIGNALS ``computed="<kind>:a,b[,c]"``).
-_DERIVED = {
+_DERIVED: dict[str, Callable[..., np.ndarray]] = {
     "sum": lambda a, b: a + b,
     "diff": lambda a, b: a - b,
     "terms": lambda f, g, rate: g * rate - f,  # -f + g * rate: a DSC step's part made of its two terms

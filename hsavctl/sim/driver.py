@@ -25,9 +25,9 @@ from hsavctl.control import laws, layout as L, plugin
 from hsavctl.control.registry import LawError, find_law, where_in
 from hsavctl.control.weights import NetworkSet, build_networks
 from hsavctl.declarations import NETWORKS, STATUS
-from hsavctl.law import LawParameters
+from hsavctl.law import LawParameters, Signal, State
 from hsavctl.sim import core
-from hsavctl.sim.records import Arrays, Events, RunStats, Settings, Sizes
+from hsavctl.sim.records import Arrays, Events, LawRecord, RunStats, Settings, Sizes
 from hsavctl.vehicle.params import Vehicle, pack
 from hsavctl.vehicle.trim import Trim, trim
 
@@ -43,6 +43,7 @@ def typical_sizes(n: int) -> np.ndarray:
     sz = np.full(n, L.STATE.variable[0].typical)  # the network weights
     for e in L.STATE.fixed:
         o = L.STATE.offset[e.name]
+        assert e.size is not None  # the fixed entries: those of a size
         sz[o:o + e.size] = e.typical
     return sz
 
@@ -62,8 +63,8 @@ class CoreProblem:
     plant: np.ndarray  # packed plant parameters, uncertainty applied
     nominal: np.ndarray  # packed nominal parameters (the controller's design model)
     ctrl: np.ndarray
-    centres: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]  # each (d, N), transposed
-    law: tuple  # the law's Data record (control/laws.py): its type selects the compiled law
+    centres: tuple[np.ndarray, ...]  # of each network (declarations.NETWORKS), each (d, N), transposed
+    law: LawRecord  # the law's Data record (control/laws.py): its type selects the compiled law
     events: Events
     breaks: np.ndarray
     envelope: np.ndarray
@@ -236,12 +237,13 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     noise = _noise_block(scenario)
     cf = isinstance(ctl, DscNnCfController)
     nn = isinstance(ctl, DscNnController) or cf  # the kinds with networks
-    nets = build_networks(ctl.networks, nominal, tr_nominal) if nn else None
+    nets = (build_networks(ctl.networks, nominal, tr_nominal)
+            if isinstance(ctl, DscNnController | DscNnCfController) else None)
     own = isinstance(ctl, LawParameters)  # a law of hsavctl/law.py
     found = find_law(ctl.kind) if own else None
     linear = isinstance(ctl, LinearController)
     lqr_k = None
-    if linear:
+    if isinstance(ctl, LinearController):
         from hsavctl.control.linear import lqr_gain
 
         lqr_k = lqr_gain(ctl, nominal, tr_nominal).ravel()
@@ -285,7 +287,7 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
         plugin.dry_run(found, law, tr.state(), nominal)
         o = sizes.law_y
         atol[o:o + sizes.law_n] = sim.tolerance * np.array([st.typical for st in found.cls.states])
-        law_columns = tuple(st.name for st in (*found.cls.states, *found.cls.signals))
+        law_columns = tuple(st.name for st in found.cls.states) + tuple(sg.name for sg in found.cls.signals)
     else:
         kind = KINDS[ctl.kind]
         data = laws.law_module(kind).Data
@@ -407,8 +409,9 @@ def simulate_scenario(scenario: Scenario, vehicle: Vehicle) -> SimulationResult:
     reason = STATUS_REASON[code]
     if code != L.OK:
         reason = f"{reason} at t = {stats.stop_time_s:.3f} s"
-    info = {"rejected_steps": stats.rejected_steps, "rhs_evaluations": stats.rhs_evaluations,
-            "ns_per_rhs_evaluation": wall / max(stats.rhs_evaluations, 1.0) * 1e9}
+    info: dict[str, float | dict[str, float]] = {
+        "rejected_steps": stats.rejected_steps, "rhs_evaluations": stats.rhs_evaluations,
+        "ns_per_rhs_evaluation": wall / max(stats.rhs_evaluations, 1.0) * 1e9}
     if prob.networks is not None:
         info["network_fit_relative_rms"] = prob.networks.fit_rms
     return SimulationResult(
@@ -424,4 +427,5 @@ def _law_column_info(prob: CoreProblem) -> dict[str, tuple[str, str]]:
     if own is None:
         return {}
     cls = own[0].cls
-    return {d.name: (d.unit, d.description) for d in (*cls.states, *cls.signals)}
+    declared: tuple[State | Signal, ...] = (*cls.states, *cls.signals)
+    return {d.name: (d.unit, d.description) for d in declared}

@@ -21,7 +21,7 @@ from hsavctl.control.layout import E_ALPHA_MAX, E_H_MAX, E_H_MIN, E_V_MAX, E_V_M
 from hsavctl.jit import compiled, options
 from hsavctl.numba_cache import specialise
 from hsavctl.sim.recorder import N_COLS, ROW_BLOCK, _flush, _record
-from hsavctl.sim.records import Arrays, Events, RunStats, Settings
+from hsavctl.sim.records import Arrays, Events, LawRecord, RunStats, Settings
 from hsavctl.sim.rhs import (
     N_INPUT,
     U_ELEV_DELTA,
@@ -112,7 +112,7 @@ def _combine7(out: np.ndarray, y: np.ndarray, h: float, w: np.ndarray, k1: np.nd
                              + w7 * k7[j])
 
 
-def simulate(law: tuple, settings: Settings, arrays: Arrays, out: np.ndarray, stop: np.ndarray) -> RunStats:
+def simulate(law: LawRecord, settings: Settings, arrays: Arrays, out: np.ndarray, stop: np.ndarray) -> RunStats:
     """Integrate the closed loop from ``arrays.y0`` over ``settings.duration_s``, with the
     controller law whose record ``law`` is (control/laws.py: each law's type compiles apart).
     The records are in sim/records.py.
@@ -374,7 +374,7 @@ def _compiled_core(integrator: int, dense: bool, law_name: str, rhs):
         if (status == L.NONFINITE or status == L.STEP_FLOOR) and (aux[L.A_LAW_FAULT] != 0.0
                                                                   or auxo[L.A_LAW_FAULT] != 0.0):
             status = L.LAW_NONFINITE  # the law's command, not the vehicle, went non-finite
-        return RunStats(rows, t, steps, sat_e, sat_t, rejected, nfev, status)
+        return RunStats(rows, t, steps, sat_e, sat_t, rejected, nfev, status)  # type: ignore[arg-type]  # rows: numba's int64
 
     return njit(**options("fma", called_from="python", nogil=True))(
         specialise(simulate_core, law_name, closed_loop_rhs=rhs))

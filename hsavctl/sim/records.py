@@ -4,7 +4,7 @@ built at import from the blocks' ``record`` in hsavctl/declarations.py)."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 import numpy as np
 
@@ -23,7 +23,7 @@ def _sizes_record() -> type:
     blocks = [e.name for table in (_D.CTRL, _D.STATE) for e in table if e.size is None and not e.record]
     if blocks:
         raise ValueError(f"per-run blocks without a field of the law's record (Entry.record): {blocks}")
-    cls = NamedTuple("Sizes", [(f, int) for f, _, _ in fields] + [(f, int) for f, _ in EXTRA_SIZES])
+    cls = NamedTuple("Sizes", [(f, int) for f, _, _ in fields] + [(f, int) for f, _ in EXTRA_SIZES])  # type: ignore[misc]  # fields from the tables
     cls.__module__, cls.__qualname__ = __name__, "Sizes"  # pickled by name (numba's cache index)
     cls.__doc__ = ("Integer sizes and offsets of the per-run blocks of c and y (every law's record has one):\n\n"
                    + "\n".join(f"* ``{f}``: {what} of {e.name} ({e.description})" for f, what, e in fields)
@@ -50,6 +50,14 @@ if TYPE_CHECKING:
         law_signals: int
 else:
     Sizes = _sizes_record()
+
+
+class LawRecord(Protocol):
+    """What the record of every law (a NamedTuple per law: control/laws.py ``Data``, control/plugin.py
+    ``record``) has: the per-run blocks' sizes and offsets."""
+
+    @property
+    def sizes(self) -> Sizes: ...
 
 
 class Events(NamedTuple):

@@ -8,6 +8,7 @@ Works on flat float64 arrays laid out by :mod:`hsavctl.vehicle.layout` and
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from numba import njit
@@ -17,6 +18,7 @@ from hsavctl.control.layout import N_INPUT, U_ELEV_DELTA, U_H_CMD, U_NOISE_IDX, 
 from hsavctl.declarations import MEASURED
 from hsavctl.jit import compiled, options
 from hsavctl.numba_cache import specialise
+from hsavctl.sim.records import LawRecord
 from hsavctl.vehicle import layout as P
 from hsavctl.vehicle.model import plant_derivatives
 
@@ -25,8 +27,8 @@ MEAS_STATE = tuple(getattr(P, name) for name in MEASURED)  # plant states the co
 # Bound per compiled copy by numba_cache.specialise (rhs_of, closed_loop_rhs): which optional parts
 # the run has, its law's compiled ``controls`` and, for the Python entry point, the right-hand side.
 PROFILES = SENSORS = ACTUATORS = False
-law_controls = None
-rhs = None
+law_controls: Callable[..., tuple[float, float]] = None  # type: ignore[assignment]  # bound per copy
+rhs: Callable[..., None] = None  # type: ignore[assignment]  # bound per copy
 
 
 @compiled("fma")
@@ -72,7 +74,7 @@ def profile_value(c: np.ndarray, o: int, t: float) -> float:
     return v
 
 
-def _closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.ndarray, c: np.ndarray,
+def _closed_loop_rhs(law: LawRecord, t: float, y: np.ndarray, u: np.ndarray, p: np.ndarray, c: np.ndarray,
                      dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> None:
     """dy = f(t, y) for the whole closed loop; the algebraic signals go to ``aux``, ``s`` is the
     scratch space (declarations.SCRATCH); ``law.sizes`` (sim/records.py) locates the per-run blocks.
@@ -191,7 +193,7 @@ def _call_rhs(law, t, y, u, p, c, dy, aux, s):
 _FROM_PYTHON: dict = {}
 
 
-def closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.ndarray, c: np.ndarray,
+def closed_loop_rhs(law: LawRecord, t: float, y: np.ndarray, u: np.ndarray, p: np.ndarray, c: np.ndarray,
                     dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> None:
     """dy = f(t, y) for the whole closed loop, from Python (linearisation, tests): :func:`rhs_of`
     through an entry point compiled the first time Python calls it (the compiled right-hand side
