@@ -8,8 +8,9 @@ module-level integers from the tables at import, and numba reads those as compil
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 
 @dataclass(frozen=True)
@@ -26,7 +27,7 @@ class Entry:
     the loop it belongs to) and ``scale`` (a typical magnitude) name it in the closed loop's
     linearisation (analysis/closed_loop.py); a block's label gets ``_<k>`` per element.
     ``record``: for a block of per-run size, the fields of the law's record ``Sizes``
-    (sim/records.py) that carry its place to the compiled code, as (field, what) with what one of
+    (control/contract.py) that carry its place to the compiled code, as (field, what) with what one of
     ``offset`` (its first index), ``offset or 0`` (0 when the run has no such block), ``length``,
     ``length/N`` (its length divided by N: rows of N)."""
 
@@ -81,6 +82,7 @@ class Layout:
         self.offset: dict[str, int] = {}
         o = start
         for e in self.fixed:
+            assert e.size is not None  # the fixed entries: those of a size
             self.offset[e.name] = o
             o += e.size
         self.end = o  # the first index after the fixed entries

@@ -5,9 +5,10 @@ numba caches each compiled function beside its own source file and invalidates i
 that file changes, not when a function it calls (in another module) does. The compiled core
 spans several modules, so the cache lives in a folder named after a hash of all of them: any
 change to any compiled source starts a fresh cache. The files are found, not listed: every
-module of the package that imports numba (or hsavctl/jit.py) is hashed, with the package's modules that those
-import at their top level (transitively: the declaration tables behind the layout constants,
-hsavctl/declarations.py), so a new compiled module is covered without an edit here. Imports nothing but the standard library (it runs before numba loads).
+module of the package that imports numba (or hsavctl/jit.py) is hashed, with the package's modules
+that those import at their top level (transitively: the declaration tables behind the layout
+constants, hsavctl/declarations.py), so a new compiled module is covered without an edit here.
+Imports nothing but the standard library (it runs before numba loads).
 """
 
 from __future__ import annotations
@@ -17,8 +18,10 @@ import os
 import re
 import sys
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 from types import FunctionType
+from typing import Any
 
 PACKAGE = Path(__file__).parent
 
@@ -179,7 +182,7 @@ def _pickles(data: bytes, count: int) -> bool:
             ops = list(pickletools.genops(stream))
             if not ops or ops[-1][0].name != "STOP":
                 return False
-    except Exception:  # pickletools raises ValueError and others on a cut or scribbled stream
+    except Exception:  # noqa: BLE001 - pickletools raises ValueError and others on a cut or scribbled stream
         return False
     return stream.tell() == len(data)
 
@@ -264,12 +267,14 @@ def atexit_record(folder: str) -> None:
     atexit.register(record_whole, folder)
 
 
-def specialise(fn: FunctionType, suffix: str, **names) -> FunctionType:
+def specialise(fn: Callable[..., Any], suffix: str, **names: Any) -> FunctionType:
     """A copy of the plain Python function ``fn`` whose global ``names`` are the values given, named
     ``<qualname>_<suffix>``, for numba to compile: numba freezes a global at compile time, so a
     callee bound this way is a direct call (or inlined), chosen in Python. Each copy compiles, and
     is cached, on its own (numba's cache index is named after the qualified name); its closure and
     defaults are ``fn``'s."""
+    if not isinstance(fn, FunctionType):
+        raise TypeError(f"specialise needs a plain Python function, got {type(fn).__name__}")
     glb = dict(fn.__globals__)
     glb.update(names)
     new = FunctionType(fn.__code__, glb, fn.__name__, fn.__defaults__, fn.__closure__)

@@ -31,7 +31,7 @@ raised, or it is recorded as the reason of a Run with status ``failed``."""
 ON_ERROR: tuple[OnError, ...] = ("raise", "record")
 
 
-class RunStatus(str, enum.Enum):
+class RunStatus(enum.StrEnum):
     """How a run ended. The values are the strings summary.json and summary.parquet hold."""
 
     OK = "ok"
@@ -106,8 +106,9 @@ class Run:
         metadata (``b"unit"``, ``b"description"``) -- the table timeseries.parquet holds."""
         from hsavctl.io.parquet import build_table
 
-        meta = {k: str(self.details[k]) for k in ("hsavctl_version", "scenario_hash", "created_utc", "run_id")
-                if k in self.details}
+        meta: dict[str, str] = {k: str(self.details[k])
+                                for k in ("hsavctl_version", "scenario_hash", "created_utc", "run_id")
+                                if k in self.details}
         return build_table(self.columns, units=self.units, descriptions=self.descriptions,
                            metadata={**meta, "status": self.status.value, "reason": self.reason})
 
@@ -116,7 +117,8 @@ class Run:
         try:
             import pandas  # noqa: F401
         except ImportError:
-            raise MissingExtraError("Run.to_pandas needs pandas; install it with pip install 'hsavctl[pandas]'") from None
+            raise MissingExtraError("Run.to_pandas needs pandas; install it with "
+                                    "pip install 'hsavctl[pandas]'") from None
         return self.to_arrow().to_pandas()
 
     def to_polars(self):
@@ -124,7 +126,8 @@ class Run:
         try:
             import polars
         except ImportError:
-            raise MissingExtraError("Run.to_polars needs polars; install it with pip install 'hsavctl[polars]'") from None
+            raise MissingExtraError("Run.to_polars needs polars; install it with "
+                                    "pip install 'hsavctl[polars]'") from None
         return polars.from_arrow(self.to_arrow())
 
     def __repr__(self) -> str:

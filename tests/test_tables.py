@@ -11,7 +11,7 @@ import typing
 import pytest
 
 from hsavctl import declarations as D
-from hsavctl.control import laws
+from hsavctl.control import contract, laws
 from hsavctl.control import layout as L
 from hsavctl.declare import Entry, Kind, Layout, Status, kind_constants, status_constants
 from hsavctl.sim import driver, records
@@ -112,4 +112,4 @@ def test_record_values_follow_the_blocks():
 def test_a_per_run_block_without_a_record_field_is_refused(monkeypatch):
     monkeypatch.setattr(D, "CTRL", (*D.CTRL, Entry("EXTRA", "", "a new per-run block", size=None)))
     with pytest.raises(ValueError, match=r"without a field of the law's record.*EXTRA"):
-        records._sizes_record()
+        contract._sizes_record()

@@ -3,7 +3,7 @@ that picks one by ``kind``. Defaults are the paper's design; see docs/design-cho
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Literal
 
 from pydantic import Discriminator, Field, SerializeAsAny, Tag, ValidationInfo, WrapValidator, field_validator
 from pydantic_core import InitErrorDetails, PydanticCustomError, ValidationError
@@ -31,23 +31,42 @@ class Network(Strict):
     sigma: float = Field(default=0.001, ge=0, description="sigma-modification coefficient [-]")
 
 
-def _network(name: str, nodes: int, width: float, what: str) -> type[Network]:
-    """A Network whose defaults are the paper's node count and this project's width, so that a
-    scenario may set one field of one network (``controller.networks.gf1.width: 1.0``)."""
-    return type(name, (Network,), {
-        "__module__": __name__,  # so that scenarios pickle (sweep workers)
-        "__qualname__": name,
-        "__annotations__": {"nodes": int, "width": float},
-        "__doc__": f"RBF network approximating {what}.",
-        "nodes": Field(default=nodes, gt=0, le=5000, description="Number of Gaussian nodes"),
-        "width": Field(default=width, ge=1e-3, le=1e3, description="Width eta of the Gaussians, in scaled input units [-]"),
-    })
+def _nodes(default: int) -> Any:
+    return Field(default=default, gt=0, le=5000, description="Number of Gaussian nodes")
 
 
-Gf1Network = _network("Gf1Network", 41, 1.0, "f1/g1 on (x1, x2)")
-G1Network = _network("G1Network", 201, 0.6, "1/g1 on (x1, x2)")
-Gf3Network = _network("Gf3Network", 41, 1.2, "f3/g3 on (x1, x2, x3)")
-G3Network = _network("G3Network", 5, 1.5, "1/g3 on (x1, x2)")
+def _width(default: float) -> Any:
+    return Field(default=default, ge=1e-3, le=1e3, description="Width eta of the Gaussians, in scaled input units [-]")
+
+
+# Each network's defaults are the paper's node count and this project's width, so that a scenario
+# may set one field of one network (``controller.networks.gf1.width: 1.0``).
+class Gf1Network(Network):
+    """RBF network approximating f1/g1 on (x1, x2)."""
+
+    nodes: int = _nodes(41)
+    width: float = _width(1.0)
+
+
+class G1Network(Network):
+    """RBF network approximating 1/g1 on (x1, x2)."""
+
+    nodes: int = _nodes(201)
+    width: float = _width(0.6)
+
+
+class Gf3Network(Network):
+    """RBF network approximating f3/g3 on (x1, x2, x3)."""
+
+    nodes: int = _nodes(41)
+    width: float = _width(1.2)
+
+
+class G3Network(Network):
+    """RBF network approximating 1/g3 on (x1, x2)."""
+
+    nodes: int = _nodes(5)
+    width: float = _width(1.5)
 
 
 class Networks(Strict):
@@ -59,7 +78,8 @@ class Networks(Strict):
         default="sobol", description="Layout of the centres over the scaled input box [-1, 1]^d")
     centre_seed: int = Field(default=2010, ge=0, description="Seed of the scrambled Sobol centres")
     initial_weights: Literal["nominal", "zero"] = Field(
-        default="nominal", description="nominal: least-squares fit to the nominal model over the box; zero: all weights 0")
+        default="nominal",
+        description="nominal: least-squares fit to the nominal model over the box; zero: all weights 0")
     flight_path_angle_range_deg: float = Field(
         default=10.0, gt=0, description="Half range of x1 = gamma mapped to [-1, 1], about trim [deg]")
     pitch_angle_range_deg: float = Field(
@@ -152,8 +172,10 @@ class LqrWeights(Strict):
     pitch_rate_deg_s: float = Field(default=1.0, ge=1e-6, description="Acceptable pitch rate [deg/s]")
     throttle: float = Field(default=1.0, ge=1e-6, description="Acceptable throttle change [-]")
     throttle_rate_1_s: float = Field(default=10.0, ge=1e-6, description="Acceptable throttle rate [1/s]")
-    altitude_integral_ft_s: float = Field(default=200.0, ge=1e-6, description="Acceptable integral of the altitude error [ft s]")
-    velocity_integral_s: float = Field(default=4.0, ge=1e-6, description="Acceptable integral of the scaled velocity error [s]")
+    altitude_integral_ft_s: float = Field(default=200.0, ge=1e-6,
+                                          description="Acceptable integral of the altitude error [ft s]")
+    velocity_integral_s: float = Field(default=4.0, ge=1e-6,
+                                       description="Acceptable integral of the scaled velocity error [s]")
     elevator_deg: float = Field(default=2.0, ge=1e-6, description="Acceptable elevator change [deg]")
     throttle_cmd: float = Field(default=0.5, ge=1e-6, description="Acceptable throttle command change [-]")
 
@@ -164,7 +186,8 @@ class LinearController(Strict):
 
     kind: Literal["linear"] = "linear"
     weights: LqrWeights = Field(default_factory=LqrWeights, description="LQR weights (Bryson's rule)")
-    velocity_error_scale_ft_s: float = Field(default=5.0, gt=0, description="Scale of the velocity error integrated [ft/s]")
+    velocity_error_scale_ft_s: float = Field(default=5.0, gt=0,
+                                             description="Scale of the velocity error integrated [ft/s]")
 
 
 class ElevatorChange(Strict):
@@ -238,10 +261,10 @@ def _as_law_errors(errors: list) -> ValidationError:
 
 
 Controller = Annotated[
-    Union[Annotated[DscNnController, Tag("dsc-nn")], Annotated[DscNnCfController, Tag("dsc-nn-cf")],
-          Annotated[DscNominalController, Tag("dsc-nominal")],
-          Annotated[LinearController, Tag("linear")], Annotated[BacksteppingController, Tag("backstepping")],
-          Annotated[OpenLoopController, Tag("open-loop")], Annotated[SerializeAsAny[LawParameters], Tag("law")]],
+    Annotated[DscNnController, Tag("dsc-nn")] | Annotated[DscNnCfController, Tag("dsc-nn-cf")]
+    | Annotated[DscNominalController, Tag("dsc-nominal")]
+    | Annotated[LinearController, Tag("linear")] | Annotated[BacksteppingController, Tag("backstepping")]
+    | Annotated[OpenLoopController, Tag("open-loop")] | Annotated[SerializeAsAny[LawParameters], Tag("law")],
     Discriminator(_controller_tag, custom_error_type="unknown_controller_kind",
                   custom_error_message="unknown controller kind"),
     WrapValidator(law_parameters),

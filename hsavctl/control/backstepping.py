@@ -3,19 +3,18 @@ filters, the nominal model's exact derivatives of the virtual controls in their 
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import math
+from typing import NamedTuple
 
 import numpy as np
 
-from hsavctl.jit import compiled
 from hsavctl.control import layout as L
-from hsavctl.sim.records import Sizes
 from hsavctl.control.backstepping_generated import backstepping_law
 from hsavctl.control.common import pi_throttle, report_surfaces
+from hsavctl.jit import compiled
+from hsavctl.control.contract import Sizes
 from hsavctl.vehicle import layout as P
-from hsavctl.vehicle.layout import ALPHA, BETA, BETA_DOT, GAMMA, H, N_PARAMS, Q, V
+from hsavctl.vehicle.layout import ALPHA, BETA, BETA_DOT, GAMMA, N_PARAMS, H, Q, V
 from hsavctl.vehicle.model import thrust_segment
 
 
@@ -48,8 +47,8 @@ class BacksteppingData(NamedTuple):
 
 
 @compiled(inline=True)
-def controls(law: BacksteppingData, t: float, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float, dy: np.ndarray,
-             aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
+def controls(law: BacksteppingData, t: float, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float,
+             dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     """(elevator, throttle) commands of kind backstepping: the law above, the PI loop."""
     elev_cmd = backstepping_elevator(y, c, h_cmd, v_cmd, aux)
     thr_cmd = pi_throttle(y, c, dy, aux)

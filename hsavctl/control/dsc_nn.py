@@ -8,12 +8,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from hsavctl.jit import compiled
 from hsavctl.control import layout as L
 from hsavctl.control.common import guidance, pi_throttle, report_surfaces, report_terms
 from hsavctl.control.rbf import rbf_eval_update
-from hsavctl.sim.records import Sizes
-from hsavctl.vehicle.layout import ALPHA, BETA, GAMMA, H, N_PARAMS, Q, V
+from hsavctl.jit import compiled
+from hsavctl.control.contract import Sizes
+from hsavctl.vehicle.layout import ALPHA, BETA, GAMMA, N_PARAMS, H, Q, V
 from hsavctl.vehicle.model import strict_feedback_terms
 
 
@@ -109,8 +109,8 @@ class DscData(NamedTuple):
 
 
 @compiled(inline=True)
-def controls(law: DscData, t: float, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float, dy: np.ndarray,
-             aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
+def controls(law: DscData, t: float, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float,
+             dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     """(elevator, throttle) commands of kinds dsc-nn and dsc-nominal: the DSC, the PI loop."""
     networks = law.sizes.n_gf1 > 0  # dsc-nn: every network has nodes; dsc-nominal: none
     elev_cmd = dsc_elevator(networks, y, c, law.c_gf1, law.c_g1, law.c_gf3, law.c_g3, dy, aux, s)

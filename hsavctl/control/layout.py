@@ -9,7 +9,7 @@ from hsavctl import declarations as _D
 from hsavctl.control.layout_constants import *  # noqa: F403  (every name is defined there, one a line)
 from hsavctl.control.layout_constants import N_CTRL, S_NET_IN
 from hsavctl.declare import Layout as _Layout
-from hsavctl.vehicle.layout import N_PARAMS, N_PLANT
+from hsavctl.vehicle.layout import N_PARAMS
 
 STATE = _Layout(_D.STATE)
 CTRL = _Layout(_D.CTRL)
@@ -22,7 +22,7 @@ OPTIONAL = _Layout(_D.OPTIONAL)
 # H_REF ... THR_ACT, DELAY0 (the first of the N_MEAS Pade states, channels in the order of MEAS_STATE),
 # N_FIXED. Controller parameter vector c: K1 ... ACT_TAU (N_CTRL scalars), then the blocks C_NOMINAL,
 # C_LQR_K, C_X_TRIM, then the per-run blocks (profiles, noise) whose offsets the law's record carries
-# (sim/records.py Sizes). Auxiliary signals A_*, A_MEAS0, N_AUX; scratch S_NET_IN ...; inputs U_H_CMD
+# (control/contract.py Sizes). Auxiliary signals A_*, A_MEAS0, N_AUX; scratch S_NET_IN ...; inputs U_H_CMD
 # ... U_NOISE_IDX; envelope E_ALPHA_MAX ... E_V_MAX; the optional block X_ELEV_RATE ... X_XI3, N_EXT;
 # the kinds' codes KIND_OPEN_LOOP ... (each its position in declarations.KINDS); the status codes OK ...
 # STOPPED (RunStats.status: diverged, then failed): all in layout_constants.py.

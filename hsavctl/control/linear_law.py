@@ -7,10 +7,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from hsavctl.jit import compiled
 from hsavctl.control import layout as L
-from hsavctl.sim.records import Sizes
-from hsavctl.vehicle.layout import H, N_PLANT, V
+from hsavctl.jit import compiled
+from hsavctl.control.contract import Sizes
+from hsavctl.vehicle.layout import N_PLANT, H, V
 
 
 @compiled("fma")  # closed_loop_rhs's
@@ -48,8 +48,8 @@ class LinearData(NamedTuple):
 
 
 @compiled(inline=True)
-def controls(law: LinearData, t: float, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float, dy: np.ndarray,
-             aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
+def controls(law: LinearData, t: float, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float,
+             dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     """(elevator, throttle) commands of kind linear."""
     return linear_controls(y, c, dy, aux)
 

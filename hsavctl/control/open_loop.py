@@ -6,9 +6,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from hsavctl.jit import compiled
 from hsavctl.control import layout as L
-from hsavctl.sim.records import Sizes
+from hsavctl.jit import compiled
+from hsavctl.control.contract import Sizes
 from hsavctl.vehicle.layout import V
 
 
@@ -20,8 +20,8 @@ class OpenLoopData(NamedTuple):
 
 
 @compiled(inline=True)
-def controls(law: OpenLoopData, t: float, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float, dy: np.ndarray,
-             aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
+def controls(law: OpenLoopData, t: float, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float,
+             dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     """(elevator, throttle): trim plus the schedule's current changes u[U_ELEV_DELTA], u[U_THR_DELTA]."""
     elev_cmd = c[L.ELEV_TRIM] + u[L.U_ELEV_DELTA]
     thr_cmd = c[L.THR_TRIM] + u[L.U_THR_DELTA]

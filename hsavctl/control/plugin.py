@@ -12,18 +12,20 @@ import hashlib
 import math
 import re
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
 
 from hsavctl.control import layout as L
+from hsavctl.control.references import H_D, H_D1, H_D2, H_D3, N_REF, V_D, V_D1
 from hsavctl.control.registry import FoundLaw, LawError, _identifier
 from hsavctl.jit import options
 from hsavctl.law import DesignPoint, Law, TrimPoint
 from hsavctl.numba_cache import specialise
-from hsavctl.sim.records import Sizes
-from hsavctl.vehicle.layout import N_PARAMS, N_PLANT, V
+from hsavctl.control.contract import LawRecord, Sizes
+from hsavctl.vehicle.layout import H, N_PARAMS, N_PLANT, V
 
 
 def _law_controls(law, t, y, u, c, h_cmd, v_cmd, dy, aux, s):
@@ -31,13 +33,13 @@ def _law_controls(law, t, y, u, c, h_cmd, v_cmd, dy, aux, s):
     the measured plant state, the filtered references in the scratch slots S_REF, the law's own
     states (the block LAW of y), its signals (aux after N_AUX) and the nominal model."""
     sz = law.sizes
-    ref = s[L.S_REF:L.S_REF + 6]
-    ref[0] = y[L.H_REF]
-    ref[1] = y[L.H_REF_D1]
-    ref[2] = y[L.H_REF_D2]
-    ref[3] = dy[L.H_REF_D2]  # the filter's third derivative, written before the law's call
-    ref[4] = y[L.V_REF]
-    ref[5] = y[L.V_REF_D1]
+    ref = s[L.S_REF:L.S_REF + N_REF]
+    ref[H_D] = y[L.H_REF]
+    ref[H_D1] = y[L.H_REF_D1]
+    ref[H_D2] = y[L.H_REF_D2]
+    ref[H_D3] = dy[L.H_REF_D2]  # the filter's third derivative, written before the law's call
+    ref[V_D] = y[L.V_REF]
+    ref[V_D1] = y[L.V_REF_D1]
     o = sz.law_y
     n = sz.law_n
     for i in range(o, o + n):
@@ -50,7 +52,7 @@ def _law_controls(law, t, y, u, c, h_cmd, v_cmd, dy, aux, s):
     return elev, thr
 
 
-user_control = None  # bound per law by :func:`controls_of`
+user_control: Callable[..., tuple[float, float]] = None  # type: ignore[assignment]  # bound per law by :func:`controls_of`
 
 
 class Binding(NamedTuple):
@@ -67,7 +69,7 @@ _BINDINGS: dict[type, tuple[FoundLaw, Binding]] = {}  # record type -> its law a
 def _named(module_name: str, name: str, fields: list[tuple[str, Any]], doc: str) -> type:
     """A NamedTuple class registered as ``<module>.<name>``: numba's cache index pickles the
     argument types by name, and the law's module is loaded again under the same name."""
-    cls = NamedTuple(name, fields)
+    cls = NamedTuple(name, fields)  # type: ignore[misc]  # a record type per law, built at run time
     cls.__module__ = module_name
     cls.__qualname__ = name
     cls.__doc__ = doc
@@ -94,7 +96,7 @@ def parameter_values(law: type[Law], params, designed: dict[str, Any]) -> dict[s
     return out
 
 
-def record(found: FoundLaw, sizes: Sizes, values: dict[str, Any], trim: TrimPoint) -> tuple:
+def record(found: FoundLaw, sizes: Sizes, values: dict[str, Any], trim: TrimPoint) -> LawRecord:
     """The law's record for the core: its run's sizes, ``k`` and the nominal trim."""
     arrays = tuple(isinstance(v, np.ndarray) for v in values.values())
     key = (found.kind, found.digest, tuple(values), arrays)
@@ -104,8 +106,8 @@ def record(found: FoundLaw, sizes: Sizes, values: dict[str, Any], trim: TrimPoin
         spec = hashlib.sha256(repr((tuple(values), arrays)).encode()).hexdigest()[:8]
         base = f"{_identifier(found.cls.__name__)}_{found.digest[:8]}_{spec}"
         module = found.cls.__module__
-        k_type = _named(module, f"{base}_k", [(n, np.ndarray if a else float) for n, a in zip(values, arrays)],
-                        f"The parameters k of {found.kind}.")
+        k_fields = [(n, np.ndarray if a else float) for n, a in zip(values, arrays, strict=True)]
+        k_type = _named(module, f"{base}_k", k_fields, f"The parameters k of {found.kind}.")
         rec = _named(module, f"{base}_record", [("sizes", Sizes), ("k", k_type), ("trim", TrimPoint)],
                      f"The record of {found.kind} in the compiled core.")
         _RECORDS[key] = (rec, k_type)
@@ -158,7 +160,8 @@ def compile_error(exc: BaseException, found: FoundLaw) -> LawError:
             where = f"{found.source}:{line}"
             break
     lines = [ln.strip() for ln in text.splitlines()]
-    first = next((ln for ln in lines if ln and not ln.startswith(("Failed in", "File", "During"))), lines[0] if lines else "")
+    first = next((ln for ln in lines if ln and not ln.startswith(("Failed in", "File", "During"))),
+                 lines[0] if lines else "")
     return LawError(f"{where}: {found.cls.__name__}.control does not compile (numba {type(exc).__name__}): {first}")
 
 
@@ -171,14 +174,14 @@ def dry_run(found: FoundLaw, law, x0: np.ndarray, model: np.ndarray) -> None:
     fn = getattr(fn.__func__ if isinstance(fn, staticmethod) else fn, "py_func", None) or \
         (fn.__func__ if isinstance(fn, staticmethod) else fn)
     cls = found.cls
-    ref = np.zeros(6)
-    ref[0], ref[4] = x0[2], x0[0]  # h_d = h, V_d = V: the trim, no command yet
+    ref = np.zeros(N_REF)
+    ref[H_D], ref[V_D] = x0[H], x0[V]  # h_d = h, V_d = V: the trim, no command yet
     z = np.array([st.initial for st in cls.states], dtype=np.float64)
     args = (0.0, x0[:N_PLANT].copy(), ref, law.trim, law.k, z, np.zeros(z.size), np.zeros(len(cls.signals)),
             model.copy())
     try:
         got = fn(*args)
-    except Exception as exc:
+    except Exception as exc:  # noqa: BLE001 - a law's own code may raise anything: a LawError at its line
         from hsavctl.control.registry import where_in
 
         raise LawError(f"{where_in(exc, found.source) if found.source else found.kind}: {cls.__name__}.control "

@@ -73,8 +73,10 @@ def _file_law(kind: str, base_dir: Path) -> FoundLaw:
     module = _load_module(path, digest)
     cls = getattr(module, cls_name, None)
     if cls is None:
-        found = sorted(n for n, v in vars(module).items() if isinstance(v, type) and issubclass(v, Law) and v is not Law)
-        raise LawError(f"{path}: no class {cls_name} in the file" + (f" (its laws: {', '.join(found)})" if found else ""))
+        found = sorted(n for n, v in vars(module).items()
+                       if isinstance(v, type) and issubclass(v, Law) and v is not Law)
+        raise LawError(f"{path}: no class {cls_name} in the file"
+                       + (f" (its laws: {', '.join(found)})" if found else ""))
     law = FoundLaw(check_law(cls, canonical), canonical, path, digest)
     _FOUND[canonical] = (stamp, law)
     return law
@@ -96,7 +98,7 @@ def _load_module(path: Path, digest: str):
     except SyntaxError as exc:
         del sys.modules[name]
         raise LawError(f"{exc.filename}:{exc.lineno}: {exc.msg}") from None
-    except Exception as exc:  # the law's own code failed on import: say where, in its file
+    except Exception as exc:  # noqa: BLE001 - the law's own code failed on import: say where, in its file
         del sys.modules[name]
         raise LawError(f"{where_in(exc, path)}: importing the law failed: {type(exc).__name__}: {exc}") from None
     return module
@@ -128,8 +130,9 @@ def _entry_point_law(kind: str) -> FoundLaw:
                          "or a law in a file (<path>.py:<Class>)")
     try:
         cls = points[0].load()
-    except Exception as exc:
-        raise LawError(f"entry point {kind} = {points[0].value}: loading it failed: {type(exc).__name__}: {exc}") from None
+    except Exception as exc:  # noqa: BLE001 - an installed package's import may raise anything
+        raise LawError(f"entry point {kind} = {points[0].value}: loading it failed: "
+                       f"{type(exc).__name__}: {exc}") from None
     source = Path(inspect.getsourcefile(cls) or "")
     digest = hashlib.sha256(source.read_bytes()).hexdigest()[:16] if source.is_file() else "0" * 16
     return FoundLaw(check_law(cls, kind), kind, source if source.is_file() else None, digest)
@@ -154,7 +157,7 @@ def check_law(cls, kind: str) -> type[Law]:
     for what, items, kind_of in (("states", cls.states, State), ("signals", cls.signals, Signal)):
         if not isinstance(items, tuple) or not all(isinstance(i, kind_of) for i in items):
             raise LawError(f"{at}: {cls.__name__}.{what} must be a tuple of hsavctl.law.{kind_of.__name__}")
-    names = [i.name for i in (*cls.states, *cls.signals)]
+    names = [i.name for i in cls.states] + [i.name for i in cls.signals]
     bad = [n for n in names if not n.isidentifier() or keyword.iskeyword(n) or n != n.lower()]
     if bad:
         raise LawError(f"{at}: {cls.__name__}: state and signal names are lower-case identifiers with their unit, "

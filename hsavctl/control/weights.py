@@ -14,6 +14,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -96,7 +97,7 @@ def fit_sources(package_dir: Path = _PACKAGE_DIR) -> list[Path]:
             if m.group(1) and (not base or found[-1] is None or found[-1].name == "__init__.py"):
                 # from hsavctl.package import a, b: a and b may be modules themselves
                 names = (n.split(" as ")[0].strip() for n in m.group(2).split("#")[0].strip("()").split(","))
-                found += [_module_file(package_dir, base + [n]) for n in names if n.isidentifier()]
+                found += [_module_file(package_dir, [*base, n]) for n in names if n.isidentifier()]
             for path in found:
                 if path is not None and path not in seen:
                     seen.add(path)
@@ -157,7 +158,7 @@ def _store(key: str, ns: NetworkSet) -> None:
     try:
         folder.mkdir(parents=True, exist_ok=True)
         tmp = folder / f".{key}.{os.getpid()}.npz"
-        arrays = {f"c_{n}": ns.centres[n] for n in NETWORK_NAMES}
+        arrays: dict[str, Any] = {f"c_{n}": ns.centres[n] for n in NETWORK_NAMES}
         arrays.update({f"w_{n}": ns.weights[n] for n in NETWORK_NAMES})
         arrays.update({f"rms_{n}": np.float64(ns.fit_rms[n]) for n in NETWORK_NAMES})
         np.savez(tmp, scale_centre=ns.scale_centre, scale_half=ns.scale_half, **arrays)
@@ -184,7 +185,7 @@ def _build_networks(cfg: Networks, nominal_p: np.ndarray, tr: Trim) -> NetworkSe
 
     if cfg.initial_weights == "zero":
         weights = {n: np.zeros(getattr(cfg, n).nodes) for n in NETWORK_NAMES}
-        return NetworkSet(centres, weights, {n: 0.0 for n in NETWORK_NAMES}, centre, half)
+        return NetworkSet(centres, weights, dict.fromkeys(NETWORK_NAMES, 0.0), centre, half)
 
     # Fit points: a scrambled Sobol set over the box, fixed seed (the fit is part of the design).
     pts = 2.0 * scrambled_sobol(cfg.fit_points, 3, seed=7) - 1.0

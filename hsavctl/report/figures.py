@@ -25,15 +25,23 @@ from pathlib import Path
 
 import numpy as np
 
-from hsavctl.report.canvas import (INSTALL_HINT, MAX_POINTS, PAPER_RC, decimate, matplotlib_api, new_figure,
-                                   paper_style, save_figure)
+from hsavctl.report.canvas import (
+    INSTALL_HINT,
+    MAX_POINTS,
+    PAPER_RC,
+    decimate,
+    matplotlib_api,
+    new_figure,
+    paper_style,
+    save_figure,
+)
 from hsavctl.report.networks import networks_figure
 from hsavctl.report.panels import ACTUAL_COLOUR, DEG, Panel, Series, _change, _col, _grid_figure, _status_note
 from hsavctl.report.run_data import REQUIRED_COLUMNS, RunData, is_run_dir, load_run
 
 __all__ = ["RunData", "load_run", "is_run_dir", "matplotlib_api", "paper_style", "response_figure",
-           "internals_figure", "networks_figure", "controller_kind", "paper_note", "save_figure", "write_run_figures", "RESPONSE_PNG",
-           "INTERNALS_PNG", "NETWORKS_PNG",
+           "internals_figure", "networks_figure", "controller_kind", "paper_note", "save_figure", "write_run_figures",
+           "RESPONSE_PNG", "INTERNALS_PNG", "NETWORKS_PNG",
            # re-exported from run_data and canvas
            "REQUIRED_COLUMNS", "INSTALL_HINT", "MAX_POINTS", "PAPER_RC", "decimate", "new_figure"]
 
@@ -124,7 +132,8 @@ def paper_note(run: RunData) -> str:
     if stepped_output(run) != "velocity" or "throttle" not in run.columns:
         return ""
     peak = float(np.nanmax(run.columns["throttle"]))
-    vel = (run.scenario.get("controller") or {}).get("velocity") if isinstance(run.scenario.get("controller"), dict) else None
+    ctl = run.scenario.get("controller")
+    vel = ctl.get("velocity") if isinstance(ctl, dict) else None
     scale = vel.get("error_scale_ft_s") if isinstance(vel, dict) else None
     unit = f"PI error in units of {scale:g} ft/s" if isinstance(scale, (int, float)) else "this run's PI error"
     return (f"Differs from the paper's Fig. 2: its throttle reaches about {PAPER_FIG2_THROTTLE_MAX:g}, here {peak:.2f} "
@@ -144,6 +153,8 @@ def response_figure(runs: Sequence[RunData], *, labels: Sequence[str] | None = N
     """
     runs = list(runs)
     labels = list(labels) if labels is not None else [r.path.name for r in runs]
+    if len(labels) != len(runs):
+        raise ValueError(f"{len(labels)} labels for {len(runs)} runs")
     primary = stepped_output(runs[0])
     fig_no = "Fig. 2" if primary == "velocity" else "Fig. 1"
     if len(runs) == 1:
@@ -161,7 +172,7 @@ def response_figure(runs: Sequence[RunData], *, labels: Sequence[str] | None = N
                        f"layout of the paper's {fig_no}")
     _, _, Line2D, _ = matplotlib_api()
     runs_legend = [Line2D([], [], color=c, linewidth=2.2, label=lab + _status_note(r, reason=False))
-                   for c, lab, r in zip(colours, labels, runs)]
+                   for c, lab, r in zip(colours, labels, runs, strict=True)]
     fig.legend(handles=runs_legend, loc="outside lower center", ncols=min(len(runs), 3), frameon=False,
                fontsize=PAPER_RC["legend.fontsize"] + 1)
     styles = [Line2D([], [], color="0.3", linestyle="-", label="actual"),

@@ -11,16 +11,23 @@ from typing import Any
 
 import numpy as np
 
-from hsavctl.config.schema import (BacksteppingController, DscNnCfController, DscNnController, DscNominalController,
-                                   LinearController, OpenLoopController, Profile, Scenario)
-from hsavctl.control import layout as L
-from hsavctl.control import laws, plugin
+from hsavctl.config.schema import (
+    BacksteppingController,
+    DscNnCfController,
+    DscNnController,
+    DscNominalController,
+    LinearController,
+    OpenLoopController,
+    Profile,
+    Scenario,
+)
+from hsavctl.control import laws, layout as L, plugin
 from hsavctl.control.registry import LawError, find_law, where_in
-from hsavctl.law import LawParameters
 from hsavctl.control.weights import NetworkSet, build_networks
 from hsavctl.declarations import NETWORKS, STATUS
+from hsavctl.law import LawParameters, Signal, State
 from hsavctl.sim import core
-from hsavctl.sim.records import Arrays, Events, RunStats, Settings, Sizes
+from hsavctl.sim.records import Arrays, Events, LawRecord, RunStats, Settings, Sizes
 from hsavctl.vehicle.params import Vehicle, pack
 from hsavctl.vehicle.trim import Trim, trim
 
@@ -36,6 +43,7 @@ def typical_sizes(n: int) -> np.ndarray:
     sz = np.full(n, L.STATE.variable[0].typical)  # the network weights
     for e in L.STATE.fixed:
         o = L.STATE.offset[e.name]
+        assert e.size is not None  # the fixed entries: those of a size
         sz[o:o + e.size] = e.typical
     return sz
 
@@ -55,8 +63,8 @@ class CoreProblem:
     plant: np.ndarray  # packed plant parameters, uncertainty applied
     nominal: np.ndarray  # packed nominal parameters (the controller's design model)
     ctrl: np.ndarray
-    centres: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]  # each (d, N), transposed
-    law: tuple  # the law's Data record (control/laws.py): its type selects the compiled law
+    centres: tuple[np.ndarray, ...]  # of each network (declarations.NETWORKS), each (d, N), transposed
+    law: LawRecord  # the law's Data record (control/laws.py): its type selects the compiled law
     events: Events
     breaks: np.ndarray
     envelope: np.ndarray
@@ -104,7 +112,7 @@ def _noise_block(scenario: Scenario) -> np.ndarray:
     sens = scenario.sensors
     if not sens.noise.any():
         return np.zeros(0)
-    n = int(math.floor(scenario.simulation.duration_s * sens.sample_rate_hz + 1e-9)) + 1
+    n = math.floor(scenario.simulation.duration_s * sens.sample_rate_hz + 1e-9) + 1
     sd = sens.noise
     sigma = np.array([sd.velocity_ft_s, math.radians(sd.flight_path_angle_deg), sd.altitude_ft,
                       math.radians(sd.angle_of_attack_deg), math.radians(sd.pitch_rate_deg_s)])
@@ -229,12 +237,13 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     noise = _noise_block(scenario)
     cf = isinstance(ctl, DscNnCfController)
     nn = isinstance(ctl, DscNnController) or cf  # the kinds with networks
-    nets = build_networks(ctl.networks, nominal, tr_nominal) if nn else None
+    nets = (build_networks(ctl.networks, nominal, tr_nominal)
+            if isinstance(ctl, DscNnController | DscNnCfController) else None)
     own = isinstance(ctl, LawParameters)  # a law of hsavctl/law.py
     found = find_law(ctl.kind) if own else None
     linear = isinstance(ctl, LinearController)
     lqr_k = None
-    if linear:
+    if isinstance(ctl, LinearController):
         from hsavctl.control.linear import lqr_gain
 
         lqr_k = lqr_gain(ctl, nominal, tr_nominal).ravel()
@@ -269,7 +278,7 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     env, _ = _pack(L.ENVELOPE, x)
 
     out_dt = 1.0 / sim.output_rate_hz
-    n_rows = int(round(sim.duration_s * sim.output_rate_hz)) + 1
+    n_rows = round(sim.duration_s * sim.output_rate_hz) + 1
     atol = sim.tolerance * typical_sizes(y0.size)
     if found is not None:
         kind = OWN_LAW
@@ -278,11 +287,12 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
         plugin.dry_run(found, law, tr.state(), nominal)
         o = sizes.law_y
         atol[o:o + sizes.law_n] = sim.tolerance * np.array([st.typical for st in found.cls.states])
-        law_columns = tuple(st.name for st in (*found.cls.states, *found.cls.signals))
+        law_columns = tuple(st.name for st in found.cls.states) + tuple(sg.name for sg in found.cls.signals)
     else:
         kind = KINDS[ctl.kind]
         data = laws.law_module(kind).Data
-        offered = {"sizes": sizes, "kind": kind, **dict(zip(_CENTRES, centres))}  # what a law's record may take
+        # what a law's record may take
+        offered = {"sizes": sizes, "kind": kind, **dict(zip(_CENTRES, centres, strict=True))}
         law = data(**{f: offered[f] for f in data._fields})
         law_columns = ()
     return CoreProblem(
@@ -301,7 +311,7 @@ def _designed(found, params, nominal: np.ndarray, trn: Trim, scenario: Scenario)
         designed = found.cls.design(params, plugin.design_point(nominal, trn, scenario))
     except LawError:
         raise
-    except Exception as exc:
+    except Exception as exc:  # noqa: BLE001 - a law's own code may raise anything: a LawError at its line
         raise LawError(f"{where_in(exc, found.source)}: {found.cls.__name__}.design failed: "
                        f"{type(exc).__name__}: {exc}") from None
     if not isinstance(designed, dict):
@@ -328,11 +338,11 @@ def _pack(layout, x) -> tuple[np.ndarray, dict[str, int]]:
     for b in blocks:
         v[o:o + b.size] = b
         o += b.size
-    return v, {e.name: b.size for e, b in zip(layout.variable, blocks)}
+    return v, {e.name: b.size for e, b in zip(layout.variable, blocks, strict=True)}
 
 
 def run_problem(prob: CoreProblem, *, max_steps: int = 0,
-                max_wall_time_s: float | None = None) -> tuple[np.ndarray, int, np.ndarray, float]:
+                max_wall_time_s: float | None = None) -> tuple[np.ndarray, int, RunStats, float]:
     """Run the compiled core; returns (output (N_COLS x rows), status code, stats, wall time [s]).
     The wall time leaves out the time numba spent compiling meanwhile (compile_notice.compile_seconds).
 
@@ -341,7 +351,8 @@ def run_problem(prob: CoreProblem, *, max_steps: int = 0,
     what a SIGTERM handler raises), it sets the core's stop flag, which the core reads every step,
     waits for it and lets the exception go on.
     """
-    out = np.full((core.N_COLS + len(prob.law_columns), prob.n_rows), np.nan)  # signal-major: each column a contiguous row
+    # signal-major: each column a contiguous row
+    out = np.full((core.N_COLS + len(prob.law_columns), prob.n_rows), np.nan)
     stop = np.zeros(1, dtype=np.int64)  # set by this thread to stop the core at its next step
     settings = Settings(integrator=prob.integrator, dense_output=prob.dense_output, duration_s=prob.duration_s,
                         step_s=prob.step_s, output_dt_s=prob.output_dt_s, rtol=prob.rtol, max_steps=int(max_steps))
@@ -353,7 +364,7 @@ def run_problem(prob: CoreProblem, *, max_steps: int = 0,
     def call() -> None:
         try:
             result.append(core.simulate(prob.law, settings, arrays, out, stop))
-        except BaseException as exc:  # raised again on the waiting thread, below
+        except BaseException as exc:  # noqa: BLE001 - raised again on the waiting thread, below
             raised.append(exc)
 
     from hsavctl.compile_notice import compile_seconds
@@ -398,8 +409,9 @@ def simulate_scenario(scenario: Scenario, vehicle: Vehicle) -> SimulationResult:
     reason = STATUS_REASON[code]
     if code != L.OK:
         reason = f"{reason} at t = {stats.stop_time_s:.3f} s"
-    info = {"rejected_steps": stats.rejected_steps, "rhs_evaluations": stats.rhs_evaluations,
-            "ns_per_rhs_evaluation": wall / max(stats.rhs_evaluations, 1.0) * 1e9}
+    info: dict[str, float | dict[str, float]] = {
+        "rejected_steps": stats.rejected_steps, "rhs_evaluations": stats.rhs_evaluations,
+        "ns_per_rhs_evaluation": wall / max(stats.rhs_evaluations, 1.0) * 1e9}
     if prob.networks is not None:
         info["network_fit_relative_rms"] = prob.networks.fit_rms
     return SimulationResult(
@@ -415,4 +427,5 @@ def _law_column_info(prob: CoreProblem) -> dict[str, tuple[str, str]]:
     if own is None:
         return {}
     cls = own[0].cls
-    return {d.name: (d.unit, d.description) for d in (*cls.states, *cls.signals)}
+    declared: tuple[State | Signal, ...] = (*cls.states, *cls.signals)
+    return {d.name: (d.unit, d.description) for d in declared}

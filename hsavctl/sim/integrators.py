@@ -16,14 +16,23 @@ import math
 import numpy as np
 from numba import njit
 
-from hsavctl.jit import compiled, options
 from hsavctl.control import layout as L
 from hsavctl.control.layout import E_ALPHA_MAX, E_H_MAX, E_H_MIN, E_V_MAX, E_V_MIN, N_ENVELOPE  # noqa: F401
+from hsavctl.jit import compiled, options
 from hsavctl.numba_cache import specialise
-from hsavctl.sim.recorder import N_COLS, ROW_BLOCK, _flush, _record  # noqa: F401
-from hsavctl.sim.records import Arrays, Events, RunStats, Settings
-from hsavctl.sim.rhs import (N_INPUT, U_ELEV_DELTA, U_H_CMD, U_NOISE_IDX, U_THR_DELTA, U_V_CMD,  # noqa: F401
-                             closed_loop_rhs, rhs_of, variant)
+from hsavctl.sim.recorder import N_COLS, ROW_BLOCK, _flush, _record
+from hsavctl.sim.records import Arrays, Events, LawRecord, RunStats, Settings
+from hsavctl.sim.rhs import (
+    N_INPUT,
+    U_ELEV_DELTA,
+    U_H_CMD,
+    U_NOISE_IDX,
+    U_THR_DELTA,
+    U_V_CMD,
+    closed_loop_rhs,
+    rhs_of,
+    variant,
+)
 from hsavctl.sim.tableaux import _RK54_TABLEAUX, _TSIT5_DENSE, INTEGRATOR_RK4, INTEGRATOR_TSIT5
 from hsavctl.vehicle.layout import ALPHA, H, V
 
@@ -89,7 +98,7 @@ def _set_inputs(u: np.ndarray, c: np.ndarray, n: int, t: float, ev: Events) -> N
     u[U_ELEV_DELTA] = _event_value(ev.el_t, ev.el_v, t, 0.0)
     u[U_THR_DELTA] = _event_value(ev.th_t, ev.th_v, t, 0.0)
     if n > 0:
-        i = int(math.floor(t * c[L.NOISE_RATE] + 1e-9))
+        i = math.floor(t * c[L.NOISE_RATE] + 1e-9)
         u[U_NOISE_IDX] = i if i < n - 1 else n - 1  # min(n - 1, i)
 
 
@@ -103,7 +112,7 @@ def _combine7(out: np.ndarray, y: np.ndarray, h: float, w: np.ndarray, k1: np.nd
                              + w7 * k7[j])
 
 
-def simulate(law: tuple, settings: Settings, arrays: Arrays, out: np.ndarray, stop: np.ndarray) -> RunStats:
+def simulate(law: LawRecord, settings: Settings, arrays: Arrays, out: np.ndarray, stop: np.ndarray) -> RunStats:
     """Integrate the closed loop from ``arrays.y0`` over ``settings.duration_s``, with the
     controller law whose record ``law`` is (control/laws.py: each law's type compiles apart).
     The records are in sim/records.py.
@@ -143,7 +152,6 @@ def _core(integrator: int, dense_output: bool, law, c: np.ndarray):
 
 def _compiled_core(integrator: int, dense: bool, law_name: str, rhs):
     def simulate_core(law, settings, arrays, out, stop):
-        duration_s = settings.duration_s
         step_s, output_dt_s, rtol, max_steps = settings.step_s, settings.output_dt_s, settings.rtol, settings.max_steps
         y0, atol, p, c, env, breaks = arrays.y0, arrays.atol, arrays.p, arrays.c, arrays.envelope, arrays.breaks
         ev = arrays.events
@@ -203,7 +211,7 @@ def _compiled_core(integrator: int, dense: bool, law_name: str, rhs):
         bi = 0
         k = 1  # the next output row
         fresh = True  # adaptive pair: k1 and aux hold f(y) and aux(y) for the current y and inputs
-        h_first = 1e-4 if 1e-4 < step_s else step_s  # adaptive: small first step after t = 0 and every event
+        h_first = 1e-4 if step_s > 1e-4 else step_s  # adaptive: small first step after t = 0 and every event
         h_next = h_first
         while status == L.OK and k < n_out:
             while bi < nb and breaks[bi] <= t + 1e-9:
@@ -220,7 +228,7 @@ def _compiled_core(integrator: int, dense: bool, law_name: str, rhs):
             if integrator == INTEGRATOR_RK4:
                 seg_t0 = t
                 length = seg_end - seg_t0
-                m = int(math.ceil(length / step_s - 1e-9))
+                m = math.ceil(length / step_s - 1e-9)
                 if m < 1:
                     m = 1
                 h = length / m
@@ -363,9 +371,10 @@ def _compiled_core(integrator: int, dense: bool, law_name: str, rhs):
             _record(blk, out, rows, t, y, aux, sizes, p)
             rows += 1
         _flush(blk, out, rows - rows % ROW_BLOCK, rows % ROW_BLOCK)  # the last, partial block
-        if (status == L.NONFINITE or status == L.STEP_FLOOR) and (aux[L.A_LAW_FAULT] != 0.0 or auxo[L.A_LAW_FAULT] != 0.0):
+        if (status == L.NONFINITE or status == L.STEP_FLOOR) and (aux[L.A_LAW_FAULT] != 0.0
+                                                                  or auxo[L.A_LAW_FAULT] != 0.0):
             status = L.LAW_NONFINITE  # the law's command, not the vehicle, went non-finite
-        return RunStats(rows, t, steps, sat_e, sat_t, rejected, nfev, status)
+        return RunStats(rows, t, steps, sat_e, sat_t, rejected, nfev, status)  # type: ignore[arg-type]  # rows: numba's int64
 
     return njit(**options("fma", called_from="python", nogil=True))(
         specialise(simulate_core, law_name, closed_loop_rhs=rhs))

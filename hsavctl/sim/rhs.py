@@ -8,16 +8,17 @@ Works on flat float64 arrays laid out by :mod:`hsavctl.vehicle.layout` and
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from numba import njit
 
-from hsavctl.jit import compiled, options
-from hsavctl.control import actuators, laws
-from hsavctl.control import layout as L
+from hsavctl.control import actuators, laws, layout as L
 from hsavctl.control.layout import N_INPUT, U_ELEV_DELTA, U_H_CMD, U_NOISE_IDX, U_THR_DELTA, U_V_CMD  # noqa: F401
 from hsavctl.declarations import MEASURED
+from hsavctl.jit import compiled, options
 from hsavctl.numba_cache import specialise
+from hsavctl.sim.records import LawRecord
 from hsavctl.vehicle import layout as P
 from hsavctl.vehicle.model import plant_derivatives
 
@@ -26,8 +27,8 @@ MEAS_STATE = tuple(getattr(P, name) for name in MEASURED)  # plant states the co
 # Bound per compiled copy by numba_cache.specialise (rhs_of, closed_loop_rhs): which optional parts
 # the run has, its law's compiled ``controls`` and, for the Python entry point, the right-hand side.
 PROFILES = SENSORS = ACTUATORS = False
-law_controls = None
-rhs = None
+law_controls: Callable[..., tuple[float, float]] = None  # type: ignore[assignment]  # bound per copy
+rhs: Callable[..., None] = None  # type: ignore[assignment]  # bound per copy
 
 
 @compiled("fma")
@@ -73,10 +74,10 @@ def profile_value(c: np.ndarray, o: int, t: float) -> float:
     return v
 
 
-def _closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.ndarray, c: np.ndarray,
+def _closed_loop_rhs(law: LawRecord, t: float, y: np.ndarray, u: np.ndarray, p: np.ndarray, c: np.ndarray,
                      dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> None:
     """dy = f(t, y) for the whole closed loop; the algebraic signals go to ``aux``, ``s`` is the
-    scratch space (declarations.SCRATCH); ``law.sizes`` (sim/records.py) locates the per-run blocks.
+    scratch space (declarations.SCRATCH); ``law.sizes`` (control/contract.py) locates the per-run blocks.
     ``law_controls`` is the ``controls`` of the law whose record ``law`` is, and ``PROFILES``,
     ``SENSORS``, ``ACTUATORS`` whether the run has command profiles, sensor delay or noise, and
     actuator dynamics: compile-time constants bound by :func:`rhs_of` (:func:`parts`), so that a
@@ -163,7 +164,7 @@ def _variant(law, c: np.ndarray):
     """(name, law's controls, switches) of the run's right-hand side: see :func:`variant`."""
     name, controls = laws.binding(law)
     on = parts(law, c)
-    return "_".join([name] + [p for p, f in zip(PARTS, on) if f]), controls, on
+    return "_".join([name] + [p for p, f in zip(PARTS, on, strict=True) if f]), controls, on
 
 
 def variant(law, c: np.ndarray) -> str:
@@ -179,7 +180,7 @@ def rhs_of(law, c: np.ndarray):
     directly, and the optional parts it has (one compiled variant for each combination used)."""
     name, controls, on = _variant(law, c)
     if name not in _RHS:
-        flags = {p.upper(): flag for p, flag in zip(PARTS, on)}
+        flags = {p.upper(): flag for p, flag in zip(PARTS, on, strict=True)}
         _RHS[name] = njit(**options("fma"))(
             specialise(_closed_loop_rhs, name, law_controls=controls, **flags))
     return _RHS[name]
@@ -192,7 +193,7 @@ def _call_rhs(law, t, y, u, p, c, dy, aux, s):
 _FROM_PYTHON: dict = {}
 
 
-def closed_loop_rhs(law: tuple, t: float, y: np.ndarray, u: np.ndarray, p: np.ndarray, c: np.ndarray,
+def closed_loop_rhs(law: LawRecord, t: float, y: np.ndarray, u: np.ndarray, p: np.ndarray, c: np.ndarray,
                     dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> None:
     """dy = f(t, y) for the whole closed loop, from Python (linearisation, tests): :func:`rhs_of`
     through an entry point compiled the first time Python calls it (the compiled right-hand side
