@@ -14,16 +14,15 @@ import os
 import re
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 from hsavctl.errors import InputError
 
 if TYPE_CHECKING:
     from hsavctl.config.schema import Scenario
-    from hsavctl.results import Run
-    from hsavctl.results import OnError
-    from hsavctl.sweep.loop import Progress
+    from hsavctl.results import OnError, Run
     from hsavctl.sweep.expand import SweepPlan
+    from hsavctl.sweep.loop import Progress
     from hsavctl.sweep.results import SweepResults
     from hsavctl.vehicle.params import Vehicle
     from hsavctl.vehicle.trim import Trim
@@ -155,12 +154,11 @@ def trim(altitude_ft: float, velocity_ft_s: float, flight_path_angle_deg: float 
         InputError: a number outside a scenario's ``initial`` ranges, or an unknown vehicle.
         TrimError: no trim exists there.
     """
+    from hsavctl.config.condition import check_condition
     from hsavctl.config.vehicles import load_vehicle
+    from hsavctl.errors import TrimError
     from hsavctl.vehicle.params import Vehicle, pack
     from hsavctl.vehicle.trim import trim as solve
-
-    from hsavctl.config.condition import check_condition
-    from hsavctl.errors import TrimError
 
     check_condition(altitude_ft, velocity_ft_s, flight_path_angle_deg)  # a scenario's initial ranges
     vehicle = _vehicle_arg("vehicle", vehicle)
@@ -262,8 +260,9 @@ def run_to_folder(scenario: Path | str | Scenario, out_dir: Path | str = "result
     if recording is not None and not isinstance(recording, bool):
         raise InputError(f"recording: expected True, False or None, got {_kind(recording)}")
     path = None
+    given: Scenario | None = None
     if not isinstance(scenario, (str, os.PathLike)):
-        scenario = _scenario_arg("scenario", scenario)
+        scenario = given = _scenario_arg("scenario", scenario)
         if overrides is not None:
             raise InputError("overrides: only with a scenario file; a Scenario takes model_copy(update=...)")
     else:
@@ -271,7 +270,7 @@ def run_to_folder(scenario: Path | str | Scenario, out_dir: Path | str = "result
         _check_overrides(overrides)
     # Started first: it imports rerun on the other core while this process loads and simulates.
     with contextlib.nullcontext() if recording is False else RecordingWriter() as writer:
-        loaded = load(path, overrides or ()) if path is not None else LoadedScenario.of(scenario)
+        loaded = LoadedScenario.of(given) if given is not None else load(cast(Path, path), overrides or ())
         try:
             return execute(loaded, out_root=out_dir, run_id=run_id, recording=recording, recording_writer=writer,
                            on_error=on_error)
@@ -322,10 +321,9 @@ def run_sweep(sweep: Path | str | SweepPlan, out: Path | str, workers: int = 1, 
     """
     from hsavctl.sweep.dask_executor import DaskExecutor
     from hsavctl.sweep.executors import LocalExecutor
-    from hsavctl.sweep.loop import run_sweep as run
     from hsavctl.sweep.expand import SweepPlan, load_sweep
+    from hsavctl.sweep.loop import run_sweep as run
     from hsavctl.sweep.results import SweepResults
-
     from hsavctl.workers import check_workers
 
     check_workers(workers)  # before any file is read

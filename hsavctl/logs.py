@@ -62,7 +62,7 @@ def _utc(created: float) -> str:
 
 def utc_now() -> str:
     """The current UTC time as ISO 8601 to the millisecond (``2026-01-31T12:00:00.123+00:00``)."""
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="milliseconds")
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="milliseconds")
 
 
 def fact(logger: logging.Logger, level: int, key: str, value: Any, *, trailer: Sequence[str] = ()) -> None:

@@ -19,6 +19,7 @@ import time
 import traceback
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from hsavctl import __version__, logs
 from hsavctl.config.loader import LoadedScenario
@@ -26,7 +27,6 @@ from hsavctl.errors import LawError, TrimError
 from hsavctl.io import run_folder as RF
 from hsavctl.provenance import provenance
 from hsavctl.results import OnError, Run, RunStatus
-
 
 
 def simulate(loaded: LoadedScenario, *, on_error: OnError = "raise") -> Run:
@@ -61,7 +61,7 @@ def _simulate(loaded: LoadedScenario, t_start: float, c_start: float, on_error: 
     from hsavctl.sim.metrics import compute_metrics
 
     scenario, vehicle = loaded.scenario, loaded.vehicle
-    details = {"scenario_name": scenario.name, **provenance(), "scenario_hash": loaded.hash,
+    details: dict[str, Any] = {"scenario_name": scenario.name, **provenance(), "scenario_hash": loaded.hash,
                "created_utc": logs.utc_now()}
     for key, value in (("hsavctl_version", __version__), ("scenario_name", scenario.name),
                        ("scenario_hash", loaded.hash)):
@@ -242,7 +242,7 @@ def open_run(run_dir: Path) -> Run:
     try:
         scenario = Scenario.model_validate(yaml.safe_load(RR.read_text(run_dir, RF.SCENARIO) or ""))
         vehicle = Vehicle.model_validate(yaml.safe_load(RR.read_text(run_dir, RF.VEHICLE) or ""))
-        status = RunStatus(summary.get("status"))
+        status = RunStatus(str(summary.get("status")))
     except (yaml.YAMLError, ValidationError, ValueError) as exc:
         raise RunFolderError(f"{run_dir}: cannot read the run back ({str(exc).splitlines()[0]}); "
                              "was it written by another version of hsavctl?") from None

@@ -49,13 +49,13 @@ def handle_errors():
         fail(str(exc), exc.exit_code)
     except BrokenPipeError:  # the reader left (`hsavctl ... | head`): stop quietly, as a Unix tool does
         _quiet_stdout()
-        raise typer.Exit(128 + signal.SIGPIPE)
+        raise typer.Exit(128 + signal.SIGPIPE) from None
     except OSError as exc:  # the environment (a full disk, a read-only folder): exit 2, never a traceback
         where = f"{exc.filename}: " if exc.filename else ""
         fail(f"{where}{exc.strerror or exc}", 2)
     except KeyboardInterrupt:
         typer.echo("interrupted", err=True)
-        raise typer.Exit(130)
+        raise typer.Exit(130) from None
     except Terminated:
         typer.echo("terminated", err=True)
-        raise typer.Exit(143)
+        raise typer.Exit(143) from None

@@ -49,6 +49,7 @@ def envelope_cmd(
         result = envelope(env, vehicle=vehicle, workers=workers, executor=executor, out=out)
     typer.echo(f"{n} points, {result.trimmed} trimmed, in {result.wall_time_s:.2f} s on {used} worker(s) "
                f"({executor})")
+    assert result.folder is not None  # out is given: the table was written there
     typer.echo(str(result.folder / TABLE))
 
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
 
 import typer
 
@@ -11,7 +10,7 @@ from hsavctl.cli.common import handle_errors
 
 
 def _print_plan(plan) -> None:
-    from hsavctl.falsification.search import baseline_point, new_es, restart_settings, _seed31
+    from hsavctl.falsification.search import _seed31, baseline_point, new_es, restart_settings
 
     f, opt = plan.falsify, plan.falsify.optimizer
     typer.echo(f"{f.name}: base {plan.base_path}; CMA-ES with {opt.restarts} restarts, budget {opt.budget} runs, "
@@ -55,9 +54,9 @@ def register(app: typer.Typer) -> None:
     def falsify_cmd(
         falsify_file: Path = typer.Argument(..., help="The falsify file (YAML; see docs/falsification.md)."),
         out: Path = typer.Option(Path("results"), "--out", help="Folder receiving <name>/."),
-        workers: Optional[int] = typer.Option(None, "--workers", help="Worker processes (default: one per core)."),
+        workers: int | None = typer.Option(None, "--workers", help="Worker processes (default: one per core)."),
         executor: str = typer.Option("local", "--executor", help="local (processes here) or dask."),
-        scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Address of a running dask scheduler."),
+        scheduler: str | None = typer.Option(None, "--scheduler", help="Address of a running dask scheduler."),
         resume: bool = typer.Option(False, "--resume", help="Continue a killed search (same result as an "
                                     "uninterrupted run)."),
         dry_run: bool = typer.Option(False, "--dry-run", help="Check the falsify file, print the plan and the "

@@ -12,6 +12,7 @@ import typer
 
 from hsavctl.cli.common import handle_errors
 
+
 def human_size(n_bytes: int) -> str:
     """``1234567`` -> ``"1.2 MiB"`` (binary units; bytes shown exactly)."""
     if n_bytes < 1024:

@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import List, Optional
 
 import typer
 
@@ -72,7 +71,7 @@ def _print_closed_loop(cl) -> None:
     typer.echo(f"closed loop of {cl.scenario} ({cl.controller}) at its trim, network weights "
                + ("frozen at their initial values" if cl.frozen_weights else "as states (update laws linearised)")
                + f": {len(cl.states)} states")
-    groups = dict(zip(cl.states, cl.groups))
+    groups = dict(zip(cl.states, cl.groups, strict=True))
     shares = []
     for m in cl.modes:
         g: dict[str, float] = {}
@@ -99,7 +98,7 @@ def _held_at_scenario(scenario: Path, adaptive: bool, given: tuple, out: Path | 
 
     if adaptive:
         raise InputError("--adaptive: not with --hold-velocity (only the velocity loop is closed)")
-    for value, flag in zip(given, ("--altitude-ft", "--velocity-ft-s")):
+    for value, flag in zip(given, ("--altitude-ft", "--velocity-ft-s"), strict=True):
         if value is not None:
             raise InputError(f"{flag}: not with --scenario (the scenario's initial condition is used)")
     _check_out(out)
@@ -115,13 +114,13 @@ def _held_at_scenario(scenario: Path, adaptive: bool, given: tuple, out: Path | 
 
 
 def linearize_cmd(
-    altitude_ft: Optional[float] = typer.Option(None, "--altitude-ft", help="Altitude h [ft]."),
-    velocity_ft_s: Optional[float] = typer.Option(None, "--velocity-ft-s", help="Velocity V [ft/s]."),
+    altitude_ft: float | None = typer.Option(None, "--altitude-ft", help="Altitude h [ft]."),
+    velocity_ft_s: float | None = typer.Option(None, "--velocity-ft-s", help="Velocity V [ft/s]."),
     flight_path_angle_deg: float = typer.Option(0.0, "--flight-path-angle-deg", help="Flight-path angle [deg]."),
     vehicle: str = typer.Option("winged-cone", "--vehicle", help="Vehicle name or YAML path."),
-    uncertainty: List[str] = typer.Option([], "--uncertainty", help="NAME=VALUE relative error of the plant "
+    uncertainty: list[str] = typer.Option([], "--uncertainty", help="NAME=VALUE relative error of the plant "
                                           "(as a scenario's uncertainty section, e.g. c_m_alpha=0.2); repeatable."),
-    scenario: Optional[Path] = typer.Option(None, "--scenario", help="Linearise this scenario's closed loop at "
+    scenario: Path | None = typer.Option(None, "--scenario", help="Linearise this scenario's closed loop at "
                                             "its trim instead (network weights frozen at their initial values)."),
     adaptive: bool = typer.Option(False, "--adaptive", help="With --scenario: keep the network weights as "
                                   "states, the update laws linearised too."),
@@ -130,7 +129,7 @@ def linearize_cmd(
                                        "scenario's velocity loop at its initial condition): inputs elevator_rad "
                                        "and velocity_ref_ft_s."),
     as_json: bool = typer.Option(False, "--json", help="Print JSON instead of tables."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Also write A, B, C, D, the names, the trim and the "
+    out: Path | None = typer.Option(None, "--out", help="Also write A, B, C, D, the names, the trim and the "
                                        "operating point to this file: .mat (MATLAB, scipy.io.savemat) or .npz."),
 ) -> None:
     """Linearise the plant at its trim: A, B, C, D, the modes (short period, phugoid, height mode,

@@ -4,7 +4,6 @@ heavy libraries are imported inside the commands so that ``hsavctl --help`` stay
 from __future__ import annotations
 
 import importlib
-from typing import Optional
 
 import typer
 
@@ -34,7 +33,7 @@ def _main(version: bool = typer.Option(False, "--version", callback=_version, is
           verbose: int = typer.Option(0, "--verbose", "-v", count=True,
                                       help="Log more on stderr: -v the events (INFO), -vv DEBUG."),
           quiet: bool = typer.Option(False, "--quiet", "-q", help="Log only errors on stderr."),
-          log_level: Optional[str] = typer.Option(None, "--log-level", help="Log level on stderr: DEBUG, INFO, "
+          log_level: str | None = typer.Option(None, "--log-level", help="Log level on stderr: DEBUG, INFO, "
                                                   "WARNING (the default), ERROR or CRITICAL; overrides -v and -q."),
           log_format: str = typer.Option("text", "--log-format", help="Log records as text, or json: one JSON "
                                          "object per line (for CI log collectors).")) -> None:

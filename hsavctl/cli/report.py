@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import List, Optional
 
 import typer
 
@@ -15,7 +14,7 @@ from hsavctl.errors import InputError
 def report(
     target: Path = typer.Argument(..., help="A run directory (OUT/<name>/), a sweep folder (DIR/<sweep>/) or an "
                                   "envelope folder (of `hsavctl envelope`)."),
-    out: Optional[Path] = typer.Option(None, "--out", "-o", help="Folder for the figures "
+    out: Path | None = typer.Option(None, "--out", "-o", help="Folder for the figures "
                                        "(default: the run or sweep folder itself)."),
 ) -> None:
     """Draw a run's figures in the paper's layout (figure-response.png; figure-internals.png and
@@ -51,10 +50,10 @@ def report(
 
 
 def compare(
-    run_dirs: List[Path] = typer.Argument(..., help="Two or more run directories."),
+    run_dirs: list[Path] = typer.Argument(..., help="Two or more run directories."),
     out: Path = typer.Option(Path("compare.png"), "--out", "-o",
                              help="The PNG to write (compare.md, the metrics table, goes beside it as <stem>.md)."),
-    labels: Optional[str] = typer.Option(None, "--labels", help="Legend labels, comma-separated, one per run "
+    labels: str | None = typer.Option(None, "--labels", help="Legend labels, comma-separated, one per run "
                                          "(default: the run folder names)."),
 ) -> None:
     """Overlay runs (e.g. three controllers on one uncertain vehicle) in one figure, in the paper's

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import List, Optional
 
 import typer
 
@@ -14,7 +13,7 @@ from hsavctl.cli.common import handle_errors
 def run(
     scenario: Path = typer.Argument(..., help="Scenario YAML file."),
     out: Path = typer.Option(Path("results"), "--out", "-o", help="Folder that receives <name>/."),
-    set_: Optional[List[str]] = typer.Option(None, "--set", help="Override a scenario key: KEY=VALUE "
+    set_: list[str] | None = typer.Option(None, "--set", help="Override a scenario key: KEY=VALUE "
                                              "(dotted path, list indices allowed; VALUE is YAML). Repeatable."),
     no_recording: bool = typer.Option(False, "--no-recording", help="Do not write recording.rrd."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="Print nothing but errors."),
@@ -52,7 +51,7 @@ def headline_names(metrics: dict) -> list[str]:
                       f"{axis}_final_error_{unit}"]
         else:
             names.append(f"{axis}_max_abs_error_{unit}")
-    return names + ["elevator_max_abs_after_1s_deg", "throttle_max", "wall_time_s"]
+    return [*names, "elevator_max_abs_after_1s_deg", "throttle_max", "wall_time_s"]
 
 
 def headline_line(metrics: dict) -> str:

@@ -6,7 +6,6 @@ import math
 import sys
 import time
 from pathlib import Path
-from typing import Optional
 
 import typer
 
@@ -29,7 +28,7 @@ def _validate_sweep(path: Path):
 def _duration(seconds: float | None) -> str:
     if seconds is None or not math.isfinite(seconds):
         return "?"
-    seconds = int(round(seconds))
+    seconds = round(seconds)
     if seconds < 60:
         return f"{seconds} s"
     if seconds < 3600:
@@ -64,12 +63,12 @@ class _RichProgress:
 
     def __init__(self, name: str):
         from rich.console import Console
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TaskID, TextColumn, TimeRemainingColumn
 
         self.bar = Progress(TextColumn(f"[bold]{name}"), BarColumn(), MofNCompleteColumn(),
                             TextColumn("{task.fields[counts]}"), TextColumn("{task.fields[rate]}"),
                             TimeRemainingColumn(), console=Console(stderr=True), transient=False)
-        self.task = None
+        self.task: TaskID | None = None
 
     def __call__(self, p) -> None:
         counts = f"[red]{p.failed} failed[/] [yellow]{p.diverged} diverged[/]"
@@ -157,11 +156,11 @@ def _fmt(value) -> str:
 def sweep(
     sweep_file: Path = typer.Argument(..., metavar="SWEEP", help="Sweep YAML file."),
     out: Path = typer.Option(Path("results"), "--out", "-o", metavar="DIR", help="Folder that receives <sweep>/."),
-    workers: Optional[int] = typer.Option(None, "--workers", "-j", metavar="N",
+    workers: int | None = typer.Option(None, "--workers", "-j", metavar="N",
                                           help="Worker processes (default: the number of CPUs)."),
     executor: str = typer.Option("local", "--executor", help="local: a process pool on this machine; "
                                  "dask: dask.distributed."),
-    scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="ADDRESS",
+    scheduler: str | None = typer.Option(None, "--scheduler", metavar="ADDRESS",
                                             help="With --executor dask: connect to this scheduler "
                                             "(tcp://host:8786) instead of starting a LocalCluster."),
     resume: bool = typer.Option(False, "--resume", help="Keep complete runs of an earlier, interrupted "
@@ -169,10 +168,10 @@ def sweep(
     dry_run: bool = typer.Option(False, "--dry-run", help="Print the runs that would be made; run and write nothing."),
     no_recording: bool = typer.Option(False, "--no-recording", help="Do not write recording.rrd in any run."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress; print only the result line."),
-    junit: Optional[Path] = typer.Option(None, "--junit", metavar="FILE",
+    junit: Path | None = typer.Option(None, "--junit", metavar="FILE",
                                          help="Also write a JUnit XML file: a test case per run, each violated "
                                               "criterion a failure."),
-    summary_md: Optional[Path] = typer.Option(None, "--summary-md", metavar="FILE",
+    summary_md: Path | None = typer.Option(None, "--summary-md", metavar="FILE",
                                               help="Also write a Markdown summary (pass rates, gates, worst runs), "
                                                    "e.g. to $GITHUB_STEP_SUMMARY."),
 ) -> None:
@@ -215,7 +214,7 @@ def sweep(
         except SweepInterrupted as exc:
             progress is not None and progress.close()
             typer.echo(str(exc), err=True)
-            raise typer.Exit(exc.exit_code)
+            raise typer.Exit(exc.exit_code) from None
         finally:
             if progress is not None:
                 progress.close()
@@ -326,7 +325,8 @@ def summarize(
             wt.add_column(col)
         for r in report.worst:
             wt.add_row(r["run_id"], str(r["index"]), *([str(r.get("arm"))] if arm else []), r["status"],
-                       "yes" if r["pass"] else "no", *(_fmt(r.get(p)) for p in report.parameters), r.get("reason") or "")
+                       "yes" if r["pass"] else "no", *(_fmt(r.get(p)) for p in report.parameters),
+                       r.get("reason") or "")
         console.print(wt)
 
 
@@ -355,7 +355,8 @@ def _print_arms(report, console) -> None:
         for c in report.comparisons:
             lo, hi = c.difference_interval
             pt.add_row(c.a, c.b, str(c.n), str(c.both), str(c.only_a), str(c.only_b), str(c.neither),
-                       f"{c.difference:+.1%}", f"{lo:+.1%} to {hi:+.1%}", f"{c.p_value:.3g}", f"{c.p_value_a_better:.3g}")
+                       f"{c.difference:+.1%}", f"{lo:+.1%} to {hi:+.1%}", f"{c.p_value:.3g}",
+                       f"{c.p_value_a_better:.3g}")
         console.print(pt)
         mt = Table(title="median paired difference A - B per metric (95% order-statistic CI)", title_justify="left",
                    box=None, pad_edge=False)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Optional
 
 import typer
 
@@ -52,9 +51,9 @@ def register(app: typer.Typer) -> None:
     def tune_cmd(
         tune_file: Path = typer.Argument(..., help="The tune file (YAML; see docs/tuning.md)."),
         out: Path = typer.Option(Path("results"), "--out", help="Folder receiving <tune name>/."),
-        workers: Optional[int] = typer.Option(None, "--workers", help="Worker processes (default: one per core)."),
+        workers: int | None = typer.Option(None, "--workers", help="Worker processes (default: one per core)."),
         executor: str = typer.Option("local", "--executor", help="local (processes here) or dask."),
-        scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Address of a running dask scheduler."),
+        scheduler: str | None = typer.Option(None, "--scheduler", help="Address of a running dask scheduler."),
         resume: bool = typer.Option(False, "--resume", help="Continue a killed tune from its last finished "
                                     "generation (same result as an uninterrupted run)."),
         dry_run: bool = typer.Option(False, "--dry-run", help="Check the tune file, print the plan and the "
@@ -72,9 +71,8 @@ def register(app: typer.Typer) -> None:
             if dry_run:
                 _print_plan(plan)
                 return
-            from hsavctl.tuning.run import make_executor, tune
-
             from hsavctl.sweep.executors import close_executor
+            from hsavctl.tuning.run import make_executor, tune
 
             ex = make_executor(executor, workers, scheduler)
             try:

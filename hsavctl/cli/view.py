@@ -248,6 +248,7 @@ def view(
                  f"ssh if needed), or copy {recording} to a machine with the Rerun Viewer "
                  f"{RERUN_VERSION} (pip install 'rerun-sdk=={RERUN_VERSION}.*') and run `rerun {recording.name}`.", 1)
         proc = None
+        code = 0
         try:
             with stop_on_signals():
                 try:

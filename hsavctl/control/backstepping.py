@@ -11,8 +11,8 @@ import numpy as np
 from hsavctl.control import layout as L
 from hsavctl.control.backstepping_generated import backstepping_law
 from hsavctl.control.common import pi_throttle, report_surfaces
-from hsavctl.jit import compiled
 from hsavctl.control.contract import Sizes
+from hsavctl.jit import compiled
 from hsavctl.vehicle import layout as P
 from hsavctl.vehicle.layout import ALPHA, BETA, BETA_DOT, GAMMA, N_PARAMS, H, Q, V
 from hsavctl.vehicle.model import thrust_segment

@@ -10,9 +10,9 @@ import numpy as np
 
 from hsavctl.control import layout as L
 from hsavctl.control.common import guidance, pi_throttle, report_surfaces, report_terms
+from hsavctl.control.contract import Sizes
 from hsavctl.control.rbf import rbf_eval_update
 from hsavctl.jit import compiled
-from hsavctl.control.contract import Sizes
 from hsavctl.vehicle.layout import ALPHA, BETA, GAMMA, N_PARAMS, H, Q, V
 from hsavctl.vehicle.model import strict_feedback_terms
 

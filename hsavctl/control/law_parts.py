@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 
 from hsavctl.control.common import saturate
-from hsavctl.jit import compiled
 from hsavctl.control.references import V_D
+from hsavctl.jit import compiled
 from hsavctl.vehicle.layout import ALPHA, BETA, GAMMA, H, Q, V
 from hsavctl.vehicle.model import aerodynamics, plant_derivatives, strict_feedback_terms as _terms
 

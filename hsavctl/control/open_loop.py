@@ -7,8 +7,8 @@ from typing import NamedTuple
 import numpy as np
 
 from hsavctl.control import layout as L
-from hsavctl.jit import compiled
 from hsavctl.control.contract import Sizes
+from hsavctl.jit import compiled
 from hsavctl.vehicle.layout import V
 
 

@@ -19,13 +19,13 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from hsavctl.control import layout as L
+from hsavctl.control.contract import LawRecord, Sizes
 from hsavctl.control.references import H_D, H_D1, H_D2, H_D3, N_REF, V_D, V_D1
 from hsavctl.control.registry import FoundLaw, LawError, _identifier
 from hsavctl.jit import options
 from hsavctl.law import DesignPoint, Law, TrimPoint
 from hsavctl.numba_cache import specialise
-from hsavctl.control.contract import LawRecord, Sizes
-from hsavctl.vehicle.layout import H, N_PARAMS, N_PLANT, V
+from hsavctl.vehicle.layout import N_PARAMS, N_PLANT, H, V
 
 
 def _law_controls(law, t, y, u, c, h_cmd, v_cmd, dy, aux, s):

@@ -107,6 +107,7 @@ def _rerun_worst(plan: FalsifyPlan, scenario, falsify_dir: Path) -> tuple[Path, 
 
     run = execute(load(falsify_dir / WORST), out_root=falsify_dir, run_id=WORST_RUN, recording=False,
                   timeseries=True, on_error="record")
+    assert run.path is not None  # execute writes the run's folder
     return run.path, read_summary(run.path)
 
 

@@ -114,10 +114,9 @@ class RecordingWriter:
 
 
 def _preload_recording() -> None:
-    try:
+    # Any problem (rerun missing or broken) is the real import's to report, later.
+    with contextlib.suppress(Exception):
         importlib.import_module("hsavctl.io.recording").preload()
-    except Exception:  # the real import, later, reports any problem
-        pass
 
 
 _PRELOAD: threading.Thread | None = None
@@ -144,7 +143,7 @@ def write_run_recording(path: Path, *, columns: dict[str, np.ndarray], run_id: s
         if not beside_timeseries:
             import numpy as np
 
-            np.savez(cols_path, **columns)
+            np.savez(cols_path, allow_pickle=False, **columns)
         done = writer.write(columns_path=cols_path, out=path, run_id=run_id,
                             scenario_yaml_path=path.with_name(SCENARIO), title=title)
         if not beside_timeseries:
