@@ -89,11 +89,46 @@ def _versions_key() -> str:
 def numba_cache_dir(version: str) -> str:
     """The cache folder for this version, this numba and llvmlite, and these compiled sources:
     ``<cache root>/numba/numba-<v>-llvmlite-<v>/<hash>``."""
+    root = os.path.join(cache_root(), "numba", _versions_key())
+    return os.path.join(root, _sources_digest(version, root))
+
+
+def _sources_digest(version: str, root: str) -> str:
+    """The hash of :func:`compiled_sources` (names and contents) and ``version``. Reading and
+    scanning every module costs most of ``import hsavctl``; the hash is kept in ``root`` with the
+    size and modification time (ns) of each of the package's modules, and computed again when any
+    of them differs (a module edited, added or removed), as numba checks its own entries."""
+    import json
+
+    stats = {}
+    for path in PACKAGE.rglob("*.py"):
+        try:
+            st = path.stat()
+        except OSError:
+            continue
+        stats[path.relative_to(PACKAGE).as_posix()] = [st.st_size, st.st_mtime_ns]
+    memo = os.path.join(root, f"sources-{hashlib.sha256(f'{PACKAGE}|{version}'.encode()).hexdigest()[:16]}.json")
+    try:
+        with open(memo, encoding="utf-8") as fh:
+            known = json.load(fh)
+        if known.get("stats") == stats and isinstance(known.get("digest"), str):
+            return known["digest"]
+    except (OSError, ValueError, AttributeError):
+        pass
     h = hashlib.sha256(version.encode())
     for path in compiled_sources():
         h.update(path.relative_to(PACKAGE).as_posix().encode())
         h.update(path.read_bytes())
-    return os.path.join(cache_root(), "numba", _versions_key(), h.hexdigest()[:16])
+    digest = h.hexdigest()[:16]
+    try:
+        os.makedirs(root, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=root, prefix=".sources-")
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            json.dump({"stats": stats, "digest": digest}, fh)
+        os.replace(tmp, memo)
+    except OSError:  # an unusable cache root: set_numba_cache_dir says so
+        pass
+    return digest
 
 
 MIN_FREE_BYTES = 16 * 2**20

@@ -40,3 +40,26 @@ def test_a_change_to_any_compiled_module_changes_the_folder(tmp_path, monkeypatc
     assert numba_cache.numba_cache_dir("0") not in (first, second)
     assert numba_cache.numba_cache_dir("1") != numba_cache.numba_cache_dir("0")
     assert first.startswith(str(tmp_path / "cache" / "numba"))
+
+
+def test_the_sources_hash_is_kept_and_computed_again_when_a_module_changes(tmp_path, monkeypatch):
+    """The hash of the compiled sources is read back while every module's size and mtime are those
+    it was computed from, and computed afresh after an edit."""
+    from hsavctl import numba_cache as NC
+
+    pkg = tmp_path / "pkg"
+    pkg.mkdir()
+    (pkg / "core.py").write_text("from numba import njit\nfrom hsavctl.table import T\n")
+    (pkg / "table.py").write_text("T = 1\n")
+    monkeypatch.setattr(NC, "PACKAGE", pkg)
+    monkeypatch.setenv("HSAVCTL_CACHE_DIR", str(tmp_path / "cache"))
+    first = NC.numba_cache_dir("0.1")
+    calls = []
+    real = NC.compiled_sources
+    monkeypatch.setattr(NC, "compiled_sources", lambda: calls.append(1) or real())
+    assert NC.numba_cache_dir("0.1") == first and calls == []  # read back: nothing re-read
+    (pkg / "table.py").write_text("T = 22\n")  # a constant numba compiles in
+    second = NC.numba_cache_dir("0.1")
+    assert second != first and calls == [1]
+    (pkg / "table.py").write_text("T = 1\n")
+    assert NC.numba_cache_dir("0.1") == first and calls == [1, 1]  # the same sources: the same folder
