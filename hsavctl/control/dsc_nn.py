@@ -97,9 +97,8 @@ class DscData(NamedTuple):
     """The DSC's record, for kinds dsc-nn and dsc-nominal (its type selects the law in the core):
     the networks' centres, each (d, N) with the coordinates contiguous ((d, 1) placeholders for
     dsc-nominal). The two kinds share one compiled law; whether the networks fly is a run-time
-    flag (the node counts in ``sizes``, 0 for dsc-nominal), as the core had it before each law was
-    compiled on its own: a compile-time flag would let LLVM rearrange the nominal kind's arithmetic
-    and change its results at round-off."""
+    flag (the node counts in ``sizes``, 0 for dsc-nominal): a compile-time flag would let LLVM
+    rearrange the nominal kind's arithmetic and change its results at round-off."""
 
     sizes: Sizes
     c_gf1: np.ndarray
