@@ -213,12 +213,23 @@ class Divergence(Strict):
     velocity_band_ft_s: float = Field(default=3_000.0, gt=0, description="Allowed |V - V_trim| [ft/s]")
 
 
+BATCH_ACCURACY = {"integrator": "bs3", "tolerance": 1e-5}
+"""What ``simulation.accuracy: batch`` sets where the section leaves it unset (docs/batch-accuracy.md)."""
+
+
 class Simulation(Strict):
+    accuracy: Literal["reference", "batch"] = Field(
+        default="reference",
+        description="reference: the integrator and tolerance as given (defaults tsit5, 1e-9); batch: for "
+                    "Monte-Carlo work, the defaults become bs3 at tolerance 1e-5, with the pass/fail decisions "
+                    "of the reference runs (docs/batch-accuracy.md); a field given explicitly keeps its value")
     duration_s: float = Field(default=60.0, gt=0, le=100_000, description="Simulated time [s]")
-    integrator: Literal["tsit5", "dopri5", "rk4"] = Field(
+    integrator: Literal["tsit5", "dopri5", "rk4", "ark324", "ark436", "bs3"] = Field(
         default="tsit5",
         description="tsit5: Tsitouras 5(4) with error control; dopri5: Dormand-Prince 5(4) with error control; "
-                    "rk4: classical RK4, fixed step")
+                    "rk4: classical RK4, fixed step; ark324, ark436: Kennedy-Carpenter additive (IMEX) 3(2) and "
+                    "4(3) pairs with error control, the DSC filters' and the delay's linear decay implicit "
+                    "(docs/batch-accuracy.md)")
     step_s: float = Field(default=0.01, gt=0, le=0.1,
                           description="rk4: the step; tsit5, dopri5: the largest step [s]")
     dense_output: bool = Field(
@@ -234,6 +245,13 @@ class Simulation(Strict):
     max_wall_time_s: float | None = Field(default=None, gt=0, description="Wall-time budget of the core: the run "
                                           "fails when it takes longer; none: no limit [s]")
     divergence: Divergence = Field(default_factory=Divergence, description="When a run counts as diverged")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _preset(cls, data):
+        if isinstance(data, dict) and data.get("accuracy") == "batch":
+            data = {**BATCH_ACCURACY, **data}
+        return data
 
     @model_validator(mode="after")
     def _aligned(self):

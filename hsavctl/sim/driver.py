@@ -24,7 +24,9 @@ from hsavctl.vehicle.trim import Trim, trim
 
 KINDS = L.CODE_OF_KIND  # controller.kind -> code (declarations.KINDS)
 
-INTEGRATORS = {"rk4": core.INTEGRATOR_RK4, "dopri5": core.INTEGRATOR_DOPRI5, "tsit5": core.INTEGRATOR_TSIT5}
+INTEGRATORS = {"rk4": core.INTEGRATOR_RK4, "dopri5": core.INTEGRATOR_DOPRI5, "tsit5": core.INTEGRATOR_TSIT5,
+               "ark324": core.INTEGRATOR_ARK324, "ark436": core.INTEGRATOR_ARK436,
+               "bs3": core.INTEGRATOR_BS3}
 
 
 def typical_sizes(n: int) -> np.ndarray:

@@ -93,3 +93,87 @@ _RK54_TABLEAUX = np.stack([_DOPRI5, _TSIT5])
 DOPRI5 = tableau(_DOPRI5)
 TSIT5 = tableau(_TSIT5, _TSIT5_DENSE)
 TABLEAUX = {"dopri5": DOPRI5, "tsit5": TSIT5}
+
+
+class AdditiveTableau(NamedTuple):
+    """An additive (IMEX) Runge-Kutta pair for y' = f_E(y) + f_I(y): the explicit stage
+    coefficients ``a_explicit`` (strictly lower triangular), the implicit ones ``a_implicit``
+    (an ESDIRK: lower triangular, a_11 = 0, a_ii = ``gamma`` after), shared weights ``b`` and
+    nodes ``c``, the error weights ``b_error`` (b minus the embedded weights), the orders."""
+
+    a_explicit: np.ndarray  # (s, s)
+    a_implicit: np.ndarray  # (s, s)
+    b: np.ndarray  # (s,)
+    b_error: np.ndarray  # (s,)
+    c: np.ndarray  # (s,)
+    gamma: float
+    order: int
+    embedded_order: int
+
+
+def _additive(a_explicit: list[list[float]], a_implicit: list[list[float]], b_embedded: list[float],
+              order: int) -> AdditiveTableau:
+    """The record of a stiffly accurate ESDIRK pair (its last implicit row is b) with an explicit
+    partner: rows 1.. of each triangle, the first row being 0."""
+    s = len(b_embedded)
+    ae, ai = np.zeros((s, s)), np.zeros((s, s))
+    for i, row in enumerate(a_explicit):
+        ae[i + 1, : len(row)] = row
+    for i, row in enumerate(a_implicit):
+        ai[i + 1, : len(row)] = row
+    b = ai[-1].copy()
+    return AdditiveTableau(a_explicit=ae, a_implicit=ai, b=b, b_error=b - np.array(b_embedded), c=ae.sum(axis=1),
+                           gamma=float(ai[1, 1]), order=order, embedded_order=order - 1)
+
+
+# Kennedy & Carpenter, "Additive Runge-Kutta schemes for convection-diffusion-reaction equations",
+# Appl. Numer. Math. 44 (2003) 139-181: ARK3(2)4L[2]SA (tables in its appendix C.1): an L-stable,
+# stiffly accurate ESDIRK with gamma = 0.4359 and its explicit partner, third order, embedded second.
+_G324 = 1767732205903.0 / 4055673282236.0
+_B324 = [1471266399579.0 / 7840856788654.0, -4482444167858.0 / 7529755066697.0,
+         11266239266428.0 / 11593286722821.0, _G324]
+ARK324 = _additive(
+    [[1767732205903.0 / 2027836641118.0],
+     [5535828885825.0 / 10492691773637.0, 788022342437.0 / 10882634858940.0],
+     [6485989280629.0 / 16251701735622.0, -4246266847089.0 / 9704473918619.0,
+      10755448449292.0 / 10357097424841.0]],
+    [[_G324, _G324],
+     [2746238789719.0 / 10658868560708.0, -640167445237.0 / 6845629431997.0, _G324],
+     _B324],
+    [2756255671327.0 / 12835298489170.0, -10771552573575.0 / 22201958757719.0,
+     9247589265047.0 / 10645013368117.0, 2193209047091.0 / 5459859503100.0],
+    3)
+
+# The same paper's ARK4(3)6L[2]SA (appendix C.2): gamma = 1/4, fourth order, embedded third.
+_B436 = [82889.0 / 524892.0, 0.0, 15625.0 / 83664.0, 69875.0 / 102672.0, -2260.0 / 8211.0, 0.25]
+ARK436 = _additive(
+    [[0.5],
+     [13861.0 / 62500.0, 6889.0 / 62500.0],
+     [-116923316275.0 / 2393684061468.0, -2731218467317.0 / 15368042101831.0,
+      9408046702089.0 / 11113171139209.0],
+     [-451086348788.0 / 2902428689909.0, -2682348792572.0 / 7519795681897.0,
+      12662868775082.0 / 11960479115383.0, 3355817975965.0 / 11060851509271.0],
+     [647845179188.0 / 3216320057751.0, 73281519250.0 / 8382639484533.0, 552539513391.0 / 3454668386233.0,
+      3354512671639.0 / 8306763924573.0, 4040.0 / 17871.0]],
+    [[0.25, 0.25],
+     [8611.0 / 62500.0, -1743.0 / 31250.0, 0.25],
+     [5012029.0 / 34652500.0, -654441.0 / 2922500.0, 174375.0 / 388108.0, 0.25],
+     [15267082809.0 / 155376265600.0, -71443401.0 / 120774400.0, 730878875.0 / 902184768.0,
+      2285395.0 / 8070912.0, 0.25],
+     _B436],
+    [4586570599.0 / 29645900160.0, 0.0, 178811875.0 / 945068544.0, 814220225.0 / 1159782912.0,
+     -3700637.0 / 11593932.0, 61727.0 / 225920.0],
+    4)
+
+INTEGRATOR_ARK324 = 3  # Kennedy-Carpenter ARK3(2)4L[2]SA, IMEX with the stiff linear decays implicit
+INTEGRATOR_ARK436 = 4  # Kennedy-Carpenter ARK4(3)6L[2]SA, likewise
+ADDITIVE = {INTEGRATOR_ARK324: ARK324, INTEGRATOR_ARK436: ARK436}
+
+# Bogacki & Shampine, "A 3(2) pair of Runge-Kutta formulas", Appl. Math. Lett. 2 (1989) 321-325:
+# explicit, first same as last (3 evaluations a step), the real stability interval [-2.51, 0].
+# Run by the same core as the additive pairs, with no state split (its implicit triangle is its
+# explicit one, so no stage is implicit).
+_BS3_A = [[0.5], [0.0, 0.75], [2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0]]
+BS3 = _additive(_BS3_A, _BS3_A, [7.0 / 24.0, 0.25, 1.0 / 3.0, 0.125], 3)._replace(gamma=0.0)
+INTEGRATOR_BS3 = 5
+ADDITIVE[INTEGRATOR_BS3] = BS3
