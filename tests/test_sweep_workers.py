@@ -59,3 +59,19 @@ def test_an_early_close_of_a_keep_alive_map_stops_its_processes(tmp_path):
     assert again.isdisjoint(pid)
     ex.close()
     assert _gone(again)
+
+
+def test_a_keep_alive_dask_executor_reuses_its_cluster_across_maps_until_closed(tmp_path):
+    pytest = __import__("pytest")
+    pytest.importorskip("distributed")
+    from hsavctl.sweep.dask_executor import DaskExecutor
+
+    ex = DaskExecutor(1, keep_alive=True)
+    try:
+        first = _pids(ex.map(_tasks(tmp_path, 2)))
+        assert all(Path(f"/proc/{p}").exists() for p in first)  # still up between the maps
+        second = _pids(ex.map(_tasks(tmp_path, 2)))
+        assert second == first  # the same worker process: no new cluster
+    finally:
+        close_executor(ex)
+    assert _gone(first)

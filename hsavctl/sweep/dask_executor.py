@@ -27,11 +27,16 @@ class DaskExecutor:
     """``dask.distributed``: an existing cluster (``scheduler``) or a LocalCluster of ``workers``
     single-threaded processes. Workers write their run directories themselves; only the small
     :class:`RunResult` travels back. On a multi-machine cluster the output folder must be the same
-    path on every machine (a shared filesystem)."""
+    path on every machine (a shared filesystem).
+
+    With ``keep_alive``, the client (and the LocalCluster with its worker processes, which keep
+    their imported modules and loaded numba code) stays up after a :meth:`map` for the next one, as
+    a tune's generations need; :meth:`close` (``close_executor``) shuts them down. Without it each
+    map starts and stops its own."""
 
     kind = "dask"
 
-    def __init__(self, workers: int, scheduler: str | None = None):
+    def __init__(self, workers: int, scheduler: str | None = None, *, keep_alive: bool = False):
         from hsavctl.workers import check_workers, worker_count
 
         check_workers(workers)
@@ -44,12 +49,36 @@ class DaskExecutor:
                              "pip install 'hsavctl[dask]'") from None
         self.workers = workers
         self.scheduler = scheduler
+        self.keep_alive = keep_alive
+        self._kept: contextlib.ExitStack | None = None  # the client (and cluster) kept between maps
+        self._client = None
 
-    def map(self, tasks: Iterable[RunTask]) -> Iterator[RunResult]:
+    def close(self) -> None:
+        """Shut down the client and cluster kept between maps (nothing without ``keep_alive``)."""
+        kept, self._kept, self._client = self._kept, None, None
+        if kept is not None:
+            kept.close()
+
+    def _connect(self, stack: contextlib.ExitStack, n_workers: int):
+        """A client: on the scheduler, or on a LocalCluster of ``n_workers`` this stack closes."""
         import logging
 
+        from distributed import Client, LocalCluster
+
+        if self.scheduler is None:
+            stack.enter_context(_quiet_logger("distributed"))
+            cluster = stack.enter_context(LocalCluster(
+                n_workers=n_workers, threads_per_worker=1, processes=True,
+                dashboard_address=None, silence_logs=logging.ERROR))
+            return stack.enter_context(Client(cluster))
+        try:
+            return stack.enter_context(Client(self.scheduler, timeout="30s"))
+        except (OSError, TimeoutError) as exc:
+            raise SweepError(f"--scheduler {self.scheduler}: cannot connect: {exc}") from None
+
+    def map(self, tasks: Iterable[RunTask]) -> Iterator[RunResult]:
         import dask
-        from distributed import Client, LocalCluster, as_completed
+        from distributed import as_completed
         from distributed.scheduler import KilledWorker
 
         tasks = list(tasks)
@@ -63,17 +92,19 @@ class DaskExecutor:
         futures: dict = {}
         with contextlib.ExitStack() as stack:
             stack.enter_context(dask.config.set(settings))
-            if self.scheduler is None:
-                stack.enter_context(_quiet_logger("distributed"))
-                cluster = stack.enter_context(LocalCluster(
-                    n_workers=min(self.workers, len(tasks)), threads_per_worker=1, processes=True,
-                    dashboard_address=None, silence_logs=logging.ERROR))
-                client = stack.enter_context(Client(cluster))
+            if not self.keep_alive:
+                client = self._connect(stack, min(self.workers, len(tasks)))
             else:
-                try:
-                    client = stack.enter_context(Client(self.scheduler, timeout="30s"))
-                except (OSError, TimeoutError) as exc:
-                    raise SweepError(f"--scheduler {self.scheduler}: cannot connect: {exc}") from None
+                if self._client is None:  # the first map starts what the later ones reuse
+                    kept = contextlib.ExitStack()
+                    try:
+                        kept.enter_context(dask.config.set(settings))
+                        self._client = self._connect(kept, self.workers)
+                    except BaseException:
+                        kept.close()
+                        raise
+                    self._kept = kept
+                client = self._client
 
             @stack.callback
             def _cancel():  # runs first: abandon what is left before the client closes

@@ -46,9 +46,8 @@ class TuneOutcome:
 
 
 def make_executor(kind: str = "local", workers: int | None = None, scheduler: str | None = None):
-    """A sweep executor: ``local`` processes or ``dask`` (a LocalCluster, or ``scheduler``). The
-    local one keeps its processes alive across the tune's generations and its validation; stop
-    them with :func:`hsavctl.sweep.executors.close_executor` when done."""
+    """A sweep executor: ``local`` processes or ``dask`` (a LocalCluster, or ``scheduler``). Both
+    keep their workers alive across the tune's generations and its validation; stop them with :func:`hsavctl.sweep.executors.close_executor` when done."""
     from hsavctl.sweep.dask_executor import DaskExecutor
     from hsavctl.sweep.executors import LocalExecutor
     from hsavctl.workers import worker_count
@@ -59,7 +58,7 @@ def make_executor(kind: str = "local", workers: int | None = None, scheduler: st
             raise InputError("--scheduler needs --executor dask")
         return LocalExecutor(workers, keep_alive=True)
     if kind == "dask":
-        return DaskExecutor(workers, scheduler)
+        return DaskExecutor(workers, scheduler, keep_alive=True)
     raise InputError(f"--executor {kind}: choose local or dask")
 
 
