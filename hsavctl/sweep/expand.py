@@ -14,7 +14,9 @@ common vehicles; run ``index = arm * points + point``. A run's scenario is the b
 
 from __future__ import annotations
 
+import copy
 import dataclasses
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,6 +29,7 @@ from hsavctl.config.loader import (
     scenario_hash,
     validate_model,
 )
+from hsavctl.config.overrides import KIND_KEY
 from hsavctl.config.schema import Scenario
 from hsavctl.sweep.checks import (
     _arm_data,
@@ -189,13 +192,40 @@ def _expand(sweep: Sweep, arm_data: Mapping[str | None, dict], base_dir: Path, d
     for a, (arm, data) in enumerate(arm_data.items()):
         for point, sample, values in points:
             index = a * len(points) + point
-            trial = apply_overrides(data, [_setting(k, v) for k, v in values.items()])
+            trial = _with_values(data, values)
             where = f"{'arm ' + arm + ', ' if arm is not None else ''}run {index}: {_describe_values(values)}"
             scenario, vehicle = _check(trial, display=display, line_map=line_map, base_dir=base_dir,
                                        suffix=f" (in {where})")
             yield RunSpec(index=index, sample=sample, values=values, scenario=scenario,
                           run_id=scenario_hash(scenario, vehicle), arm=arm,
                           point=point if arm is not None else None), vehicle
+
+
+def _with_values(data: Mapping, values: Mapping[str, Any]) -> dict:
+    """``apply_overrides(data, [_setting(k, v) ...])``: the run's data with each parameter's value.
+    When every value is a finite number set at a dotted path of mappings (missing ones are created; a sampled
+    sweep's draws), the values are set on a copy directly: the override's JSON text read back as
+    YAML is that number, so the result is the same, without parsing a YAML document per value
+    (2 ms a run of the expansion, which the parent does before the first run starts)."""
+    trial = copy.deepcopy(dict(data))
+    for key, value in values.items():
+        segments = key.split(".")
+        cur = trial
+        if (type(value) not in (int, float) or not math.isfinite(value) or key == KIND_KEY
+                or "[" in key or any(not s or s.isdigit() for s in segments)):
+            break
+        for seg in segments[:-1]:
+            if cur.get(seg) is None:
+                cur[seg] = {}  # a missing level, as apply_overrides creates it
+            cur = cur[seg]
+            if not isinstance(cur, dict):
+                break
+        if not isinstance(cur, dict):
+            break
+        cur[segments[-1]] = value
+    else:
+        return trial
+    return apply_overrides(data, [_setting(k, v) for k, v in values.items()])
 
 
 def unique_runs(specs: Sequence[RunSpec]) -> tuple[list[RunSpec], dict[str, list[int]], list[str]]:

@@ -1,0 +1,85 @@
+"""A pool of threads (the compiled core releases the GIL: ``nogil``) against a pool of processes,
+for the runs of a Monte-Carlo batch: the same runs, the same worker count, wall time of each.
+
+    python benchmarks/threads_vs_processes.py                  # 16 runs of fig1-tuned, batch accuracy, 2 workers
+    python benchmarks/threads_vs_processes.py --runs 40 --accuracy reference
+
+Each run is what a sweep's worker does short of writing its folder: validate the scenario, build
+the problem (trim, network fit), run the core, name the columns and compute the metrics
+(``hsavctl.runner.simulate``). Threads share one process, so the Python parts (trim, fit,
+metrics) take turns on the GIL while the cores run side by side; processes pay their start and
+numba's cache load once each (both pools are started, and warmed by one run per worker, before
+the clock starts). Prints both wall times and their ratio.
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures as cf
+import multiprocessing as mp
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+TUNED = REPO / "scenarios" / "fig1-tuned.yaml"
+
+
+def _scenarios(runs: int, accuracy: str) -> list[dict]:
+    import numpy as np
+
+    from hsavctl.config.loader import load_scenario_and_vehicle
+
+    base, _ = load_scenario_and_vehicle(TUNED, [f"simulation.accuracy={accuracy}", "outputs.recording=false"])
+    rng = np.random.default_rng(2000)
+    out = []
+    for _ in range(runs):
+        d = base.model_dump(mode="json")
+        for key in ("mass", "pitch_inertia", "c_l", "c_d", "c_m_alpha", "c_e"):
+            d["uncertainty"][key] = float(rng.uniform(-0.1, 0.1))
+        d["uncertainty"]["density"] = float(rng.uniform(-0.15, 0.15))
+        out.append(d)
+    return out
+
+
+def one_run(data: dict) -> float:
+    """Simulate one scenario (no files); returns the integrator's wall time [s]."""
+    from hsavctl.api import vehicle_of
+    from hsavctl.config.schema import Scenario
+    from hsavctl.runner import simulate
+
+    scenario = Scenario.model_validate(data)
+    run = simulate(scenario, vehicle_of(scenario))
+    return float(run.details["integrator"]["simulation_wall_time_s"]) if "integrator" in run.details else 0.0
+
+
+def timed(pool: cf.Executor, scenarios: list[dict], workers: int) -> tuple[float, float]:
+    list(pool.map(one_run, scenarios[:workers]))  # warm: imports, numba cache, first trim
+    t0 = time.perf_counter()
+    sims = list(pool.map(one_run, scenarios))
+    return time.perf_counter() - t0, sum(sims)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=16)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--accuracy", default="batch", choices=("reference", "batch"))
+    args = ap.parse_args()
+    scenarios = _scenarios(args.runs, args.accuracy)
+    one_run(scenarios[0])  # compile or load the core in this process (the threads' process)
+    results = {}
+    for name in ("threads", "processes", "threads again"):
+        pool = (cf.ThreadPoolExecutor(args.workers) if name.startswith("threads")
+                else cf.ProcessPoolExecutor(args.workers, mp_context=mp.get_context("spawn")))
+        with pool:
+            results[name] = timed(pool, scenarios, args.workers)
+    print(f"{args.runs} runs of fig1-tuned ({args.accuracy} accuracy), {args.workers} workers")
+    for name, (wall, sim) in results.items():
+        print(f"{name:>14}: wall {wall:6.2f} s, integrator {sim:6.2f} s summed, "
+              f"efficiency {sim / (wall * args.workers):.2f}")
+    thr = min(results["threads"][0], results["threads again"][0])
+    print(f"processes / threads wall: {results['processes'][0] / thr:.2f}")
+
+
+if __name__ == "__main__":
+    main()
