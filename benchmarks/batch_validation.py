@@ -27,7 +27,7 @@ import yaml
 
 REPO = Path(__file__).resolve().parent.parent
 DEFAULT = REPO / "scenarios" / "sweeps" / "robustness-fig1-tuned.yaml"
-KEY_COLUMNS = ("sample", "arm", "point")  # what pairs a run with its twin (those the table has)
+KEY_COLUMNS = ("index", "arm")  # what pairs a run with its twin: the expansion order is the same
 
 
 def sweep_file(study: Path, folder: Path, accuracy: str, samples: int | None) -> Path:

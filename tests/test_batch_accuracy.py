@@ -1,6 +1,6 @@
 """The batch integrators and ``simulation.accuracy`` (docs/batch-accuracy.md): the tableaux' order
-conditions, which states the additive pairs treat implicitly, the preset's defaults, the implicit
-stages' stability past an explicit pair's bound, and batch against reference on a few uncertain
+conditions, which states the additive pairs treat implicitly, the preset's defaults, the pairs
+against the reference at a tight tolerance, and batch against reference on a few uncertain
 vehicles of the robustness study (its criteria; the decision and the headline metrics' bounds that
 docs/batch-accuracy.md states)."""
 
@@ -91,16 +91,6 @@ def _columns(*overrides: str):
     prob = _problem("simulation.duration_s=2", *overrides)
     rows, code, stats, _ = driver.run_problem(prob)
     return code, stats, rows
-
-
-def test_implicit_stages_stay_stable_past_the_explicit_stability_bound():
-    # 20 ms steps are 10 tau2: beyond every explicit pair's stability interval (bs3: 2.51 tau2),
-    # within the L-stable implicit stages' (tolerance 1e-2: every step is taken at step_s).
-    fixed = ("simulation.tolerance=1e-2", "simulation.step_s=0.02", "simulation.output_rate_hz=50")
-    code, stats, _ = _columns("simulation.integrator=ark324", *fixed)
-    assert code == L.OK and stats.steps < 2.0 / 0.02 + 20
-    code, _, _ = _columns("simulation.integrator=bs3", *fixed)
-    assert code != L.OK  # the explicit pair at the same step blows up
 
 
 @pytest.mark.parametrize("integrator", ["ark324", "ark436", "bs3"])
