@@ -80,19 +80,22 @@ def main() -> None:
     ref, bat = by_key(tables["reference"]), by_key(tables["batch"])
     if ref.keys() != bat.keys():
         sys.exit(f"the two sweeps have different runs: {len(ref)} and {len(bat)}")
-    differ = [k for k in ref if bool(ref[k]["pass"]) != bool(bat[k]["pass"]) or ref[k]["status"] != bat[k]["status"]]
+    differ = [k for k in ref if bool(ref[k]["pass"]) != bool(bat[k]["pass"])]
+    status = [k for k in ref if ref[k]["status"] != bat[k]["status"]]
     print(f"{args.study.name}: {len(ref)} runs, {sum(bool(r['pass']) for r in ref.values())} pass (reference), "
-          f"decisions that differ under batch: {len(differ)}")
-    for k in differ:
-        print(f"  {dict(zip(keys, k))}: reference {ref[k]['status']}/{ref[k]['pass']}, batch {bat[k]['status']}/"
-              f"{bat[k]['pass']}")
-    print(f"{'metric':<34} {'max |batch - reference|':>24} {'at reference value':>19}")
+          f"pass/fail decisions that differ under batch: {len(differ)}, statuses that differ: {len(status)}")
+    for k in sorted(set(differ) | set(status)):
+        print(f"  {dict(zip(keys, k))}: reference {ref[k]['status']}, pass {ref[k]['pass']}; batch {bat[k]['status']}, "
+              f"pass {bat[k]['pass']} ({bat[k].get('reason') or ''})")
+    groups = {"runs passing in reference": [k for k in ref if ref[k]["pass"]],
+              "all runs of the same status": [k for k in ref if k not in status]}
+    print(f"{'max |batch - reference|':<34} " + " ".join(f"{g:>28}" for g in groups))
     for m in metrics:
-        pairs = [(abs(bat[k][m] - ref[k][m]), ref[k][m]) for k in ref
-                 if ref[k].get(m) is not None and bat[k].get(m) is not None]
-        if pairs:
-            d, v = max(pairs)
-            print(f"{m:<34} {d:>24.3e} {v:>19.6g}")
+        cells = []
+        for members in groups.values():
+            d = [abs(bat[k][m] - ref[k][m]) for k in members if ref[k].get(m) is not None and bat[k].get(m) is not None]
+            cells.append(f"{max(d):>28.3e}" if d else f"{'-':>28}")
+        print(f"{m:<34} " + " ".join(cells))
     for accuracy, table in integ.items():
         steps = sorted(r["steps"] for r in table if r.get("steps") is not None)
         nfev = sorted(r["rhs_evaluations"] for r in table if r.get("rhs_evaluations") is not None)
