@@ -9,7 +9,8 @@ the problem (trim, network fit), run the core, name the columns and compute the 
 (``hsavctl.runner.simulate``). Threads share one process, so the Python parts (trim, fit,
 metrics) take turns on the GIL while the cores run side by side; processes pay their start and
 numba's cache load once each (both pools are started, and warmed by one run per worker, before
-the clock starts). Prints both wall times and their ratio.
+the clock starts). The pools alternate for ``--rounds`` rounds; prints every wall time and the
+ratio of the best of each.
 """
 
 from __future__ import annotations
@@ -64,21 +65,26 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=16)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--accuracy", default="batch", choices=("reference", "batch"))
+    ap.add_argument("--rounds", type=int, default=2, help="interleaved rounds of each pool (default 2)")
     args = ap.parse_args()
     scenarios = _scenarios(args.runs, args.accuracy)
     one_run(scenarios[0])  # compile or load the core in this process (the threads' process)
-    results = {}
-    for name in ("threads", "processes", "threads again"):
-        pool = (cf.ThreadPoolExecutor(args.workers) if name.startswith("threads")
-                else cf.ProcessPoolExecutor(args.workers, mp_context=mp.get_context("spawn")))
-        with pool:
-            results[name] = timed(pool, scenarios, args.workers)
-    print(f"{args.runs} runs of fig1-tuned ({args.accuracy} accuracy), {args.workers} workers")
-    for name, (wall, sim) in results.items():
-        print(f"{name:>14}: wall {wall:6.2f} s, integrator {sim:6.2f} s summed, "
-              f"efficiency {sim / (wall * args.workers):.2f}")
-    thr = min(results["threads"][0], results["threads again"][0])
-    print(f"processes / threads wall: {results['processes'][0] / thr:.2f}")
+    results: dict[str, list[tuple[float, float]]] = {"threads": [], "processes": []}
+    for _ in range(args.rounds):  # interleaved, so that a change of the machine's load hits both
+        for name in results:
+            pool = (cf.ThreadPoolExecutor(args.workers) if name == "threads"
+                    else cf.ProcessPoolExecutor(args.workers, mp_context=mp.get_context("spawn")))
+            with pool:
+                results[name].append(timed(pool, scenarios, args.workers))
+    print(f"{args.runs} runs of fig1-tuned ({args.accuracy} accuracy), {args.workers} workers, "
+          f"{args.rounds} interleaved rounds")
+    for name, rounds in results.items():
+        for wall, sim in rounds:
+            print(f"{name:>10}: wall {wall:6.2f} s, integrator {sim:6.2f} s summed, "
+                  f"efficiency {sim / (wall * args.workers):.2f}")
+    best = {name: min(w for w, _ in rounds) for name, rounds in results.items()}
+    print(f"best wall: threads {best['threads']:.2f} s, processes {best['processes']:.2f} s, "
+          f"processes / threads {best['processes'] / best['threads']:.2f}")
 
 
 if __name__ == "__main__":

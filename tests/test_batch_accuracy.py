@@ -138,3 +138,16 @@ def test_batch_decisions_and_headline_metrics_match_the_reference_on_uncertain_v
                  else (0.0 if math.isfinite(b.metrics[name]) == math.isfinite(r.metrics[name]) else math.inf)
                  for b, r in zip(batch, ref)]
         assert max(diffs, default=0.0) <= bound, (name, diffs)
+
+
+def test_a_sweep_override_flies_every_run_at_batch_accuracy(tmp_path):
+    from hsavctl.sweep.expand import load_sweep
+
+    spec = yaml.safe_load(STUDY.read_text())
+    spec.update(base=str(TUNED), samples=3, overrides=["outputs.recording=false", "simulation.accuracy=batch"])
+    path = tmp_path / "batch.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    runs = load_sweep(path).runs
+    assert len(runs) == 3
+    assert {(r.scenario.simulation.accuracy, r.scenario.simulation.integrator, r.scenario.simulation.tolerance)
+            for r in runs} == {("batch", "bs3", 1e-5)}
