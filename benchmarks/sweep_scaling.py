@@ -16,10 +16,12 @@ and prints per configuration: the wall time, the efficiency (summed integrator t
 workers), the median steps and right-hand-side evaluations per run, and the per-run cost split into
 
 * simulation: the integrator's ``simulation_wall_time_s`` (summary.json ``integrator``);
-* in-run overhead: the run's ``wall_time_s`` metric minus the simulation (trim, network fit,
-  metrics, writing Parquet / the recording);
-* sweep overhead: ``wall x workers / runs`` minus the run's ``wall_time_s`` (CLI start, expansion,
-  worker start and first-run numba cache load, dispatch, summary.parquet);
+* in-run overhead: the run's ``wall_time_s`` metric (from the start of the run to its metrics)
+  minus the simulation: trim, network fit, problem build, the core's thread, naming the columns,
+  and a worker's first-run loads (numba cache, network fits), averaged over the runs;
+* sweep overhead: ``wall x workers / runs`` minus the run's ``wall_time_s``: the worker's
+  validation of the task, the metrics and the writing of the run folder, CLI start, expansion,
+  worker start, dispatch, summary.parquet;
 
 and the bytes the sweep folder's files hold (``outputs.timeseries``: ``failed`` by default).
 ``--parts N`` also times, in this process, N runs of the same vehicles through the worker's own
@@ -190,8 +192,8 @@ def main() -> None:
               f"{r['steps']:>6.0f} {r['nfev']:>6.0f} {r['per_run_s']:>6.3f} {r['simulation_s']:>6.3f} "
               f"{r['in_run_overhead_s']:>6.3f} {r['sweep_overhead_s']:>6.3f} {r['bytes'] / 1e6:>7.2f}")
     print("efficiency = summed integrator time / (wall x workers); s/run = wall x workers / runs; in-run = the "
-          "run's wall_time_s - sim s (trim, fit, metrics, writing); sweep = s/run - the run's wall_time_s "
-          "(start-up, expansion, dispatch, summary)")
+          "run's wall_time_s - sim s (trim, fit, build, first-run loads); sweep = s/run - the run's wall_time_s "
+          "(validation, metrics, writing the run folder, start-up, expansion, dispatch, summary)")
     for accuracy in accuracies if args.parts else ():
         split = parts(args.parts, accuracy)
         print(f"per-run parts of run_task, {accuracy}, {args.parts} runs in one process [ms]: "
