@@ -100,7 +100,7 @@ def _compiled_core(integrator: int, law_name: str, rhs):
         ys = np.empty((n_st, m if m > 0 else 1))  # the stiff states' stage values Y_l
         yt = np.empty(n)
         yn = np.empty(n)
-        ha = np.empty(n_st)
+        est = np.empty(n)  # the embedded error estimate
         aux = np.zeros(L.N_AUX)  # aux(y): the signals of the current state (rows, saturation time)
         auxs = np.zeros(L.N_AUX)  # the later stages' signals, unused
         aux_last = np.zeros(L.N_AUX)  # first same as last: the last stage's signals, aux(y_new)
@@ -154,13 +154,15 @@ def _compiled_core(integrator: int, law_name: str, rhs):
                 for q in range(m):
                     ys[0, q] = y[idx[q]]
                 for i in range(1, n_st):
-                    for l in range(i):
-                        ha[l] = h * a_e[i, l]
+                    # Stage by stage over contiguous rows, so that each pass vectorises.
                     for j in range(n):
-                        acc = 0.0
-                        for l in range(i):
-                            acc += ha[l] * f[l, j]
-                        yt[j] = y[j] + acc
+                        yt[j] = y[j]
+                    for l in range(i):
+                        w = h * a_e[i, l]
+                        if w != 0.0:
+                            fl = f[l]
+                            for j in range(n):
+                                yt[j] += w * fl[j]
                     # The stiff states: R_i gains h lambda sum_l (a_E - a_I)_il Y_l (f_E = f + lambda Y,
                     # f_I = -lambda Y), then Y_i = R_i / (1 + h gamma lambda).
                     for q in range(m):
@@ -176,15 +178,23 @@ def _compiled_core(integrator: int, law_name: str, rhs):
                     else:
                         closed_loop_rhs(law, t + nodes[i] * h, yt, u, p, c, f[i], auxs, s)
                 nfev += n_st - 1
+                # y_new = y + h sum_l b_l f_l (the same operations as the last stage's input when the
+                # pair is first same as last, whose last weight is 0), the estimate h sum_l e_l f_l.
+                for j in range(n):
+                    yn[j] = y[j]
+                    est[j] = 0.0
+                for l in range(n_st):
+                    wb = h * b_w[l]
+                    we = h * e_w[l]
+                    fl = f[l]
+                    if wb != 0.0:
+                        for j in range(n):
+                            yn[j] += wb * fl[j]
+                    for j in range(n):
+                        est[j] += we * fl[j]
                 err2 = 0.0
                 for j in range(n):
-                    acc = 0.0
-                    e = 0.0
-                    for l in range(n_st):
-                        acc += b_w[l] * f[l, j]
-                        e += e_w[l] * f[l, j]
-                    yn[j] = y[j] + h * acc
-                    r = h * e / (atol[j] + rtol * max(abs(y[j]), abs(yn[j])))
+                    r = est[j] / (atol[j] + rtol * max(abs(y[j]), abs(yn[j])))
                     err2 += r * r
                 err = math.sqrt(err2 / n)
                 if not math.isfinite(err):
