@@ -82,8 +82,12 @@ def test_the_batch_preset_sets_only_what_is_not_given():
     assert (batch.integrator, batch.tolerance) == (BATCH_ACCURACY["integrator"], BATCH_ACCURACY["tolerance"])
     assert Simulation(accuracy="batch", tolerance=1e-7).tolerance == 1e-7
     assert Simulation(accuracy="batch", integrator="tsit5").integrator == "tsit5"
-    # The resolved section (what scenario.yaml saves) reads back the same.
-    assert Simulation(**batch.model_dump()) == batch
+    # The resolved section (what scenario.yaml saves, and the run id hashes) holds the choice itself,
+    # not the preset's name: it reads back as the same integration, and a reference section's dump
+    # is what it was before the preset existed.
+    assert "accuracy" not in batch.model_dump() and "accuracy" not in ref.model_dump()
+    assert Simulation(**batch.model_dump()).model_dump() == batch.model_dump()
+    assert Simulation(integrator="bs3", tolerance=1e-5).model_dump() == batch.model_dump()
 
 
 @lru_cache(maxsize=None)

@@ -219,10 +219,11 @@ BATCH_ACCURACY = {"integrator": "bs3", "tolerance": 1e-5}
 
 class Simulation(Strict):
     accuracy: Literal["reference", "batch"] = Field(
-        default="reference",
+        default="reference", exclude=True,
         description="reference: the integrator and tolerance as given (defaults tsit5, 1e-9); batch: for "
                     "Monte-Carlo work, the defaults become bs3 at tolerance 1e-5, with the pass/fail decisions "
-                    "of the reference runs (docs/batch-accuracy.md); a field given explicitly keeps its value")
+                    "of the reference runs (docs/batch-accuracy.md); a field given explicitly keeps its value. "
+                    "Not saved: the resolved scenario holds the integrator and tolerance it chose")
     duration_s: float = Field(default=60.0, gt=0, le=100_000, description="Simulated time [s]")
     integrator: Literal["tsit5", "dopri5", "rk4", "ark324", "ark436", "bs3"] = Field(
         default="tsit5",
