@@ -10,9 +10,10 @@ from hsavctl.sim.recorder import (COL_AUX, COL_MACH, COL_STATE, COL_TIME, COL_TR
                                   OUT_AUX, OUT_STATE, ROW_BLOCK)
 from hsavctl.sim.rhs import (MEAS_STATE, N_INPUT, U_ELEV_DELTA, U_H_CMD, U_NOISE_IDX, U_THR_DELTA,  # noqa: F401
                              U_V_CMD, closed_loop_rhs, command_filter, profile_value, rhs_of, variant)
-from hsavctl.sim.tableaux import (_DOPRI5, _RK54_TABLEAUX, _TSIT5, _TSIT5_DENSE, ADDITIVE, ARK324, ARK436, BS3,  # noqa: F401
-                                  DOPRI5, INTEGRATOR_ARK324, INTEGRATOR_ARK436, INTEGRATOR_BS3, INTEGRATOR_DOPRI5, INTEGRATOR_RK4,
-                                  INTEGRATOR_TSIT5, TSIT5, AdditiveTableau, Tableau)
+from hsavctl.sim.tableaux import (_DOPRI5, _RK54_TABLEAUX, _TSIT5, _TSIT5_DENSE, ADDITIVE,  # noqa: F401
+                                  ARK324, ARK436, BS3, DOPRI5, INTEGRATOR_ARK324, INTEGRATOR_ARK436,
+                                  INTEGRATOR_BS3, INTEGRATOR_DOPRI5, INTEGRATOR_RK4, INTEGRATOR_TSIT5, TSIT5,
+                                  AdditiveTableau, Tableau)
 
 
 def simulate(law, settings, arrays, out, stop):
