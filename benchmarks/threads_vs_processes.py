@@ -6,7 +6,7 @@ for the runs of a Monte-Carlo batch: the same runs, the same worker count, wall 
 
 Each run is what a sweep's worker does short of writing its folder: validate the scenario, build
 the problem (trim, network fit), run the core, name the columns and compute the metrics
-(``hsavctl.runner.simulate``). Threads share one process, so the Python parts (trim, fit,
+(``hsavctl.api.simulate``). Threads share one process, so the Python parts (trim, fit,
 metrics) take turns on the GIL while the cores run side by side; processes pay their start and
 numba's cache load once each (both pools are started, and warmed by one run per worker, before
 the clock starts). The pools alternate for ``--rounds`` rounds; prints every wall time and the
@@ -44,12 +44,10 @@ def _scenarios(runs: int, accuracy: str) -> list[dict]:
 
 def one_run(data: dict) -> float:
     """Simulate one scenario (no files); returns the integrator's wall time [s]."""
-    from hsavctl.api import vehicle_of
+    from hsavctl.api import simulate
     from hsavctl.config.schema import Scenario
-    from hsavctl.runner import simulate
 
-    scenario = Scenario.model_validate(data)
-    run = simulate(scenario, vehicle_of(scenario))
+    run = simulate(Scenario.model_validate(data))
     return float(run.details["integrator"]["simulation_wall_time_s"]) if "integrator" in run.details else 0.0
 
 

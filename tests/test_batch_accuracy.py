@@ -17,7 +17,7 @@ import yaml
 from hsavctl.config.loader import load_scenario_and_vehicle
 from hsavctl.config.schema import BATCH_ACCURACY, Simulation
 from hsavctl.control import layout as L
-from hsavctl.runner import simulate
+from hsavctl.api import simulate
 from hsavctl.sim import core, driver
 from hsavctl.sim.tableaux import ARK324, ARK436, BS3
 from hsavctl.vehicle.layout import H
