@@ -85,7 +85,7 @@ def arm_results(rows: Sequence[Mapping[str, Any]], criteria: Sequence[str], arms
     for arm in (list(arms) or [None]):
         members = [r for r in rows if arm is None or r.get("arm") == arm]
         n = len(members)
-        by_status: dict[str, int] = {k: 0 for k in ("ok", "diverged", "failed")}
+        by_status: dict[str, int] = dict.fromkeys(("ok", "diverged", "failed"), 0)
         for r in members:
             by_status[r["status"]] = by_status.get(r["status"], 0) + 1
         k_pass = sum(1 for r in members if passed(r))

@@ -51,4 +51,4 @@ def _versions(kind: str) -> dict[str, str]:
 
 
 def _utc() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")

@@ -5,7 +5,8 @@ from __future__ import annotations
 import contextlib
 from collections.abc import Iterable, Iterator
 
-from hsavctl.sweep.executors import PIN_THREADS, InputError, RunResult, RunTask, SweepError, _died, run_task  # noqa: F401
+from hsavctl.errors import InputError
+from hsavctl.sweep.executors import PIN_THREADS, RunResult, RunTask, SweepError, _died, run_task
 
 
 @contextlib.contextmanager

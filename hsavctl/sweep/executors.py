@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from hsavctl import logs
-from hsavctl.errors import HsavError, InputError, OutputError
+from hsavctl.errors import HsavError, OutputError
 from hsavctl.sweep.outputs import OutputPolicy
 
 _LOG = logs.get_logger("sweep")

@@ -22,8 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from hsavctl.errors import RunFolderError
-from hsavctl.io import run_folder as RF
-from hsavctl.io import run_folder_read as RR
+from hsavctl.io import run_folder as RF, run_folder_read as RR
 from hsavctl.io.atomic import atomic_path, write_text_atomic
 from hsavctl.sweep.stats import Proportion
 
