@@ -20,19 +20,17 @@ def _folder_lock(sweep_dir: Path, kind: str = "sweep"):
         yield
         return
     path = sweep_dir / ".lock"
-    try:
-        fh = open(path, "a+")
-    except OSError as exc:
-        raise OutputError(f"{sweep_dir}: cannot write the {kind} folder there: {exc.strerror or exc}") from None
-    try:
+    with contextlib.ExitStack() as stack:  # closes the lock file however the block ends
+        try:
+            fh = stack.enter_context(open(path, "a+"))
+        except OSError as exc:
+            raise OutputError(f"{sweep_dir}: cannot write the {kind} folder there: {exc.strerror or exc}") from None
         try:
             fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:  # a busy folder is the caller's input, not a failed run: exit 2
             raise InputError(f"{sweep_dir} is in use by another hsavctl {kind}; wait for it to end "
                              "or choose another --out") from None
         yield
-    finally:
-        fh.close()
 
 
 def _versions(kind: str) -> dict[str, str]:

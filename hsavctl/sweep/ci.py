@@ -218,7 +218,7 @@ def summary_markdown(results, *, worst: int = 10) -> str:
                     f"{_pct(lo)} - {_pct(hi)}"])
         arm_col = ["l"] if results.arms else []
         lines += ["### Criteria", "", markdown_table((["arm"] if results.arms else []) + [
-            "criterion", "bound", "violated", "95 % interval"], rows, arm_col + ["l", "l", "r", "r"]), ""]
+            "criterion", "bound", "violated", "95 % interval"], rows, [*arm_col, "l", "l", "r", "r"]), ""]
     passes = _passes(criteria)
     failing = sum(1 for r in results.rows() if not passes(r))
     bad = [r for r in results.worst(worst) if not passes(r)]

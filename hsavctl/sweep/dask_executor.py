@@ -122,7 +122,7 @@ class DaskExecutor:
                     where = getattr(exc, "last_worker", None)
                     result = _died(task, "dask KilledWorker" + (f" on {where.address}" if where else "")
                                    + "; see that worker's log")
-                except Exception as exc:
+                except Exception as exc:  # noqa: BLE001 - any failure of a future is that run's failure, reported
                     result = RunResult(task.index, task.run_id, "failed", f"{type(exc).__name__}: {exc}",
                                        None, 0.0)
                 yield result

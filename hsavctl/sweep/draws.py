@@ -36,8 +36,9 @@ _U_EPS = 1e-12
 
 def grid_points(sweep: Sweep) -> list[dict[str, Any]]:
     """The cartesian product of the ``values`` axes, in file order (last axis fastest)."""
-    axes = [(name, p.values) for name, p in sweep.parameters.items() if p.kind == "values"]
-    return [dict(zip([n for n, _ in axes], combo)) for combo in itertools.product(*[v for _, v in axes])]
+    axes = [(name, p.grid_values) for name, p in sweep.parameters.items() if p.kind == "values"]
+    names = [n for n, _ in axes]
+    return [dict(zip(names, combo, strict=True)) for combo in itertools.product(*[v for _, v in axes])]
 
 
 def draw_samples(sweep: Sweep) -> list[dict[str, float]]:
@@ -55,9 +56,11 @@ def draw_samples(sweep: Sweep) -> list[dict[str, float]]:
             draw = {}
             for name, p in dists:
                 if p.kind == "uniform":
-                    draw[name] = float(rng.uniform(p.uniform[0], p.uniform[1]))
+                    low, high = p.uniform_bounds
+                    draw[name] = float(rng.uniform(low, high))
                 else:
-                    draw[name] = float(rng.normal(p.normal.mean, p.normal.std))
+                    dist = p.normal_dist
+                    draw[name] = float(rng.normal(dist.mean, dist.std))
             out.append(draw)
         return out
     from scipy.stats import norm, qmc
@@ -72,13 +75,14 @@ def draw_samples(sweep: Sweep) -> list[dict[str, float]]:
     out = []
     for row in u:
         draw = {}
-        for (name, p), x in zip(dists, row):
+        for (name, p), x in zip(dists, row, strict=True):  # a point has one coordinate per distribution
             if p.kind == "uniform":
-                lo, hi = p.uniform
+                lo, hi = p.uniform_bounds
                 draw[name] = float(lo + x * (hi - lo))
             else:
                 x = min(max(float(x), _U_EPS), 1.0 - _U_EPS)
-                draw[name] = float(norm.ppf(x, loc=p.normal.mean, scale=p.normal.std))
+                dist = p.normal_dist
+                draw[name] = float(norm.ppf(x, loc=dist.mean, scale=dist.std))
         out.append(draw)
     return out
 

@@ -114,7 +114,7 @@ def run_task(task: RunTask) -> RunResult:
         summary = read_summary(run.path)
     except OutputError as exc:  # the folder cannot be written (a full disk): the sweep stops, not the run fails
         return RunResult(task.index, task.run_id, UNWRITABLE, str(exc), None, time.perf_counter() - t0, where)
-    except Exception as exc:  # a bug: no run directory
+    except Exception as exc:  # noqa: BLE001 - a bug: the worker reports any failure to the sweep, no run directory
         return RunResult(task.index, task.run_id, "failed", f"{type(exc).__name__}: {exc}", None,
                          time.perf_counter() - t0, where)
     return RunResult(task.index, task.run_id, summary["status"], summary.get("reason") or "", summary,

@@ -168,7 +168,8 @@ def stream_sweep(path: Path | str, *, whole: bool = True):
     # parameters: every grid value, both uniform bounds and the normal's mean must make a valid scenario
     for data_of_arm in arm_data.values():
         for name, p in sweep.parameters.items():
-            probes = p.values if p.kind == "values" else p.uniform if p.kind == "uniform" else [p.normal.mean]
+            probes = (p.grid_values if p.kind == "values" else list(p.uniform_bounds) if p.kind == "uniform"
+                      else [p.normal_dist.mean])
             probe_values(data_of_arm, f"parameters.{name}", name, probes, display=display, lines=lines,
                          base_dir=base_dir)
 
@@ -231,7 +232,9 @@ def _with_values(data: Mapping, values: Mapping[str, Any]) -> dict:
 def unique_runs(specs: Sequence[RunSpec]) -> tuple[list[RunSpec], dict[str, list[int]], list[str]]:
     """``(runs, duplicates, ids)`` of runs in index order: the first of identical runs (the same
     run_id), run_id -> the indices of the later ones, and every run's id in order."""
-    runs, first, duplicates = [], set(), {}
+    runs: list[RunSpec] = []
+    first: set[str] = set()
+    duplicates: dict[str, list[int]] = {}
     for spec in specs:
         if spec.run_id in first:
             duplicates.setdefault(spec.run_id, []).append(spec.index)

@@ -13,6 +13,7 @@ ranked by status and then by how far they are beyond a bound (:func:`worst_runs`
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -26,9 +27,9 @@ from hsavctl.io import run_folder as RF, run_folder_read as RR
 from hsavctl.io.atomic import atomic_path, write_text_atomic
 from hsavctl.sweep.stats import Proportion
 
-__all__ = ["RUNS", "SUMMARY_TABLE", "MANIFEST", "run_dir", "is_sweep_dir", "wrote_sweep", "verify_run_dir", "clean_stale",
-           "row_passes", "PassRate", "pass_rate", "summary_rows", "write_summary_table", "write_manifest",
-           "remove_outputs", "read_summary_table", "read_manifest", "criteria_bounds",
+__all__ = ["RUNS", "SUMMARY_TABLE", "MANIFEST", "run_dir", "is_sweep_dir", "wrote_sweep", "verify_run_dir",
+           "clean_stale", "row_passes", "PassRate", "pass_rate", "summary_rows", "write_summary_table",
+           "write_manifest", "remove_outputs", "read_summary_table", "read_manifest", "criteria_bounds",
            "criterion_excess", "worst_runs"]
 
 RUNS = "runs"
@@ -185,7 +186,7 @@ def write_summary_table(path: Path, columns: Sequence[str], rows: Sequence[dict]
     metric_set = set(metric_names)
     arrays = [_column(c, [r.get(c) for r in rows], metric_set) for c in columns]
     fields = [pa.field(c, a.type, metadata=field_metadata(c) if c in metric_set else None)
-              for c, a in zip(columns, arrays)]  # a metric's unit and description, from the registry
+              for c, a in zip(columns, arrays, strict=True)]  # a metric's unit and description, from the registry
     table = pa.Table.from_arrays(arrays, schema=pa.schema(fields))
     table = table.replace_schema_metadata({k.encode(): str(v).encode() for k, v in metadata.items()})
     with atomic_path(path) as tmp:
@@ -200,10 +201,8 @@ def remove_outputs(sweep_dir: Path) -> None:
     """Remove summary.parquet and manifest.json so that, until the sweep ends, none is left that
     describes another state of the folder."""
     for name in (MANIFEST, SUMMARY_TABLE):
-        try:
+        with contextlib.suppress(FileNotFoundError):
             os.unlink(Path(sweep_dir) / name)
-        except FileNotFoundError:
-            pass
 
 
 # ---------------------------------------------------------------- reading
@@ -262,7 +261,8 @@ def read_manifest(sweep_dir: Path) -> dict:
         value = manifest.get(key)
         if key in manifest and (not isinstance(value, types) or isinstance(value, bool)
                                 or (isinstance(value, list) and not all(isinstance(v, str) for v in value))):
-            raise RunFolderError(f"{path}: damaged, {key!r} is {type(value).__name__}; run the sweep again with --resume")
+            raise RunFolderError(f"{path}: damaged, {key!r} is {type(value).__name__}; "
+                                 "run the sweep again with --resume")
     return manifest
 
 
@@ -291,7 +291,7 @@ def criteria_bounds(table, manifest: Mapping[str, Any]) -> dict[str, dict[str, f
 
             spec = yaml.safe_load((table.schema.metadata or {}).get(b"sweep_yaml", b"").decode() or "{}")
             criteria = parse(spec.get("criteria") if isinstance(spec, dict) else None)
-        except Exception:  # a damaged sweep_yaml only loses the bounds
+        except Exception:  # noqa: BLE001 - a damaged sweep_yaml (any parse error) only loses the bounds
             criteria = {}
     for c in table.column_names:
         if c.startswith("pass_") and c[5:] not in criteria:

@@ -182,7 +182,8 @@ def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: boo
             stop = _look(rule, counter)
         progress.started = time.monotonic()
         logs.event(_LOG, logging.INFO, "sweep %s: %d runs, %d to compute, %d reused%s", sweep.name, progress.total,
-                   len(tasks), progress.reused, f" (resumed; {stale} leftovers of killed runs removed)" if resume else "",
+                   len(tasks), progress.reused,
+                   f" (resumed; {stale} leftovers of killed runs removed)" if resume else "",
                    sweep=sweep.name, runs=progress.total, to_compute=len(tasks), reused=progress.reused, resumed=resume)
         if on_progress:
             on_progress(progress)
@@ -217,7 +218,7 @@ def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: boo
         columns, rows, metrics = S.summary_rows(plan, summaries, metric_names=metric_names())
         if stop is not None:  # the runs the sequence judged: the finished prefix, in point order
             judged = set(counter.points)
-            rows = [row for run, row in zip(plan.runs, rows) if run.pair_key in judged]
+            rows = [row for run, row in zip(plan.runs, rows, strict=True) if run.pair_key in judged]  # a row per run
         n = len(rows)
         rate = S.pass_rate(rows, sweep.criteria)
         passed, interval = rate.passed, rate.interval_95

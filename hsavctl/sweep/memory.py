@@ -41,7 +41,7 @@ def expansion_size(sweep: Sweep, samples: int | None = None) -> int:
     n = samples * max(1, len(sweep.arms or {}))
     for p in sweep.parameters.values():
         if p.kind == "values":
-            n *= len(p.values)
+            n *= len(p.grid_values)
     return n
 
 
@@ -55,12 +55,12 @@ def estimate_sweep_bytes(sweep: Sweep, scenario, *, whole: bool = True, dask: bo
     if whole:
         size = len(json.dumps(scenario.model_dump(mode="json")))
         per_run += _SCENARIO_COPIES * size + _SUMMARY_BYTES + _ROW_BYTES + ((_DASK_BYTES + size) if dask else 0)
-    return int(math.ceil(MARGIN * per_run * (expansion_size(sweep, samples) if runs is None else runs)))
+    return math.ceil(MARGIN * per_run * (expansion_size(sweep, samples) if runs is None else runs))
 
 
 def _largest_key(sweep: Sweep) -> tuple[str, str]:
     """``(key, how to shrink it)``: samples, or the grid axis of the most values."""
-    axes = {name: len(p.values) for name, p in sweep.parameters.items() if p.kind == "values"}
+    axes = {name: len(p.grid_values) for name, p in sweep.parameters.items() if p.kind == "values"}
     sizes = " x ".join(f"parameters.{name} ({n} values)" for name, n in axes.items())
     if sweep.method in SAMPLED_METHODS:
         return "samples", f"lower samples ({sweep.samples})" + (f" or the grid axes {sizes}" if axes else "")
@@ -68,7 +68,7 @@ def _largest_key(sweep: Sweep) -> tuple[str, str]:
         return "vehicles", "use a smaller vehicle set" + (f" or fewer values on the grid axes {sizes}" if axes else "")
     if not axes:
         return "arms", "use fewer arms"
-    name = max(axes, key=axes.get)
+    name = max(axes, key=lambda axis: axes[axis])
     return f"parameters.{name}", f"use fewer values: the grid is {sizes}"
 
 

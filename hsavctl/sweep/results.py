@@ -145,4 +145,5 @@ class SweepResults:
         return [dict(r) for r in SF.worst_runs(self.rows(), criteria, n, passed=lambda r: SF.row_passes(r, criteria))]
 
     def __repr__(self) -> str:
-        return f"SweepResults({self.name!r}, {self.summary.num_rows} runs, pass rate {self.pass_rate()}, path={str(self.path)!r})"
+        return (f"SweepResults({self.name!r}, {self.summary.num_rows} runs, pass rate {self.pass_rate()}, "
+                f"path={str(self.path)!r})")

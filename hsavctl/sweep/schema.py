@@ -34,7 +34,8 @@ class Parameter(Strict):
         default=None, min_length=1,
         description="A grid axis: every value is run (crossed with the other axes and the samples)")
     uniform: list[float] | None = Field(
-        default=None, min_length=2, max_length=2, description="[low, high]: drawn uniformly between the bounds [unit of the parameter]")
+        default=None, min_length=2, max_length=2,
+        description="[low, high]: drawn uniformly between the bounds [unit of the parameter]")
     normal: Normal | None = Field(default=None, description="Drawn from a normal distribution")
 
     @model_validator(mode="after")
@@ -51,6 +52,27 @@ class Parameter(Strict):
     def kind(self) -> str:
         """``"values"``, ``"uniform"`` or ``"normal"``."""
         return "values" if self.values is not None else "uniform" if self.uniform is not None else "normal"
+
+    @property
+    def grid_values(self) -> list[Any]:
+        """The grid axis ``values`` of a ``values`` parameter."""
+        if self.values is None:
+            raise ValueError(f"a {self.kind} parameter has no 'values'")
+        return self.values
+
+    @property
+    def uniform_bounds(self) -> tuple[float, float]:
+        """``(low, high)`` of a ``uniform`` parameter."""
+        if self.uniform is None:
+            raise ValueError(f"a {self.kind} parameter has no 'uniform' bounds")
+        return self.uniform[0], self.uniform[1]
+
+    @property
+    def normal_dist(self) -> Normal:
+        """The distribution of a ``normal`` parameter."""
+        if self.normal is None:
+            raise ValueError(f"a {self.kind} parameter has no 'normal' distribution")
+        return self.normal
 
 
 class Criterion(Strict):

@@ -23,6 +23,7 @@ import csv
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import NoReturn
 
 from hsavctl.errors import InputError, ScenarioError
 
@@ -94,13 +95,13 @@ def _read(path: Path, kind: str) -> tuple[list[str], list[dict[str, object]]]:
             if header is None:
                 return [], []
             header = [h.strip() for h in header]
-            rows = []
+            rows: list[dict[str, object]] = []
             for n, line in enumerate(reader, start=2):
                 if not any(cell.strip() for cell in line):
                     continue
                 if len(line) != len(header):
                     raise ValueError(f"line {n}: {len(line)} cells, the header has {len(header)}")
-                rows.append({h: cell.strip() for h, cell in zip(header, line)})
+                rows.append({h: cell.strip() for h, cell in zip(header, line, strict=True)})
             return header, rows
     import pyarrow.parquet as pq
 
@@ -127,7 +128,7 @@ def load_vehicle_set(path: Path, *, where: str = "") -> list[dict[str, float]]:
     """
     path = Path(path)
 
-    def fail(text: str):
+    def fail(text: str) -> NoReturn:
         raise ScenarioError(f"{where}{path}: {text}")
 
     try:
@@ -139,7 +140,7 @@ def load_vehicle_set(path: Path, *, where: str = "") -> list[dict[str, float]]:
              "'hsavctl vehicles draw SWEEP --out FILE'")
     try:
         header, raw = _read(path, kind)
-    except Exception as exc:  # a damaged file: exit 2 with its reason, never a traceback
+    except Exception as exc:  # noqa: BLE001 - a damaged file (csv, parquet, encoding): exit 2 with its reason
         fail(f"cannot read the vehicle set ({exc})")
     if VEHICLE_COLUMN not in header:
         fail(f"no '{VEHICLE_COLUMN}' column; a vehicle set has '{VEHICLE_COLUMN}' and one column per parameter")
@@ -161,6 +162,7 @@ def load_vehicle_set(path: Path, *, where: str = "") -> list[dict[str, float]]:
         except ValueError as exc:
             fail(f"vehicle row {i}: {exc}")
         if number != i:
-            fail(f"vehicle row {i}: '{VEHICLE_COLUMN}' is {r[VEHICLE_COLUMN]}; the rows are numbered 0, 1, ... in order")
+            fail(f"vehicle row {i}: '{VEHICLE_COLUMN}' is {r[VEHICLE_COLUMN]}; "
+                 "the rows are numbered 0, 1, ... in order")
         rows.append(values)
     return rows

@@ -47,7 +47,8 @@ class TuneOutcome:
 
 def make_executor(kind: str = "local", workers: int | None = None, scheduler: str | None = None):
     """A sweep executor: ``local`` processes or ``dask`` (a LocalCluster, or ``scheduler``). Both
-    keep their workers alive across the tune's generations and its validation; stop them with :func:`hsavctl.sweep.executors.close_executor` when done."""
+    keep their workers alive across the tune's generations and its validation; stop them with
+    :func:`hsavctl.sweep.executors.close_executor` when done."""
     from hsavctl.sweep.dask_executor import DaskExecutor
     from hsavctl.sweep.executors import LocalExecutor
     from hsavctl.workers import worker_count
