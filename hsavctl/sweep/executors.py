@@ -25,10 +25,15 @@ from collections import deque
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from hsavctl import logs
 from hsavctl.errors import HsavError, OutputError
 from hsavctl.sweep.outputs import OutputPolicy
+
+if TYPE_CHECKING:
+    from multiprocessing.connection import Connection
+    from multiprocessing.process import BaseProcess
 
 _LOG = logs.get_logger("sweep")
 
@@ -111,6 +116,8 @@ def run_task(task: RunTask) -> RunResult:
         keep = None if policy is None else (lambda run: policy.keeps(run.status.value, run.metrics))
         run = execute(loaded, out_root=Path(task.runs_dir), run_id=task.run_id, recording=task.recording,
                       keep_series=keep, decimate=policy.decimate if policy else 1, on_error="record")
+        if run.path is None:  # execute returns a Run with the folder it wrote as its path
+            raise RuntimeError(f"run {task.run_id}: execute wrote no run folder")
         summary = read_summary(run.path)
     except OutputError as exc:  # the folder cannot be written (a full disk): the sweep stops, not the run fails
         return RunResult(task.index, task.run_id, UNWRITABLE, str(exc), None, time.perf_counter() - t0, where)
@@ -206,8 +213,8 @@ class _Slot:
 
     def __init__(self, number: int):
         self.number = number
-        self.process = None
-        self.conn = None
+        self.process: BaseProcess | None = None
+        self.conn: Connection | None = None
         self.task: RunTask | None = None
         self.ready = False
         self.failures = 0  # deaths before becoming ready, in a row
@@ -226,6 +233,20 @@ class _Slot:
             self.conn.close()
         self.process = self.conn = None
         self.task, self.ready = None, False
+
+    @property
+    def live_process(self) -> BaseProcess:
+        """The started worker process."""
+        if self.process is None:
+            raise RuntimeError(f"sweep worker {self.number} is not started")
+        return self.process
+
+    @property
+    def live_conn(self) -> Connection:
+        """The pipe to the started worker process."""
+        if self.conn is None:
+            raise RuntimeError(f"sweep worker {self.number} is not started")
+        return self.conn
 
 
 class LocalExecutor:
@@ -290,7 +311,7 @@ class LocalExecutor:
                     if slot.process is not None and slot.ready and slot.task is None and pending:
                         task = pending.popleft()
                         try:
-                            slot.conn.send(task)
+                            slot.live_conn.send(task)
                         except (BrokenPipeError, OSError):  # died while idle: the task goes back
                             pending.appendleft(task)
                         else:
@@ -298,14 +319,14 @@ class LocalExecutor:
                 live = [s for s in slots if s.process is not None]
                 if not live:
                     break
-                wait([s.conn for s in live] + [s.process.sentinel for s in live], timeout=5.0)
+                wait([s.live_conn for s in live] + [s.live_process.sentinel for s in live], timeout=5.0)
                 for slot in live:
                     dead = False
                     while True:  # messages first: a worker may send its result and then die
                         try:
-                            if not slot.conn.poll():
+                            if not slot.live_conn.poll():
                                 break
-                            kind, payload = slot.conn.recv()
+                            kind, payload = slot.live_conn.recv()
                         except (EOFError, OSError):
                             dead = True
                             break
@@ -314,9 +335,9 @@ class LocalExecutor:
                         elif kind == "done":
                             slot.task = None
                             yield payload
-                    if dead or not slot.process.is_alive():
-                        slot.process.join(timeout=5.0)
-                        code = slot.process.exitcode
+                    if dead or not slot.live_process.is_alive():
+                        slot.live_process.join(timeout=5.0)
+                        code = slot.live_process.exitcode
                         lost = slot.task
                         if not slot.ready:
                             slot.failures += 1
@@ -349,7 +370,7 @@ class LocalExecutor:
                 slot.process.terminate()  # SIGTERM: runner.execute removes its .partial folder
             else:
                 with contextlib.suppress(OSError, ValueError):
-                    slot.conn.send(None)
+                    slot.live_conn.send(None)
         deadline = time.monotonic() + 10.0
         for p in procs:
             p.join(timeout=max(0.1, deadline - time.monotonic()))
