@@ -82,7 +82,8 @@ def arm_results(rows: Sequence[Mapping[str, Any]], criteria: Sequence[str], arms
                 passed) -> list[ArmResult]:
     """One :class:`ArmResult` per arm in ``arms`` order (``[None]``-keyed when ``arms`` is empty)."""
     out = []
-    for arm in (list(arms) or [None]):
+    every: list[str | None] = [*arms] or [None]
+    for arm in every:
         members = [r for r in rows if arm is None or r.get("arm") == arm]
         n = len(members)
         by_status: dict[str, int] = dict.fromkeys(("ok", "diverged", "failed"), 0)

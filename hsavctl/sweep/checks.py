@@ -14,7 +14,7 @@ import os
 import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 from hsavctl.config.loader import (
     LineMap,
@@ -75,7 +75,7 @@ def _check(data: dict, *, display: str, line_map: LineMap, base_dir: Path,
     return loaded.scenario, loaded.vehicle
 
 
-def _fail(display: str, lines: LineMap, key: str, text: str) -> None:
+def _fail(display: str, lines: LineMap, key: str, text: str) -> NoReturn:
     raise ScenarioError(_where(display, lines, key) + text)
 
 

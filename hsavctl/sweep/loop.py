@@ -171,7 +171,7 @@ def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: boo
                 progress.add(found.get("status", "failed"))
                 progress.reused += 1
                 if counter is not None:
-                    counter.finish(run.run_id, policy.passes(found.get("status"), found.get("metrics") or {}))
+                    counter.finish(run.run_id, policy.passes(found.get("status", "failed"), found.get("metrics") or {}))
             else:
                 tasks.append(RunTask(run.index, run.run_id, run.scenario.model_dump(mode="json"),
                                      vehicle_data[run.scenario.vehicle], runs_abs, recording, policy))
@@ -207,7 +207,7 @@ def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: boo
                         on_progress(progress)
                     if counter is not None:
                         s = summaries[result.run_id]
-                        counter.finish(result.run_id, policy.passes(s.get("status"), s.get("metrics") or {}))
+                        counter.finish(result.run_id, policy.passes(s.get("status", "failed"), s.get("metrics") or {}))
                         if (stop := _look(rule, counter)) is not None:
                             break  # closing the map abandons the runs in flight
         except KeyboardInterrupt:
@@ -216,7 +216,8 @@ def run_sweep(plan, *, out: Path, executor, resume: bool = False, recording: boo
                 "run the same command with --resume to finish the sweep") from None
 
         columns, rows, metrics = S.summary_rows(plan, summaries, metric_names=metric_names())
-        if stop is not None:  # the runs the sequence judged: the finished prefix, in point order
+        if stop is not None and counter is not None:  # (a stop is looked for with a counter only)
+            # the runs the sequence judged: the finished prefix, in point order
             judged = set(counter.points)
             rows = [row for run, row in zip(plan.runs, rows, strict=True) if run.pair_key in judged]  # a row per run
         n = len(rows)
@@ -259,7 +260,7 @@ def _check_memory(plan, executor) -> None:
     if problem is not None:
         raise InputError(f"{plan.path}: {problem[0]}: {problem[1]}")
     local = getattr(executor, "scheduler", None) is None  # a remote cluster's workers have their own memory
-    problem = workers_memory_problem(plan.runs, executor.workers) if local else None
-    if problem is not None:
-        raise InputError(f"{plan.path}: {problem}")
+    workers_problem = workers_memory_problem(plan.runs, executor.workers) if local else None
+    if workers_problem is not None:
+        raise InputError(f"{plan.path}: {workers_problem}")
 

@@ -76,7 +76,7 @@ def newcombe_paired_interval(both: int, only_a: int, only_b: int, neither: int,
     l1, u1 = wilson_interval(e + f, n, confidence)
     l2, u2 = wilson_interval(e + g, n, confidence)
     margins = (e + f) * (g + h) * (e + g) * (f + h)
-    num = e * h - f * g
+    num: float = e * h - f * g
     if num > 0:
         num = max(num - n / 2.0, 0.0)
     phi = num / math.sqrt(margins) if margins else 0.0

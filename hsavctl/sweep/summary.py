@@ -176,9 +176,10 @@ def load_report(sweep_dir: Path, *, worst: int = 5) -> SweepReport:
     n = len(rows)
     spreads = []
     for name in metrics:
-        count, q = spread([r.get(name) for r in rows])
-        spreads.append(MetricSpread(name, count, n - count, *q, unit=getattr(metric_of(table, name), "unit", None)))
-    bad = worst_runs(rows, criteria, worst, passed=lambda r: SF.row_passes(r, criteria))
+        count, (low, p5, median, p95, high) = spread([r.get(name) for r in rows])
+        spreads.append(MetricSpread(name, count, n - count, low, p5, median, p95, high,
+                                    unit=getattr(metric_of(table, name), "unit", None)))
+    bad = [dict(r) for r in worst_runs(rows, criteria, worst, passed=lambda r: SF.row_passes(r, criteria))]
     from hsavctl.sweep.results import SweepResults
 
     results = SweepResults(sweep_dir, table, manifest)
