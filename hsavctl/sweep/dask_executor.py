@@ -5,7 +5,8 @@ from __future__ import annotations
 import contextlib
 from collections.abc import Iterable, Iterator
 
-from hsavctl.sweep.executors import PIN_THREADS, InputError, RunResult, RunTask, SweepError, _died, run_task  # noqa: F401
+from hsavctl.errors import InputError
+from hsavctl.sweep.executors import PIN_THREADS, RunResult, RunTask, SweepError, _died, run_task
 
 
 @contextlib.contextmanager
@@ -121,7 +122,7 @@ class DaskExecutor:
                     where = getattr(exc, "last_worker", None)
                     result = _died(task, "dask KilledWorker" + (f" on {where.address}" if where else "")
                                    + "; see that worker's log")
-                except Exception as exc:
+                except Exception as exc:  # noqa: BLE001 - any failure of a future is that run's failure, reported
                     result = RunResult(task.index, task.run_id, "failed", f"{type(exc).__name__}: {exc}",
                                        None, 0.0)
                 yield result
