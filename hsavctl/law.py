@@ -43,6 +43,7 @@ ends the run as ``failed`` with that reason.
 
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple
 
@@ -142,10 +143,10 @@ _COMPILED = ("strict_feedback_terms", "aerodynamics", "plant_derivatives", "velo
 
 def __getattr__(name: str):
     """The compiled pieces a law calls (hsavctl/control/law_parts.py), imported on first use so
-    that declaring and validating a scenario does not load numba."""
+    that declaring and validating a scenario does not load numba (nor does fitting the networks:
+    control/weights.py ``fit_sources`` follows import statements, and this module is not one of
+    the fit's)."""
     if name in _COMPILED:
-        from hsavctl.control import law_parts
-
-        return getattr(law_parts, name)
+        return getattr(importlib.import_module("hsavctl.control.law_parts"), name)
     raise AttributeError(f"module 'hsavctl.law' has no attribute {name!r}")
 

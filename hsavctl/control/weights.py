@@ -78,6 +78,22 @@ _IMPORT = re.compile(r"^[ \t]*(?:from[ \t]+(hsavctl[\w.]*)[ \t]+import[ \t]+(\([
                      r"|import[ \t]+(hsavctl[\w.]*))", re.M)
 
 
+def _run_time_lines(text: str) -> str:
+    """``text`` without the bodies of ``if TYPE_CHECKING:`` blocks (imports for the type checker
+    only: the fit never runs them)."""
+    out, skip = [], None
+    for line in text.splitlines():
+        indent = len(line) - len(line.lstrip())
+        if skip is not None and (not line.strip() or indent > skip):
+            continue
+        skip = None
+        if line.split("#", 1)[0].strip() in ("if TYPE_CHECKING:", "if typing.TYPE_CHECKING:"):
+            skip = indent
+            continue
+        out.append(line)
+    return "\n".join(out)
+
+
 def fit_sources(package_dir: Path = _PACKAGE_DIR) -> list[Path]:
     """The source files the fit runs: this module and every hsavctl module it imports, directly or
     through another (the vehicle model and its layout, trim, the RBF basis, the schema), with
@@ -90,7 +106,7 @@ def fit_sources(package_dir: Path = _PACKAGE_DIR) -> list[Path]:
     start = package_dir / "control" / "weights.py"
     seen, todo = {start}, [start]
     while todo:
-        text = todo.pop().read_text(encoding="utf-8")
+        text = _run_time_lines(todo.pop().read_text(encoding="utf-8"))
         for m in _IMPORT.finditer(text):
             base = (m.group(1) or m.group(3)).split(".")[1:]
             found = [_module_file(package_dir, base[:k]) for k in range(1, len(base) + 1)]

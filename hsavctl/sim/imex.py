@@ -256,7 +256,7 @@ def _compiled_core(integrator: int, law_name: str, rhs):
         if (status == L.NONFINITE or status == L.STEP_FLOOR) and (
                 aux[L.A_LAW_FAULT] != 0.0 or auxs[L.A_LAW_FAULT] != 0.0 or aux_last[L.A_LAW_FAULT] != 0.0):
             status = L.LAW_NONFINITE  # the law's command, not the vehicle, went non-finite
-        return RunStats(rows, t, steps, sat_e, sat_t, rejected, nfev, status)
+        return RunStats(rows, t, steps, sat_e, sat_t, rejected, nfev, status)  # type: ignore[arg-type]  # rows: numba's int64
 
     return njit(**options("fma", called_from="python", nogil=True))(
         specialise(imex_core, f"{law_name}_ark{integrator}", closed_loop_rhs=rhs))
