@@ -70,7 +70,7 @@ def _file_law(kind: str, base_dir: Path) -> FoundLaw:
     if known is not None and known[0] == stamp:
         return known[1]
     digest = hashlib.sha256(source).hexdigest()[:16]
-    module = _load_module(path, digest)
+    module = _load_module(path, digest, source)
     cls = getattr(module, cls_name, None)
     if cls is None:
         found = sorted(n for n, v in vars(module).items()
@@ -82,9 +82,11 @@ def _file_law(kind: str, base_dir: Path) -> FoundLaw:
     return law
 
 
-def _load_module(path: Path, digest: str):
-    """Import the file ``path`` as a module of its own (named after the file and its digest, so that
-    an edited file is a new module and the compile cache keeps both apart)."""
+def _load_module(path: Path, digest: str, source: bytes):
+    """The file ``path`` as a module of its own, named after the file and its digest (an edited file
+    is a new module, and the compile cache keeps both apart), executed from ``source``, the bytes
+    the digest is of: not from a ``__pycache__`` entry, which Python takes as current while the
+    file's size and modification second are unchanged, and which is not written."""
     name = f"hsavctl_law_{_identifier(path.stem)}_{digest}"
     if name in sys.modules:
         return sys.modules[name]
@@ -94,7 +96,7 @@ def _load_module(path: Path, digest: str):
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
     try:
-        spec.loader.exec_module(module)
+        exec(compile(source, str(path), "exec", dont_inherit=True), module.__dict__)
     except SyntaxError as exc:
         del sys.modules[name]
         raise LawError(f"{exc.filename}:{exc.lineno}: {exc.msg}") from None
