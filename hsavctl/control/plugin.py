@@ -21,7 +21,7 @@ import numpy as np
 from hsavctl.control import layout as L
 from hsavctl.control.contract import LawRecord, Sizes
 from hsavctl.control.references import H_D, H_D1, H_D2, H_D3, N_REF, V_D, V_D1
-from hsavctl.control.registry import FoundLaw, LawError, _identifier
+from hsavctl.control.registry import FoundLaw, LawError, _identifier, control_function, where_in
 from hsavctl.jit import options
 from hsavctl.law import DesignPoint, Law, TrimPoint
 from hsavctl.numba_cache import specialise
@@ -121,10 +121,7 @@ def _binding(found: FoundLaw, name: str) -> Binding:
     or cache entry of their own; the right-hand side that inlines them is cached under ``name``)."""
     from numba import njit
 
-    fn = found.cls.__dict__["control"]
-    fn = fn.__func__ if isinstance(fn, staticmethod) else fn
-    fn = getattr(fn, "py_func", fn)
-    control = njit(**options("fma", inline=True, cache=False))(fn)
+    control = njit(**options("fma", inline=True, cache=False))(control_function(found.cls))
     return Binding(name, njit(**options(inline=True, cache=False))(
         specialise(_law_controls, name, user_control=control)))
 
@@ -170,9 +167,7 @@ def dry_run(found: FoundLaw, law, x0: np.ndarray, model: np.ndarray) -> None:
     there, on arrays of its declared sizes: an index past its states or signals, an exception, or
     a result that is not two numbers is a LawError at its line, before anything is compiled (the
     compiled code does not check indices)."""
-    fn = found.cls.__dict__["control"]
-    fn = getattr(fn.__func__ if isinstance(fn, staticmethod) else fn, "py_func", None) or \
-        (fn.__func__ if isinstance(fn, staticmethod) else fn)
+    fn = control_function(found.cls)
     cls = found.cls
     ref = np.zeros(N_REF)
     ref[H_D], ref[V_D] = x0[H], x0[V]  # h_d = h, V_d = V: the trim, no command yet
@@ -182,8 +177,6 @@ def dry_run(found: FoundLaw, law, x0: np.ndarray, model: np.ndarray) -> None:
     try:
         got = fn(*args)
     except Exception as exc:  # noqa: BLE001 - a law's own code may raise anything: a LawError at its line
-        from hsavctl.control.registry import where_in
-
         raise LawError(f"{where_in(exc, found.source) if found.source else found.kind}: {cls.__name__}.control "
                        f"failed at the initial trim: {type(exc).__name__}: {exc}") from None
     if not (isinstance(got, tuple) and len(got) == 2 and all(isinstance(v, int | float) for v in got)):

@@ -148,6 +148,14 @@ def _line(obj) -> str:
         return getattr(obj, "__qualname__", repr(obj))
 
 
+def control_function(cls: type[Law]):
+    """The plain Python function of a law's ``control`` (a staticmethod, possibly a numba
+    dispatcher already: its Python function), found along the class's bases."""
+    fn = inspect.getattr_static(cls, "control")
+    fn = fn.__func__ if isinstance(fn, staticmethod) else fn
+    return getattr(fn, "py_func", fn)
+
+
 def check_law(cls, kind: str) -> type[Law]:
     """``cls`` when it is a usable law (hsavctl/law.py), else a LawError naming what is wrong."""
     if not (isinstance(cls, type) and issubclass(cls, Law)):
@@ -171,9 +179,7 @@ def check_law(cls, kind: str) -> type[Law]:
     for s in cls.states:
         if not s.typical > 0:
             raise LawError(f"{at}: {cls.__name__}: state {s.name}: typical must be > 0, got {s.typical}")
-    fn = inspect.getattr_static(cls, "control")
-    fn = fn.__func__ if isinstance(fn, staticmethod) else fn
-    fn = getattr(fn, "py_func", fn)  # a numba dispatcher: its Python function
+    fn = control_function(cls)
     if fn is Law.control:
         raise LawError(f"{at}: {cls.__name__} declares no control(t, x, ref, trim, k, z, dz, out, model)")
     try:

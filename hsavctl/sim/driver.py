@@ -18,7 +18,6 @@ from hsavctl.config.schema import (
     DscNominalController,
     LinearController,
     OpenLoopController,
-    Profile,
     Scenario,
 )
 from hsavctl.control import laws, layout as L, plugin
@@ -27,6 +26,7 @@ from hsavctl.control.weights import NetworkSet, build_networks
 from hsavctl.declarations import NETWORKS, STATUS
 from hsavctl.law import LawParameters, Signal, State
 from hsavctl.sim import core
+from hsavctl.sim.inputs import events, noise_block, profile_block
 from hsavctl.sim.records import Arrays, Events, LawRecord, RunStats, Settings, Sizes
 from hsavctl.vehicle.params import Vehicle, pack
 from hsavctl.vehicle.trim import Trim, trim
@@ -98,88 +98,9 @@ class SimulationResult:
     law_columns: dict[str, tuple[str, str]] = field(default_factory=dict)  # a law's own: name -> (unit, description)
 
 
-def _events(items, time_attr: str, value_attr: str, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-    t = np.array([getattr(e, time_attr) for e in items], dtype=np.float64)
-    v = np.array([getattr(e, value_attr) * scale for e in items], dtype=np.float64)
-    return t, v
-
-
 def _transposed(centres: np.ndarray) -> np.ndarray:
     """Centres (N, d) as the core wants them: (d, N), each coordinate contiguous."""
     return np.ascontiguousarray(centres.T)
-
-
-def _noise_block(scenario: Scenario) -> np.ndarray:
-    """Sensor noise samples (n x 5, flattened) drawn from the scenario's seed, or empty."""
-    sens = scenario.sensors
-    if not sens.noise.any():
-        return np.zeros(0)
-    n = math.floor(scenario.simulation.duration_s * sens.sample_rate_hz + 1e-9) + 1
-    sd = sens.noise
-    sigma = np.array([sd.velocity_ft_s, math.radians(sd.flight_path_angle_deg), sd.altitude_ft,
-                      math.radians(sd.angle_of_attack_deg), math.radians(sd.pitch_rate_deg_s)])
-    rng = np.random.default_rng(sens.seed)
-    return (rng.standard_normal((n, L.N_MEAS)) * sigma).ravel()
-
-
-def _profile_block(profile: Profile) -> tuple[np.ndarray, np.ndarray]:
-    """The profile packed for the core (see control/layout.py), and its kinks (step boundaries)."""
-    pieces = []  # piecewise-linear parts as (times, values), each 0 before and held after
-    for r in profile.ramps:
-        pieces.append((np.array([r.time_s, r.time_s + r.duration_s]), np.array([0.0, r.change])))
-    if profile.table:
-        tab = np.asarray(profile.table, dtype=np.float64)
-        t, v = tab[:, 0], tab[:, 1]
-        if v[0] != 0.0:  # a jump from 0 to the first value at the first time
-            t, v = np.concatenate([[t[0]], t]), np.concatenate([[0.0], v])
-        pieces.append((t, v))
-    if pieces:
-        knots = np.unique(np.concatenate([p[0] for p in pieces]))
-        # Where a table jumps (repeated time), keep both sides: evaluate just before and at the knot.
-        times, values = [], []
-        for k in knots:
-            before = sum(_pl(pt, pv, k, left=True) for pt, pv in pieces)
-            at = sum(_pl(pt, pv, k, left=False) for pt, pv in pieces)
-            if before != at:
-                times.append(k)
-                values.append(before)
-            times.append(k)
-            values.append(at)
-        table_t, table_v = np.array(times), np.array(values)
-    else:
-        knots = table_t = table_v = np.zeros(0)
-    sines = []
-    for sn in profile.sinusoids:
-        end = math.inf if sn.duration_s is None else sn.time_s + sn.duration_s
-        sines.append([sn.time_s, end, sn.amplitude, sn.frequency_rad_s, math.radians(sn.phase_deg)])
-    sine_knots = [v for sn in sines for v in sn[:2] if math.isfinite(v)]
-    block = np.concatenate([[float(table_t.size)], table_t, table_v, [float(len(sines))],
-                            np.array(sines, dtype=np.float64).ravel()])
-    block[~np.isfinite(block)] = 1e300  # an open end
-    return block, np.concatenate([knots, np.array(sine_knots)])
-
-
-def _pl(t: np.ndarray, v: np.ndarray, x: float, left: bool) -> float:
-    """Value of the piecewise-linear (t, v) at x, 0 before t[0] and held after t[-1]: the limit
-    from the left or from the right (they differ where a time repeats: a jump)."""
-    n = len(t)
-    if left:
-        if x <= t[0]:
-            return 0.0
-        i = int(np.searchsorted(t, x, side="left"))  # t[i-1] < x <= t[i]
-    else:
-        if x < t[0]:
-            return 0.0
-        i = int(np.searchsorted(t, x, side="right"))  # t[i-1] <= x < t[i]
-    if i >= n:
-        return float(v[-1])
-    ta, tb = float(t[i - 1]), float(t[i])
-    a, b = float(v[i - 1]), float(v[i])
-    d = b - a  # Python floats: an overflow is inf, without numpy's warning; then the weighted mean
-    if math.isfinite(d):
-        return a + d * (x - ta) / (tb - ta)
-    w = (x - ta) / (tb - ta)
-    return (1.0 - w) * a + w * b
 
 
 def check_trim(scenario: Scenario, vehicle: Vehicle) -> Trim:
@@ -234,9 +155,9 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
 
     ctl = scenario.controller
     cmd = scenario.commands
-    prof_h, knots_h = _profile_block(cmd.altitude_profile)
-    prof_v, knots_v = _profile_block(cmd.velocity_profile)
-    noise = _noise_block(scenario)
+    prof_h, knots_h = profile_block(cmd.altitude_profile)
+    prof_v, knots_v = profile_block(cmd.velocity_profile)
+    noise = noise_block(scenario)
     cf = isinstance(ctl, DscNnCfController)
     nn = isinstance(ctl, DscNnController) or cf  # the kinds with networks
     nets = (build_networks(ctl.networks, nominal, tr_nominal)
@@ -264,11 +185,11 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     centres = (tuple(_transposed(nets.centres[n]) for n in NETWORKS) if nets is not None
                else tuple(np.zeros((d, 1)) for d in (2, 2, 3, 2)))
 
-    h_t, h_v = _events(cmd.altitude, "time_s", "step_ft")
-    v_t, v_v = _events(cmd.velocity, "time_s", "step_ft_s")
+    h_t, h_v = events(cmd.altitude, "time_s", "step_ft")
+    v_t, v_v = events(cmd.velocity, "time_s", "step_ft_s")
     if isinstance(ctl, OpenLoopController):
-        e_t, e_v = _events(ctl.elevator, "time_s", "delta_deg", math.pi / 180.0)
-        t_t, t_v = _events(ctl.throttle, "time_s", "delta")
+        e_t, e_v = events(ctl.elevator, "time_s", "delta_deg", math.pi / 180.0)
+        t_t, t_v = events(ctl.throttle, "time_s", "delta")
     else:
         e_t = e_v = t_t = t_v = np.zeros(0)
     sample_times = (np.arange(1, noise.size // L.N_MEAS) / scenario.sensors.sample_rate_hz
