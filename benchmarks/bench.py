@@ -154,7 +154,7 @@ def bench_peer(table: Table, reps: int) -> dict:
             break
     med, n = statistics.median(peer_times), len(peer_times)
     table.peer_s = med
-    h = name_columns(base["rows"])
+    h = name_columns(base["rows"], base["prob"].law_columns)
     diff_h = float(np.max(np.abs(h["altitude_ft"] - cols["altitude_ft"])))
     diff_el = float(np.max(np.abs(h["elevator_rad"] - cols["elevator_rad"])))
     table.add("5", "peer (numpy + solve_ivp RK45, rtol 1e-6): Fig. 1, 60 s", f"{med:,.2f} s "
@@ -173,7 +173,8 @@ def bench_equal_footing(table: Table, reps: int, base: dict) -> None:
     the peer's own tolerance, so that the speed-up can be read at equal accuracy settings too."""
     from hsavctl.sim.columns import name_columns
 
-    ref = name_columns(sim_only("simulation.tolerance=1e-12", "simulation.step_s=0.0025", reps=1)["rows"])
+    fine = sim_only("simulation.tolerance=1e-12", "simulation.step_s=0.0025", reps=1)
+    ref = name_columns(fine["rows"], fine["prob"].law_columns)
     span = float(np.ptp(ref["elevator_rad"]))
 
     def err(cols) -> str:
@@ -183,12 +184,12 @@ def bench_equal_footing(table: Table, reps: int, base: dict) -> None:
 
     table.add("5", "error against a reference run (tolerance 1e-12): the peer at rtol 1e-6", err(base["peer_cols"]), 1)
     table.add("5", "error against the reference: hsavctl default (tsit5, tolerance 1e-9)",
-              err(name_columns(base["rows"])), 1)
+              err(name_columns(base["rows"], base["prob"].law_columns)), 1)
     for label, ov in (("hsavctl at the peer's tolerance (tsit5, 1e-6)", ("simulation.tolerance=1e-6",)),
                       ("hsavctl with dopri5, the peer's method, at 1e-9", ("simulation.integrator=dopri5",))):
         r = sim_only(*ov, reps=reps)
         table.add("5", f"{label}: Fig. 1, 60 s", f"{ms(r['time_s'])} ({r['steps']:,} steps; "
-                  f"{err(name_columns(r['rows']))})", r["runs"], r["time_s"])
+                  f"{err(name_columns(r['rows'], r['prob'].law_columns))})", r["runs"], r["time_s"])
 
 
 def bench_core(table: Table, reps: int, quick: bool) -> dict:
@@ -306,7 +307,7 @@ scen, veh = load_scenario_and_vehicle({fig1!r}, ["simulation.duration_s=600", "s
 prob = driver.build_problem(scen, veh)
 before = int(open("/proc/self/statm").read().split()[1]) * resource.getpagesize() // 1024
 rows, code, stats, wall = driver.run_problem(prob)
-cols = name_columns(rows)
+cols = name_columns(rows, prob.law_columns)
 # VmHWM, not ru_maxrss: Linux carries a process's ru_maxrss across fork and exec, so a child
 # started by a large parent (this script, after its other sections) would report the parent's.
 after = int([l.split()[1] for l in open("/proc/self/status") if l.startswith("VmHWM:")][0])
@@ -366,6 +367,7 @@ def profile(prob, reps: int = 5) -> list[tuple[str, float]]:
     from hsavctl.jit import options
     from hsavctl.control import layout as L
     from hsavctl.control.rbf import rbf_eval_update
+    from hsavctl.control.references import H_D, N_REF, V_D
     from hsavctl.sim import core, driver
     from hsavctl.vehicle.model import plant_derivatives
 
@@ -401,24 +403,27 @@ def profile(prob, reps: int = 5) -> list[tuple[str, float]]:
         acc = 0.0
         for i in range(n):
             s[0] += 1e-12
-            acc += rbf_eval_update(w, centres, inv, s, 1.0, 0.05, 1e-3, dw)
+            acc += rbf_eval_update(w, centres, inv, s[0], s[1], s[2], 1.0, 0.05, 1e-3, dw)
         return acc
 
     @njit(**options("fma", called_from="python", cache=False))  # closed_loop_rhs's flags
-    def loop_dsc(n, y, c, a, b, cc, d, dy, aux, s):
+    def loop_dsc(n, x, ref, k, z, dz, out, model):
         acc = 0.0
         for i in range(n):
-            y[1] += 1e-15
-            acc += dsc_nn.dsc_elevator(True, y, c, a, b, cc, d, dy, aux, s)
+            x[1] += 1e-15
+            acc += dsc_nn.dsc_elevator(x, ref, k, z, dz, out, model)
         return acc
 
     n = y.size
-    dy, aux = np.zeros(n), np.zeros(L.N_AUX)
+    sizes = prob.law.sizes
+    dy, aux = np.zeros(n), np.zeros(L.N_AUX + sizes.law_signals)
     c = prob.ctrl
-    # Workspaces sized as core.simulate sizes them: s of 16 (the DSC writes scaled inputs and
-    # nominal terms there), u of N_INPUT.
-    s = np.zeros(16)
-    s[:3] = (0.1, -0.2, 0.05)
+    # Workspaces sized as core.simulate sizes them: s of N_SCRATCH, u of N_INPUT.
+    s = np.zeros(L.N_SCRATCH)
+    ref = np.zeros(N_REF)
+    ref[H_D], ref[V_D] = prob.trim.altitude_ft + 2000.0, prob.trim.velocity_ft_s
+    law_z = slice(sizes.law_y, sizes.law_y + sizes.law_n)
+    k = prob.law.k
     u = np.zeros(core.N_INPUT)
     u[core.U_H_CMD] = prob.trim.altitude_ft + 2000.0
     u[core.U_V_CMD] = prob.trim.velocity_ft_s
@@ -437,13 +442,14 @@ def profile(prob, reps: int = 5) -> list[tuple[str, float]]:
     out = [("whole core, per RHS evaluation (simulate time / nfev)", total_s / nfev),
            ("closed_loop_rhs alone", rhs_alone),
            ("  DSC elevator (guidance + 4 networks + update laws)",
-            per_call(loop_dsc, y.copy(), c, *prob.centres, dy, aux, s)),
+            per_call(loop_dsc, y[:7].copy(), ref, k, y[law_z].copy(), dy[law_z].copy(), aux[L.N_AUX:].copy(),
+                     prob.nominal)),
            ("  plant_derivatives", per_call(loop_plant, y.copy(), prob.plant, dy))]
-    for name, cen in zip(("gf1", "g1", "gf3", "g3"), prob.centres):
-        inv = c[L.INV_ETA2_GF1 + ("gf1", "g1", "gf3", "g3").index(name)]
+    for name in ("gf1", "g1", "gf3", "g3"):
+        cen, inv = getattr(k, f"c_{name}"), getattr(k, f"inv_eta2_{name}")
         nodes = cen.shape[1]
         out.append((f"    rbf_eval_update {name} ({nodes} nodes, {cen.shape[0]} inputs: basis, W^T xi, update law)",
-                    per_call(loop_network, np.ones(nodes), cen, inv, s.copy(), np.zeros(nodes))))
+                    per_call(loop_network, np.ones(nodes), cen, inv, np.array([0.1, -0.2, 0.05]), np.zeros(nodes))))
     # The integrator's own work (stage sums, error norm, copies, dense output, rows): the core's
     # time minus its evaluations at the cost of one evaluation alone.
     own = max(total_s - nfev * rhs_alone, 0.0)

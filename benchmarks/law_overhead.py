@@ -10,9 +10,10 @@
    through the law interface now, and the other checkout is the one before it.
 2. The ``linear`` kind against a copy of it loaded from a file of one's own
    (benchmarks/peers/linear_law_copy.py: the same gain and arithmetic), alternated in one process:
-   per RHS evaluation of a whole run (the integrator's work per evaluation grows with the state,
-   and the copy's run carries its two integrators beside the linear kind's unused two), and the
-   compiled right-hand side alone, called from a compiled loop.
+   per RHS evaluation of a whole run, and the compiled right-hand side alone, called from a
+   compiled loop. Both are laws of hsavctl/law.py with two states of their own; they differ in
+   where the law's file is and in the copy's gain and trim state passed as arrays of ``k`` the
+   same way.
 
 Prints the CPU and one line per figure.
 """

@@ -51,7 +51,7 @@ class Signal:
     ``column`` is the Parquet column (its name carries its unit, ``unit`` says it again); None: an
     auxiliary slot that is not recorded. Exactly one source: ``aux`` declares the slot ``A_*`` that
     the right-hand side writes; ``state`` records a state of ``STATE``; ``computed`` is one the
-    recorder computes (``time``, ``mach``, ``weight_norm:k``, ``true_term:k``) or a column that Python
+    recorder computes (``time``, ``mach``, ``true_term:k``) or a column that Python
     derives from others declared before it (``sum:a,b``, ``diff:a,b``, ``terms:f,g,rate`` = g rate - f;
     sim/columns.py). ``rerun``: also logged in the Rerun recording as ``/signals/<column>``
     (the paper's panels are styled in hsavctl/io/recording.py)."""
@@ -149,25 +149,6 @@ def aux_constants(signals) -> dict[str, int]:
     out = {name: i for i, name in enumerate(names)}
     out.update(group_starts([(s.group, out[s.aux], 1) for s in slots if s.group]))
     out["N_AUX"] = len(slots)
-    return out
-
-
-@dataclass(frozen=True)
-class Kind:
-    """A controller kind: the scenario's ``controller.kind``, the module under hsavctl/control that
-    holds its law (its ``Data`` record and compiled ``controls``, control/laws.py), and what it is.
-    Its code, the constant ``KIND_<NAME>`` (``-`` read as ``_``), is its position in the table."""
-
-    name: str
-    module: str
-    description: str
-
-
-def kind_constants(kinds) -> dict[str, int]:
-    """``KIND_<NAME>`` -> code (the position in ``kinds``) of every controller kind."""
-    out = {"KIND_" + k.name.upper().replace("-", "_"): code for code, k in enumerate(kinds)}
-    if len(out) != len(kinds):
-        raise ValueError("repeated controller kinds")
     return out
 
 

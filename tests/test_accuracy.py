@@ -51,7 +51,7 @@ def _run(*overrides: str) -> dict[str, np.ndarray]:
     prob = driver.build_problem(scenario, vehicle)
     rows, code, stats, _ = driver.run_problem(prob)
     assert code == 0, f"run {overrides} diverged: status {code}"
-    cols = name_columns(rows)
+    cols = name_columns(rows, prob.law_columns)
     cols["_stats"] = stats
     return cols
 

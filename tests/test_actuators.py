@@ -151,9 +151,11 @@ def test_the_optional_state_block_only_when_used(winged_cone):
     first = build_problem(make_scenario(actuators={"elevator_rate_max_deg_s": 20.0}), winged_cone)
     second = build_problem(make_scenario(actuators={"elevator_model": "second-order"}), winged_cone)
     cf = build_problem(make_scenario(controller={"kind": "dsc-nn-cf"}), winged_cone)
-    n_weights = plain.y0.size - L.N_FIXED
+    n_law = plain.law.sizes.law_n  # the DSC's own states (hsavctl/law.py): the block LAW, last
+    assert plain.y0.size == L.N_FIXED + n_law and plain.law.sizes.law_y == L.N_FIXED
     assert first.y0.size == plain.y0.size and plain.law.sizes.ext == 0 and first.law.sizes.ext == 0
-    for prob in (second, cf):
-        assert prob.y0.size == L.N_FIXED + n_weights + L.N_EXT
-        assert prob.law.sizes.ext == L.N_FIXED + n_weights
-        assert np.all(prob.y0[L.N_FIXED + n_weights:] == 0.0)  # at rest
+    assert second.y0.size == L.N_FIXED + L.N_EXT + n_law and second.law.sizes.ext == L.N_FIXED
+    assert second.law.sizes.law_y == L.N_FIXED + L.N_EXT
+    assert np.all(second.y0[L.N_FIXED:L.N_FIXED + L.N_EXT] == 0.0)  # the rates, at rest
+    # dsc-nn-cf's xi1..xi3 are states of its own law, not of the optional block.
+    assert cf.law.sizes.ext == 0 and cf.law.sizes.law_n == n_law + 3

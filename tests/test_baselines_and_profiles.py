@@ -26,7 +26,9 @@ def test_baseline_flies_the_fig1_command(winged_cone, kind, max_overshoot_pct):
 def test_dsc_nominal_has_no_weights(winged_cone):
     r = simulate_scenario(make_scenario(controller={"kind": "dsc-nominal"},
                                         simulation={"duration_s": 1.0}), winged_cone)
-    assert np.all(r.columns["gf1_weight_norm"] == 0.0)
+    assert not [c for c in r.columns if "weight" in c]  # its states: z2, z3 and the PI's integral
+    assert [c for c in r.law_columns][:3] == ["z2_rad", "z3_rad_s", "velocity_error_integral_s"]
+    assert "gf1_output_rad" in r.columns  # the nominal model's f1/g1 in the networks' place
 
 
 def _cmd(kind_profile, winged_cone, axis="altitude_profile", duration=20.0):

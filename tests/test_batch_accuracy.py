@@ -17,6 +17,7 @@ import yaml
 from hsavctl.config.loader import load_scenario_and_vehicle
 from hsavctl.config.schema import BATCH_ACCURACY, Simulation
 from hsavctl.control import layout as L
+from tests_support import law_slot
 from hsavctl.api import simulate
 from hsavctl.sim import core, driver
 from hsavctl.sim.tableaux import ARK324, ARK436, BS3
@@ -63,12 +64,14 @@ def _problem(*overrides: str):
 def test_stiff_states_are_the_dsc_filters_and_the_delay_states():
     prob = _problem()
     idx, rate = core.stiff_rates(prob.law, prob.ctrl)
-    assert idx.tolist() == [L.Z2, L.Z3]
-    tau2, tau3 = prob.ctrl[L.TAU2], prob.ctrl[L.TAU3]
+    filters = [law_slot(prob, "z2_rad"), law_slot(prob, "z3_rad_s")]
+    assert idx.tolist() == filters
+    altitude = load_scenario_and_vehicle(TUNED, [])[0].controller.altitude
+    tau2, tau3 = altitude.tau2_s, altitude.tau3_s
     assert rate.tolist() == [1.0 / tau2, 1.0 / tau3]
     delayed = _problem("sensors.delay_s=0.02")
     idx, rate = core.stiff_rates(delayed.law, delayed.ctrl)
-    assert idx.tolist() == [L.Z2, L.Z3] + [L.DELAY0 + ch for ch in range(L.N_MEAS)]
+    assert idx.tolist() == filters + [L.DELAY0 + ch for ch in range(L.N_MEAS)]
     assert rate[2:].tolist() == [2.0 / 0.02] * L.N_MEAS
     # dsc-nn-cf limits its filters' rates: a saturated filter's true rate is 0, so it is not split.
     cf = _problem("controller.kind=dsc-nn-cf")

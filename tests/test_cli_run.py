@@ -78,8 +78,15 @@ def test_parquet_explains_itself_and_its_scenario_rebuilds_the_run(hsavctl, tmp_
     table = pq.read_table(tmp_path / "out/fig2-velocity-step/timeseries.parquet")
     meta = table.schema.metadata
     assert meta[b"status"] == b"ok" and meta[b"hsavctl_version"] == b"0.1.0"
+    from hsavctl.control.registry import find_law
+
+    law = find_law("dsc-nn").cls  # the run's law: its columns after hsavctl's, with its units
+    units = {name: unit for name, (unit, _) in COLUMNS.items()}
+    units.update({st.name if st.size == 1 else f"{st.name}_norm": st.unit for st in law.states})
+    units.update({sg.name: sg.unit for sg in law.signals})
+    assert [n for n in table.column_names if n not in COLUMNS][:2] == ["z2_rad", "z3_rad_s"]
     for field in table.schema:
-        assert field.metadata[b"unit"].decode() == COLUMNS[field.name][0], field.name
+        assert field.metadata[b"unit"].decode() == units[field.name], field.name
         assert field.metadata[b"description"]
     (tmp_path / "from-parquet.yaml").write_bytes(meta[b"scenario_yaml"])
     again = hsavctl("run", "from-parquet.yaml", "--out", "again", "--no-recording")

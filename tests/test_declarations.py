@@ -58,15 +58,14 @@ def test_typical_sizes_are_the_declared_ones():
     for e in L.STATE.fixed:
         o = L.STATE.offset[e.name]
         assert np.all(got[o:o + e.size] == e.typical), e.name
-    assert np.all(got[L.N_FIXED:] == L.STATE.variable[0].typical)  # the network weights
+    assert np.all(got[L.N_FIXED:] == L.STATE.variable[0].typical)  # the per-run blocks: the law's are its own
 
 
 def test_c_holds_each_parameter_once_then_its_blocks_and_no_integers():
     assert L.CTRL.offset[L.CTRL.fixed[0].name] == 0 and _contiguous(L.CTRL)
     scalars = [e for e in L.CTRL.fixed if e.size == 1 and not e.name.startswith("C_")]
     assert sorted(L.CTRL.offset[e.name] for e in scalars) == list(range(L.N_CTRL))  # each once, before the blocks
-    assert (L.C_NOMINAL, L.C_LQR_K - L.C_NOMINAL, L.C_X_TRIM - L.C_LQR_K) == (L.N_CTRL, P.N_PARAMS, 2 * L.N_LQR)
-    assert L.CTRL.end == L.C_X_TRIM + P.N_PLANT
+    assert L.C_NOMINAL == L.N_CTRL and L.CTRL.end == L.C_NOMINAL + P.N_PARAMS
     assert not [name for name in INTS_NOT_IN_C if hasattr(L, name)]
 
 
@@ -100,20 +99,23 @@ def test_build_problem_packs_c_y0_and_the_integer_sizes(winged_cone):
                                           ["sensors.noise.altitude_ft=0.5", "sensors.sample_rate_hz=10",
                                            "simulation.duration_s=2"])
     prob = driver.build_problem(scen, veh)
-    c, y0, sizes = prob.ctrl, prob.y0, prob.law.sizes
+    c, y0, sizes, k = prob.ctrl, prob.y0, prob.law.sizes, prob.law.k
     a = scen.controller.altitude
-    assert (c[L.K1], c[L.K2], c[L.K3], c[L.K_H]) == (a.k1, a.k2, a.k3, a.k_h)
-    assert c[L.GAMMA_D_MAX] == math.sin(math.radians(a.max_flight_path_angle_ref_deg))
-    assert c[L.THROTTLE_FF] == c[L.C_X_TRIM + P.BETA]  # the nominal trim throttle
+    # The law's parameters k (hsavctl/law.py): a section's fields as <section>_<field>, then its design's.
+    assert (k.altitude_k1, k.altitude_k2, k.altitude_k3, k.altitude_k_h) == (a.k1, a.k2, a.k3, a.k_h)
+    assert k.gamma_d_max == math.sin(math.radians(a.max_flight_path_angle_ref_deg))
+    assert k.throttle_ff == prob.law.trim.throttle  # the nominal trim throttle
     np.testing.assert_array_equal(c[L.C_NOMINAL:L.C_NOMINAL + P.N_PARAMS], prob.nominal)
     nets = scen.controller.networks
-    assert (sizes.n_gf1, sizes.n_g1, sizes.n_gf3, sizes.n_g3) == tuple(getattr(nets, n).nodes for n in D.NETWORKS)
+    nodes = tuple(getattr(nets, n).nodes for n in D.NETWORKS)
+    assert prob.states.sizes == (1, 1, 1, *nodes)  # z2, z3, the PI's integral, the weights
     assert all(isinstance(v, int) for v in sizes)
     assert sizes.prof_h == L.CTRL.end and sizes.noise_n == 21 and sizes.noise_off + 5 * 21 == c.size
-    assert y0.size == L.N_FIXED + sum(sizes[4:8]) and sizes.ext == 0  # no optional block (declarations.OPTIONAL)
+    assert sizes.ext == 0 and sizes.law_y == L.N_FIXED  # no optional block (declarations.OPTIONAL): the law's next
+    assert y0.size == L.N_FIXED + sizes.law_n and sizes.law_n == 3 + sum(nodes)
     np.testing.assert_array_equal(y0[L.DELAY0:L.DELAY0 + 5], y0[[P.V, P.GAMMA, P.H, P.ALPHA, P.Q]])
-    assert (y0[L.H_REF], y0[L.Z2], y0[L.ELEV_ACT]) == (prob.trim.altitude_ft, prob.trim.pitch_angle_rad,
-                                                     prob.trim.elevator_rad)
+    assert (y0[L.H_REF], y0[sizes.law_y], y0[L.ELEV_ACT]) == (prob.trim.altitude_ft, prob.trim.pitch_angle_rad,
+                                                            prob.trim.elevator_rad)  # z2(0) = x2(0)
 
 
 def test_the_envelope_is_packed_as_before(winged_cone):
@@ -174,7 +176,7 @@ def test_a_signal_added_to_the_declaration_alone_reaches_parquet_and_rerun(tmp_p
     shutil.copytree(REPO / "hsavctl", pkg, ignore=shutil.ignore_patterns("__pycache__"))
     decl = pkg / "declarations.py"
     text = decl.read_text()
-    anchor = '    *(Signal(f"{n}_weight_norm"'
+    anchor = '    Signal("mach", "1"'
     assert text.count(anchor) == 1
     decl.write_text(text.replace(anchor, NEW_SIGNAL + anchor))
     scen = tmp_path / "step.yaml"
@@ -187,8 +189,9 @@ def test_a_signal_added_to_the_declaration_alone_reaches_parquet_and_rerun(tmp_p
     assert r.returncode == 0, r.stdout + r.stderr
     run = tmp_path / "out" / "fig1-altitude-step"
     table = pq.read_table(run / "timeseries.parquet")
-    want = list(columns.COLUMNS)
-    want.insert(want.index("gf1_weight_norm"), "altitude_ref_accel_ft_s2")  # where the line went
+    # every run's columns (not those derived from a law's signals: open-loop records none)
+    want = [c for c in columns.COLUMNS if all(a in columns.COLUMNS for a in _sources(c))]
+    want.insert(want.index("mach"), "altitude_ref_accel_ft_s2")  # where the line went
     assert table.column_names == want
     field = table.schema.field("altitude_ref_accel_ft_s2")
     assert field.metadata[b"unit"] == b"ft/s^2"
@@ -205,6 +208,11 @@ def test_a_signal_added_to_the_declaration_alone_reaches_parquet_and_rerun(tmp_p
     np.testing.assert_array_equal(np.sort(values), np.sort(acc))
 
 
+def _sources(column: str) -> tuple[str, ...]:
+    src = columns._SOURCE[column]
+    return () if isinstance(src, int) else src[1:]
+
+
 # The packed vehicle parameters p as they were numbered by hand before the table VEHICLE.
 OLD_VEHICLE = ("MASS IYY AREA CHORD R_EARTH MU RHO0 SCALE_HEIGHT CL0 CL1 CD0 CD1 CD2 CT_LO0 CT_LO1 CT_HI0 CT_HI1 "
                "CMA0 CMA1 CMA2 CMQ0 CMQ1 CMQ2 CE ENGINE_ZETA ENGINE_WN SOS0 SOS1 SOS2").split()
@@ -217,7 +225,7 @@ def test_the_vehicle_parameters_keep_their_positions_and_values():
     from hsavctl.vehicle.params import Vehicle, pack
 
     assert {n: getattr(P, n) for n in OLD_VEHICLE} == {n: i for i, n in enumerate(OLD_VEHICLE)}
-    assert P.N_PARAMS == len(OLD_VEHICLE) == L.CTRL.offset["C_LQR_K"] - L.CTRL.offset["C_NOMINAL"]
+    assert P.N_PARAMS == len(OLD_VEHICLE) == L.CTRL.end - L.CTRL.offset["C_NOMINAL"]
     raw = yaml.safe_load((REPO / "configs" / "vehicles" / "winged-cone.yaml").read_text())
     v = Vehicle(**raw)
     a = v.aerodynamics

@@ -127,7 +127,9 @@ def test_backstepping_closed_loop_has_the_surfaces_poles():
     ev = np.array([m.eigenvalue for m in cl.modes])
     for k in (-10.0, -3.0, -2.0, -0.15):
         assert np.min(np.abs(ev - k)) < 1e-5 * abs(k), k
-    assert "z2_rad" in cl.dropped  # the DSC filters are not part of this controller
+    assert "z2_rad" not in cl.states + cl.dropped  # no DSC filters: the law's states are its own
+    assert [n for n, g in zip(cl.states, cl.groups, strict=True) if g == "velocity integrator"] == [
+        "velocity_error_integral_s"]
 
 
 def test_the_fig1_elevator_ripple_is_a_mode_of_the_adaptation_not_of_the_frozen_loop():

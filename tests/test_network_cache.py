@@ -89,7 +89,7 @@ def test_fit_sources_are_the_modules_the_fit_imports():
     found = {".".join(("hsavctl",) + p.relative_to(PACKAGE).with_suffix("").parts).removesuffix(".__init__")
              for p in W.fit_sources()}
     assert found - own == loaded
-    assert {"hsavctl.vehicle.model", "hsavctl.vehicle.trim", "hsavctl.vehicle.layout", "hsavctl.control.rbf",
+    assert {"hsavctl.vehicle.model", "hsavctl.vehicle.layout", "hsavctl.control.rbf", "hsavctl.control.sobol",
             "hsavctl.control.weights", "hsavctl.config.schema"} <= found
 
 
@@ -99,7 +99,7 @@ def test_code_hash_covers_the_sources_and_nothing_else(tmp_path, monkeypatch):
     assert W.fit_code_hash(copy) == W.fit_code_hash(PACKAGE)  # a hash of contents, not of paths
     (copy / "cli" / "view.py").write_text("# not part of the fit\n", encoding="utf-8")
     assert W.fit_code_hash.__wrapped__(copy) == W.fit_code_hash(PACKAGE)
-    for rel in ("vehicle/model.py", "vehicle/trim.py", "vehicle/layout.py", "control/rbf.py"):
+    for rel in ("vehicle/model.py", "vehicle/layout.py", "control/rbf.py", "control/sobol.py"):
         path = copy / rel
         original = path.read_bytes()
         path.write_bytes(original + b"\n# edited\n")

@@ -46,14 +46,17 @@ def test_dsc_nominal_uses_the_plants_own_terms_unless_the_plant_is_uncertain():
 def test_kinds_without_networks_record_no_terms():
     c = _run("fig1-linear.yaml").columns
     for net, unit in TERMS:
-        assert not c[f"{net}_output_{unit}"].any()
+        assert f"{net}_output_{unit}" not in c and f"{net}_error_{unit}" not in c  # derived where the terms are
         assert np.all(c[f"{net}_true_{unit}"] != 0)  # the plant's functions exist for every run
+    assert "virtual_pitch_angle_terms_rad" not in c and "elevator_cmd_terms_rad" not in c
 
 
 @pytest.mark.parametrize("name, figures", [
-    ("fig1-altitude-step.yaml", {"figure-response.png", "figure-internals.png", "figure-networks.png"}),
-    ("fig1-backstepping.yaml", {"figure-response.png", "figure-internals.png"}),
-    ("fig1-linear.yaml", {"figure-response.png"}),
+    # figure-law.png: the law's own columns that the other figures do not draw (z2, z3, its integrators...)
+    ("fig1-altitude-step.yaml", {"figure-response.png", "figure-internals.png", "figure-networks.png",
+                                 "figure-law.png"}),
+    ("fig1-backstepping.yaml", {"figure-response.png", "figure-internals.png", "figure-law.png"}),
+    ("fig1-linear.yaml", {"figure-response.png", "figure-law.png"}),
 ])
 def test_a_report_draws_the_figures_its_kind_has_signals_for(tmp_path, name, figures):
     pytest.importorskip("matplotlib")

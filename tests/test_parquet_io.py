@@ -75,10 +75,10 @@ def test_zstd_and_one_row_group(tmp_path):
 def test_nan_values_survive(tmp_path):
     path = tmp_path / "timeseries.parquet"
     cols = synthetic_columns()
-    cols["s1_rad"][:] = np.nan  # open-loop runs: controller columns are NaN
+    cols["elevator_cmd_rad"][:] = np.nan  # a law that returned NaN: its run failed, its rows kept
     _write(path, cols)
     back, _, _ = read_timeseries(path)
-    assert np.isnan(back["s1_rad"]).all()
+    assert np.isnan(back["elevator_cmd_rad"]).all()
 
 
 def test_rejects_a_column_without_unit_and_writes_nothing(tmp_path):

@@ -56,7 +56,7 @@ def setup():
     prob = driver.build_problem(scenario, vehicle)
     rows, code, _, _ = driver.run_problem(prob)
     assert code == 0
-    return scenario, vehicle, prob, name_columns(rows)
+    return scenario, vehicle, prob, name_columns(rows, prob.law_columns)
 
 
 @pytest.fixture(scope="module")

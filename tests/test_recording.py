@@ -23,11 +23,23 @@ SCENARIO_YAML = "name: fig1\ncommands:\n  altitude_step_ft: 100.0\n"
 RUN_ID = "fig1-20260102T030405Z-abcdef"
 
 
+def _dsc_columns() -> list[str]:
+    """The columns of dsc-nn's law (control/dsc_nn.py): its states (a block's norm) and signals."""
+    from hsavctl.control.registry import find_law
+
+    cls = find_law("dsc-nn").cls
+    return [st.name if st.size == 1 else f"{st.name}_norm" for st in cls.states] + [sg.name for sg in cls.signals]
+
+
+DSC_COLUMNS = _dsc_columns()
+
+
 def synthetic_columns(n: int = 601, t_end_s: float = 60.0) -> dict[str, np.ndarray]:
-    """Smooth, distinct signals for every column of COLUMNS (time_s first), on a 0.1 s grid."""
+    """Smooth, distinct signals for every column of COLUMNS (time_s first) and of a dsc-nn run's
+    law, on a 0.1 s grid."""
     t = np.linspace(0.0, t_end_s, n)
     return {name: t.copy() if name == "time_s" else np.sin(0.05 * (i + 1) * t) + 0.1 * i
-            for i, name in enumerate(COLUMNS)}
+            for i, name in enumerate([*COLUMNS, *DSC_COLUMNS])}
 
 
 def _chunks(path: Path, *, blueprint: bool = False):

@@ -60,7 +60,8 @@ def test_report_of_a_run_writes_its_figures_into_the_run_dir(runs, tmp_path):
     run_dir = runs[0]
     proc = run_hsavctl("report", str(run_dir), cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
-    written = [run_dir / "figure-response.png", run_dir / "figure-internals.png", run_dir / "figure-networks.png"]
+    written = [run_dir / "figure-response.png", run_dir / "figure-internals.png", run_dir / "figure-networks.png",
+               run_dir / "figure-law.png"]  # the DSC law's columns the others do not draw: z2, z3, ...
     assert proc.stdout.split() == [str(p) for p in written]
     for png in written:
         _assert_png(png, min_width=1200, min_height=1000)
@@ -72,7 +73,8 @@ def test_report_out_and_the_fig2_layout(runs, tmp_path):
     assert stepped_output(load_run(runs[0])) == "altitude"  # paper Fig. 1
     assert stepped_output(load_run(runs[1])) == "velocity"  # paper Fig. 2: step at t = 0
     written = write_run_figures(runs[1], tmp_path / "figs")
-    assert [p.name for p in written] == ["figure-response.png", "figure-internals.png", "figure-networks.png"]
+    assert [p.name for p in written] == ["figure-response.png", "figure-internals.png", "figure-networks.png",
+                                         "figure-law.png"]
     for png in written:
         _assert_png(png)
     assert not (runs[1] / "figure-response.png").exists()

@@ -10,7 +10,7 @@ import pyarrow.parquet as pq
 import pytest
 
 import core_golden as G
-from hsavctl.declarations import KINDS
+from hsavctl.control.registry import BUILTIN_KINDS
 from hsavctl.sim.rhs import PARTS
 
 pytestmark = pytest.mark.compile
@@ -18,7 +18,7 @@ pytestmark = pytest.mark.compile
 
 def test_the_runs_reach_every_kind_integrator_and_optional_part(cold_cache):
     variants = cold_cache.first["variants"].values()  # (kind, right-hand side, integrator) of each run
-    assert {kind for kind, _, _ in variants} == {kind.name for kind in KINDS}
+    assert {kind for kind, _, _ in variants} == set(BUILTIN_KINDS)
     for part in PARTS:
         assert any(part in rhs for _, rhs, _ in variants), part
     assert {integrator for _, _, integrator in variants} == {"tsit5", "dopri5", "rk4"}

@@ -1,7 +1,7 @@
-"""The controller kinds, the core's status codes and the law's ``Sizes`` record, each declared once in
-hsavctl/declarations.py: the codes keep the values the compiled core returned before, the driver's
-and the laws' mappings follow from the tables, and the scenario's controller models agree with
-them (docs/architecture.md)."""
+"""hsavctl's controller kinds, each a law of hsavctl/law.py found by its name; the core's status
+codes and the law's ``Sizes`` record, each declared once in hsavctl/declarations.py: the codes keep
+the values the compiled core returned before, and the scenario's controller models agree with the
+kinds (docs/architecture.md)."""
 
 from __future__ import annotations
 
@@ -11,9 +11,10 @@ import typing
 import pytest
 
 from hsavctl import declarations as D
-from hsavctl.control import contract, laws
+from hsavctl.control import contract, plugin, registry
 from hsavctl.control import layout as L
-from hsavctl.declare import Entry, Kind, Layout, Status, kind_constants, status_constants
+from hsavctl.declare import Entry, Layout, Status, status_constants
+from hsavctl.law import Law
 from hsavctl.sim import driver, records
 
 # The status codes as the compiled core returns them (results carry them: RunStats.status).
@@ -24,31 +25,28 @@ OLD_REASONS = {
     3: "the altitude left the envelope", 4: "the velocity left the envelope",
     5: "the step size fell below its floor of 1e-12 s (the tolerance cannot be met)",
     6: "the step budget simulation.max_steps ran out", 7: "the wall-time budget simulation.max_wall_time_s ran out"}
-OLD_SIZES = ("prof_h", "prof_v", "noise_off", "noise_n", "n_gf1", "n_g1", "n_gf3", "n_g3", "ext")
+OLD_SIZES = ("prof_h", "prof_v", "noise_off", "noise_n", "ext")
 
 
-def test_each_kind_has_one_code_its_constant_and_a_law_module():
-    names = [kind.name for kind in D.KINDS]
-    assert len(set(names)) == len(names)
-    assert driver.KINDS == {name: code for code, name in enumerate(names)}  # codes 0, 1, ... in table order
-    assert {name: getattr(L, "KIND_" + name.upper().replace("-", "_")) for name in names} == driver.KINDS
-    assert sorted(laws.LAWS) == list(range(len(names)))
-    for code, module in laws.LAWS.items():
-        assert module.startswith("hsavctl.control.") and laws.law_module(code).__name__ == module
-
-
-def test_every_kind_has_a_law_whose_record_the_driver_builds(winged_cone):
+def test_each_of_hsavctls_kinds_is_a_law_of_the_public_interface(winged_cone):
+    """Every kind is found by its name as a law of hsavctl/law.py (no private road): its record is
+    control/plugin.py's, its states are the block LAW at the end of y, its columns its own."""
     from conftest import make_scenario
 
-    for code, kind in enumerate(D.KINDS):
-        module = laws.law_module(code)
-        assert callable(module.controls) and "sizes" in module.Data._fields, kind.name
-        prob = driver.build_problem(make_scenario(controller={"kind": kind.name}, simulation={"duration_s": 1.0}),
+    assert registry.BUILTIN_KINDS == ("dsc-nn", "dsc-nn-cf", "dsc-nominal", "linear", "backstepping", "open-loop")
+    for kind in registry.BUILTIN_KINDS:
+        found = registry.find_law(kind)
+        assert issubclass(found.cls, Law) and found.cls.__module__.startswith("hsavctl.control."), kind
+        assert found.cls.Parameters.model_fields["kind"].default == kind
+        prob = driver.build_problem(make_scenario(controller={"kind": kind}, simulation={"duration_s": 1.0}),
                                     winged_cone)
-        assert prob.kind == code and type(prob.law) is module.Data, kind.name
-        assert prob.law.sizes.n_gf1 == (prob.networks.centres["gf1"].shape[0] if prob.networks else 0)
-        if "kind" in module.Data._fields:
-            assert prob.law.kind == code
+        assert prob.found is found and plugin.binding_of(prob.law)[0] is found, kind
+        sizes = prob.law.sizes
+        assert (sizes.law_y, sizes.law_y + sizes.law_n) == (L.N_FIXED, prob.y0.size), kind
+        assert sizes.law_n == sum(prob.states.sizes) and sizes.law_signals == len(found.cls.signals), kind
+        assert prob.law_columns == prob.states.columns() + tuple(sg.name for sg in found.cls.signals), kind
+    dsc = driver.build_problem(make_scenario(simulation={"duration_s": 1.0}), winged_cone)
+    assert dsc.states.columns()[:4] == ("z2_rad", "z3_rad_s", "velocity_error_integral_s", "gf1_weight_norm")
 
 
 def test_the_scenario_controller_models_are_the_table_kinds():
@@ -65,10 +63,9 @@ def test_the_scenario_controller_models_are_the_table_kinds():
         assert model.model_fields["kind"].default == tag.tag, model
         assert typing.get_args(model.model_fields["kind"].annotation) == (tag.tag,), model
         tagged[tag.tag] = model
-    assert set(tagged) == {k.name for k in D.KINDS}
-    from hsavctl.control.registry import BUILTIN_KINDS
-
-    assert sorted(BUILTIN_KINDS) == sorted(tagged)  # the kinds that are not laws of hsavctl/law.py
+    assert sorted(registry.BUILTIN_KINDS) == sorted(tagged)
+    for kind, model in tagged.items():  # each the Parameters of the law of its name
+        assert registry.find_law(kind).cls.Parameters is model
 
 
 def test_the_status_codes_keep_their_values_reasons_and_outcomes():
@@ -79,23 +76,21 @@ def test_the_status_codes_keep_their_values_reasons_and_outcomes():
     assert driver.STATUS_OUTCOME[L.OK] == "ok"
 
 
-def test_a_bad_kind_or_status_table_is_refused():
-    with pytest.raises(ValueError, match="repeated controller kinds"):
-        kind_constants([Kind("a", "m", ""), Kind("a", "n", "")])
+def test_a_bad_status_table_is_refused():
     with pytest.raises(ValueError, match="repeated status names or codes"):
         status_constants([Status("OK", 0, "", "ok"), Status("BAD", 0, "x", "failed")])
     with pytest.raises(ValueError, match="unknown outcome"):
         status_constants([Status("OK", 0, "", "ok"), Status("ODD", 1, "x", "crashed")])
 
 
-def test_sizes_is_built_from_the_blocks_records_with_the_old_fields():
+def test_sizes_is_built_from_the_blocks_records():
     import numba
 
     assert records.Sizes._fields == (*OLD_SIZES, "law_y", "law_n", "law_signals")  # a law's own (hsavctl/law.py)
-    sizes = records.Sizes(*range(1, 13))
+    sizes = records.Sizes(*range(1, 9))
     assert pickle.loads(pickle.dumps(sizes)) == sizes and pickle.loads(pickle.dumps(records.Sizes)) is records.Sizes
     ty = numba.typeof(sizes)
-    assert (ty.count, ty.dtype, ty.instance_class) == (12, numba.int64, records.Sizes)
+    assert (ty.count, ty.dtype, ty.instance_class) == (8, numba.int64, records.Sizes)
 
 
 def test_record_values_follow_the_blocks():

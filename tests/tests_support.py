@@ -27,3 +27,22 @@ def spec_rhs(y, de, bc):
     gdot = (L + T * math.sin(alpha)) / (m * V) - (mu - V**2 * r) * math.cos(gamma) / (V * r**2)
     return np.array([Vdot, gdot, V * math.sin(gamma), q - gdot, M / Iyy, betadot,
                      -2 * 0.7 * 5 * betadot - 25 * beta + 25 * bc])
+
+
+def law_slot(prob, name: str) -> int:
+    """The index in y of the run's law's state ``name`` (hsavctl/law.py State; a block's first)."""
+    return prob.law.sizes.law_y + prob.states.offset_of(name)
+
+
+def signal_slot(prob, name: str) -> int:
+    """The index in aux of the run's law's signal ``name`` (hsavctl/law.py Signal)."""
+    from hsavctl.control import layout as L
+
+    return L.N_AUX + [sg.name for sg in prob.found.cls.signals].index(name)
+
+
+def aux_size(prob) -> int:
+    """The size of the aux vector of the run: hsavctl's slots, then its law's signals."""
+    from hsavctl.control import layout as L
+
+    return L.N_AUX + prob.law.sizes.law_signals

@@ -123,10 +123,11 @@ class PeerLoop:
         self.bc_min, self.bc_max = act.throttle_min, act.throttle_max
         f = scenario.commands.filter
         self.fwn, self.fzeta = f.natural_frequency_rad_s, f.damping
-        nets = prob.networks
-        self.centre = np.asarray(nets.scale_centre, float)  # input scaling: s = (x - centre) / half
-        self.half = np.asarray(nets.scale_half, float)
-        self.C = {n: np.asarray(nets.centres[n], float) for n in NAMES}  # (N, d)
+        k = prob.law.k  # hsavctl's design of its networks (control/dsc_nn.py network_numbers)
+        self.centre = np.array([k.x1_centre, k.x2_centre, k.x3_centre])  # input scaling: s = (x - centre) / half
+        self.half = np.array([k.x1_half, k.x2_half, k.x3_half])
+        self.C = {n: np.asarray(getattr(k, f"c_{n}").T, float) for n in NAMES}  # (N, d)
+        self.w0 = {n: np.asarray(getattr(k, f"w0_{n}"), float) for n in NAMES}
         self.inv_eta2 = {n: 1.0 / getattr(nw, n).width ** 2 for n in NAMES}
         self.Gamma = {n: getattr(nw, n).gain for n in NAMES}
         self.sigma = {n: getattr(nw, n).sigma for n in NAMES}
@@ -149,7 +150,7 @@ class PeerLoop:
         y[IHD], y[IVD] = tr.altitude_ft, tr.velocity_ft_s
         y[IZ2] = tr.flight_path_angle_rad + tr.alpha_rad
         for n in NAMES:
-            y[self.slices[n]] = prob.networks.weights[n]
+            y[self.slices[n]] = self.w0[n]
         return y
 
     def _xi(self, name, s):

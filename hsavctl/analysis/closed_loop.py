@@ -48,7 +48,7 @@ def _core_vector_field(scenario, vehicle, frozen_weights: bool = True):
     (name, group, typical size). A law of hsavctl/law.py names its own states (``State.name``,
     ``State.mode``). Commands are held at trim (the profiles are evaluated before they start, at
     t = -1 s)."""
-    from hsavctl.control import layout as L, plugin
+    from hsavctl.control import layout as L
     from hsavctl.sim import core
     from hsavctl.sim.driver import build_problem
 
@@ -56,22 +56,17 @@ def _core_vector_field(scenario, vehicle, frozen_weights: bool = True):
     sizes = prob.law.sizes
     idx = list(range(L.N_FIXED))
     info = [(e.label, e.mode, e.scale) for e in L.STATE.fixed]  # hsavctl/declarations.py STATE
-    if not frozen_weights:
-        o = L.N_FIXED
-        for e in L.STATE.variable:
-            if e.name == "EXT":  # the optional block (actuator rates, xi1..xi3), when the run has it
-                if sizes.ext:
-                    idx += range(sizes.ext, sizes.ext + L.N_EXT)
-                    info += [(x.label, e.mode, e.scale) for x in L.OPTIONAL.entries]
-            elif e.name.startswith("W_"):
-                n_nodes = getattr(sizes, "n_" + e.name[2:].lower())
-                idx += range(o, o + n_nodes)
-                info += [(f"{e.label}_{j}", e.mode, e.scale) for j in range(n_nodes)]
-                o += n_nodes
-    own = plugin.binding_of(prob.law)
-    if own is not None:  # the law's own states, always: they are its dynamics
-        idx += range(sizes.law_y, sizes.law_y + sizes.law_n)
-        info += [(st.name, st.mode, st.typical) for st in own[0].cls.states]
+    if not frozen_weights and sizes.ext:  # the optional block (the second-order actuators' rates)
+        ext = L.STATE.variable[0]
+        idx += range(sizes.ext, sizes.ext + L.N_EXT)
+        info += [(x.label, ext.mode, ext.scale) for x in L.OPTIONAL.entries]
+    lay = prob.states  # the law's own states (hsavctl/law.py State), named as it declares them
+    for st, o, n in zip(lay.states, lay.offsets, lay.sizes, strict=True):
+        if st.adaptive and frozen_weights:  # adapted parameters (network weights): held
+            continue
+        idx += range(sizes.law_y + o, sizes.law_y + o + n)
+        scale = st.scale if st.scale is not None else st.typical
+        info += [(st.name, st.mode, scale)] if n == 1 else [(f"{st.name}_{j}", st.mode, scale) for j in range(n)]
     idx_a = np.array(idx, dtype=np.int64)
     u = np.zeros(core.N_INPUT)
     u[core.U_H_CMD] = prob.ctrl[L.H_TRIM]

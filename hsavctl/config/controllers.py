@@ -1,5 +1,7 @@
-"""The scenario's controller models (``controller:``), one per kind, and the ``Controller`` union
-that picks one by ``kind``. Defaults are the paper's design; see docs/design-choices.md."""
+"""The scenario's controller models (``controller:``), one per kind of hsavctl's (each the
+``Parameters`` of its law, hsavctl/law.py LawParameters: control/dsc_nn.py ...), and the
+``Controller`` union that picks one by ``kind``; any other kind is a law's, validated by its own
+``Parameters``. Defaults are the paper's design; see docs/design-choices.md."""
 
 from __future__ import annotations
 
@@ -98,14 +100,14 @@ class VelocityLoop(Strict):
     trim_feedforward: bool = Field(default=True, description="Add the trim throttle to the PI output")
 
 
-class DscNnController(Strict):
+class DscNnController(LawParameters):
     kind: Literal["dsc-nn"] = "dsc-nn"
     altitude: AltitudeLoop = Field(default_factory=AltitudeLoop, description="DSC altitude loop")
     networks: Networks = Field(default_factory=Networks, description="The four RBF networks")
     velocity: VelocityLoop = Field(default_factory=VelocityLoop, description="PI velocity loop")
 
 
-class DscNominalController(Strict):
+class DscNominalController(LawParameters):
     """The same dynamic surface design with the nominal model's f1, g1, f3, g3 in place of the
     networks (no adaptation): what the networks add."""
 
@@ -139,7 +141,7 @@ class Compensation(Strict):
         default=20.0, gt=0, le=1e6, description="a_max: limit on |z3'| [deg/s^2]")
 
 
-class DscNnCfController(Strict):
+class DscNnCfController(LawParameters):
     """The paper's DSC with RBF networks plus command-filtered saturation compensation (Farrell,
     Polycarpou, Sharma & Dong, IEEE TAC 54(6) 2009): limited filters, compensating signals
     xi1..xi3 taken out of the errors the update laws see, anti-windup on the PI integrator."""
@@ -152,7 +154,7 @@ class DscNnCfController(Strict):
                                        description="Limits of the filters on the virtual controls")
 
 
-class BacksteppingController(Strict):
+class BacksteppingController(LawParameters):
     """The same three steps without the first-order filters: the virtual controls are
     differentiated analytically along the nominal model (tools/generate_backstepping.py), the
     "explosion of complexity" the DSC avoids. tau2_s and tau3_s are not used."""
@@ -180,7 +182,7 @@ class LqrWeights(Strict):
     throttle_cmd: float = Field(default=0.5, ge=1e-6, description="Acceptable throttle command change [-]")
 
 
-class LinearController(Strict):
+class LinearController(LawParameters):
     """LQR on the longitudinal model linearised at the nominal trim, with integral action on
     altitude and velocity."""
 
@@ -200,7 +202,7 @@ class ThrottleChange(Strict):
     delta: float = Field(description="Throttle command from then on, relative to trim [-]")
 
 
-class OpenLoopController(Strict):
+class OpenLoopController(LawParameters):
     kind: Literal["open-loop"] = "open-loop"
     elevator: list[ElevatorChange] = Field(default_factory=list, description="Elevator schedule")
     throttle: list[ThrottleChange] = Field(default_factory=list, description="Throttle command schedule")

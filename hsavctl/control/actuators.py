@@ -17,13 +17,11 @@ from hsavctl.jit import compiled
 
 @compiled(inline=True)
 def position(model: int, x: float, cmd: float, lo: float, hi: float) -> float:
-    """What the plant sees: the command clipped to [lo, hi] (ideal), the position state x
-    (first-order), or x clipped to [lo, hi] (second-order: held at a limit, x may pass it by an
-    integrator step's round-off). As :func:`channel` returns."""
+    """What the plant sees: the command clipped to [lo, hi] (ideal), or the position state x
+    clipped to [lo, hi] (first- and second-order: held at a limit, x may pass it by an integrator
+    step's round-off). As :func:`channel` returns."""
     if model == L.ACT_IDEAL:
         return saturate(cmd, lo, hi)
-    if model == L.ACT_FIRST_ORDER:
-        return x
     return saturate(x, lo, hi)
 
 
@@ -36,7 +34,7 @@ def channel(model: int, y: np.ndarray, i_pos: int, i_rate: int, cmd: float, lo: 
     With u_M = sat_[lo, hi](cmd) and sat_R the clip to [-R, R] (R = ``rate_max``; 0: none):
 
     - ideal: position u_M, no state (rate reported 0);
-    - first-order: x' = sat_R((u_M - x) / tau);
+    - first-order: x' = sat_R((u_M - x) / tau), position x clipped to [lo, hi] (round-off);
     - second-order: r_c = sat_R(wn / (2 zeta) (u_M - x)), r' = 2 zeta wn (r_c - r), x' = sat_R(r),
       held at 0 while x is at a limit and r, or the command, points outward: an actuator driven
       against its stop stays there, and delivers the limit itself. Inside the limits this is
@@ -49,12 +47,11 @@ def channel(model: int, y: np.ndarray, i_pos: int, i_rate: int, cmd: float, lo: 
     r_max = rate_max if rate_max > 0.0 else math.inf
     x = y[i_pos]
     if model == L.ACT_FIRST_ORDER:
-        # Its target is inside the limits, so x never leaves them. x is not clipped: an integrator's
-        # trial stage beyond a limit by round-off would then change the steps of the runs recorded
-        # with earlier versions of this actuator (tests/core_golden.py).
+        # Its target is inside the limits, so x leaves them by an integrator stage's round-off at
+        # most: what the plant sees is clipped, so that it never exceeds a limit.
         rate = saturate((target - x) / tau, -r_max, r_max)
         dy[i_pos] = rate
-        return x, rate
+        return saturate(x, lo, hi), rate
     rate_cmd = saturate(wn / (2.0 * zeta) * (target - x), -r_max, r_max)
     dy[i_rate] = 2.0 * zeta * wn * (rate_cmd - y[i_rate])
     rate = saturate(y[i_rate], -r_max, r_max)

@@ -1,12 +1,13 @@
 """The contract between the compiled core and a controller law: the record every law carries
 (:class:`LawRecord`) and its integer sizes and offsets of the per-run blocks (``Sizes``, built at
-import from the blocks' ``record`` in hsavctl/declarations.py). hsavctl's laws (control/laws.py)
-and the laws of hsavctl/law.py (control/plugin.py) build their records on it; the simulator
-(sim/) reads it."""
+import from the blocks' ``record`` in hsavctl/declarations.py). Every law's record is built by
+control/plugin.py; the simulator (sim/) reads it."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, NamedTuple, Protocol
+from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
+
+import numpy as np
 
 from hsavctl import declarations as _D
 
@@ -40,10 +41,6 @@ if TYPE_CHECKING:
         prof_v: int
         noise_off: int
         noise_n: int
-        n_gf1: int
-        n_g1: int
-        n_gf3: int
-        n_g3: int
         ext: int
         law_y: int
         law_n: int
@@ -53,8 +50,18 @@ else:
 
 
 class LawRecord(Protocol):
-    """What the record of every law (a NamedTuple per law: control/laws.py ``Data``, control/plugin.py
-    ``record``) has: the per-run blocks' sizes and offsets."""
+    """What the record of every law (a NamedTuple per law: control/plugin.py ``record``) has: the
+    per-run blocks' sizes and offsets, its parameters ``k``, the nominal trim and its states'
+    blocks (offset in the law's states, size: the recorder's columns)."""
 
     @property
     def sizes(self) -> Sizes: ...
+
+    @property
+    def k(self) -> Any: ...
+
+    @property
+    def trim(self) -> Any: ...
+
+    @property
+    def blocks(self) -> np.ndarray: ...

@@ -5,13 +5,22 @@ from __future__ import annotations
 
 import numpy as np
 
-from hsavctl.control.common import saturate
 from hsavctl.control.references import V_D
 from hsavctl.jit import compiled
 from hsavctl.vehicle.layout import ALPHA, BETA, GAMMA, H, Q, V
 from hsavctl.vehicle.model import aerodynamics, plant_derivatives, strict_feedback_terms as _terms
 
 __all__ = ["strict_feedback_terms", "aerodynamics", "plant_derivatives", "velocity_pi", "saturate"]
+
+
+@compiled(inline=True)
+def saturate(u: float, lo: float, hi: float) -> float:
+    """``u`` clipped to [lo, hi]."""
+    if u < lo:
+        return lo
+    if u > hi:
+        return hi
+    return u
 
 
 @compiled("fma", inline=True)

@@ -2,84 +2,43 @@
 
 # fmt: off
 
-# The closed-loop state beyond the plant (STATE; the network weights follow N_FIXED)
+# The closed-loop state beyond the plant (STATE; the per-run blocks follow N_FIXED)
 H_REF = 7
 H_REF_D1 = 8
 H_REF_D2 = 9
 V_REF = 10
 V_REF_D1 = 11
 V_REF_D2 = 12
-Z2 = 13
-Z3 = 14
-V_INT = 15
-H_INT = 16
-DELAY_V = 17
-DELAY_GAMMA = 18
-DELAY_H = 19
-DELAY_ALPHA = 20
-DELAY_Q = 21
-ELEV_ACT = 22
-THR_ACT = 23
-DELAY0 = 17
+DELAY_V = 13
+DELAY_GAMMA = 14
+DELAY_H = 15
+DELAY_ALPHA = 16
+DELAY_Q = 17
+ELEV_ACT = 18
+THR_ACT = 19
+DELAY0 = 13
 
 # The controller parameters c (CTRL): the scalars, then the blocks
-K1 = 0
-K2 = 1
-K3 = 2
-TAU2 = 3
-TAU3 = 4
-K_H = 5
-GAMMA_GF1 = 6
-GAMMA_G1 = 7
-GAMMA_GF3 = 8
-GAMMA_G3 = 9
-SIGMA1 = 10
-SIGMA2 = 11
-SIGMA3 = 12
-SIGMA4 = 13
-KP = 14
-KI = 15
-V_ERR_SCALE = 16
-THROTTLE_FF = 17
-ELEV_MIN = 18
-ELEV_MAX = 19
-THR_MIN = 20
-THR_MAX = 21
-FILTER_WN = 22
-FILTER_ZETA = 23
-X1_CENTRE = 24
-X2_CENTRE = 25
-X3_CENTRE = 26
-X1_HALF = 27
-X2_HALF = 28
-X3_HALF = 29
-INV_ETA2_GF1 = 30
-INV_ETA2_G1 = 31
-INV_ETA2_GF3 = 32
-INV_ETA2_G3 = 33
-ELEV_TRIM = 34
-THR_TRIM = 35
-H_TRIM = 36
-V_TRIM = 37
-GAMMA_D_MAX = 38
-NOISE_RATE = 39
-DELAY_S = 40
-ELEV_RATE_MAX = 41
-THR_RATE_MAX = 42
-ACT_TAU = 43
-ELEV_MODEL = 44
-THR_MODEL = 45
-ELEV_WN = 46
-ELEV_ZETA = 47
-THR_WN = 48
-THR_ZETA = 49
-CF_THETA_RANGE = 50
-CF_Q_MAX = 51
-CF_A_MAX = 52
-K_AW = 53
-C_NOMINAL = 54
-C_LQR_K = 83
-C_X_TRIM = 101
+ELEV_MIN = 0
+ELEV_MAX = 1
+THR_MIN = 2
+THR_MAX = 3
+FILTER_WN = 4
+FILTER_ZETA = 5
+H_TRIM = 6
+V_TRIM = 7
+NOISE_RATE = 8
+DELAY_S = 9
+ELEV_RATE_MAX = 10
+THR_RATE_MAX = 11
+ACT_TAU = 12
+ELEV_MODEL = 13
+THR_MODEL = 14
+ELEV_WN = 15
+ELEV_ZETA = 16
+THR_WN = 17
+THR_ZETA = 18
+C_NOMINAL = 19
 
 # The auxiliary signals (SIGNALS)
 A_ELEV = 0
@@ -88,42 +47,23 @@ A_THR_CMD = 2
 A_THR_CMD_RAW = 3
 A_H_CMD = 4
 A_V_CMD = 5
-A_GAMMA_D = 6
-A_GAMMA_D_DOT = 7
-A_V_ERR = 8
-A_S1 = 9
-A_S2 = 10
-A_S3 = 11
-A_X2BAR = 12
-A_X3BAR = 13
-A_ELEV_SAT = 14
-A_THR_SAT = 15
-A_MEAS_V = 16
-A_MEAS_GAMMA = 17
-A_MEAS_H = 18
-A_MEAS_ALPHA = 19
-A_MEAS_Q = 20
-A_ELEV_RATE = 21
-A_THR_CMD_RATE = 22
-A_XI1 = 23
-A_XI2 = 24
-A_XI3 = 25
-A_OUT_GF1 = 26
-A_OUT_G1 = 27
-A_OUT_GF3 = 28
-A_OUT_G3 = 29
-A_LAW_FAULT = 30
-A_Z3_DOT = 31
-A_MEAS0 = 16
-N_AUX = 32
+A_V_ERR = 6
+A_ELEV_SAT = 7
+A_THR_SAT = 8
+A_MEAS_V = 9
+A_MEAS_GAMMA = 10
+A_MEAS_H = 11
+A_MEAS_ALPHA = 12
+A_MEAS_Q = 13
+A_ELEV_RATE = 14
+A_THR_CMD_RATE = 15
+A_LAW_FAULT = 16
+A_MEAS0 = 9
+N_AUX = 17
 
 # The scratch space of one right-hand-side evaluation (SCRATCH)
-S_NET_IN = 0
-S_SPARE = 3
-S_TERMS = 4
-S_TRUE = 8
-S_FREE = 13
-S_REF = 16
+S_TRUE = 0
+S_REF = 5
 
 # The input vector u (INPUT)
 U_H_CMD = 0
@@ -142,17 +82,6 @@ E_V_MAX = 4
 # The optional state block, relative to its start Sizes.ext (OPTIONAL)
 X_ELEV_RATE = 0
 X_THR_RATE = 1
-X_XI1 = 2
-X_XI2 = 3
-X_XI3 = 4
-
-# The controller kinds' codes (KINDS)
-KIND_OPEN_LOOP = 0
-KIND_DSC_NN = 1
-KIND_DSC_NOMINAL = 2
-KIND_LINEAR = 3
-KIND_BACKSTEPPING = 4
-KIND_DSC_NN_CF = 5
 
 # The status codes the core returns (STATUS)
 OK = 0
@@ -166,10 +95,10 @@ STOPPED = 7
 LAW_NONFINITE = 8
 
 # Sizes
-N_FIXED = 24
+N_FIXED = 20
 N_MEAS = 5
-N_CTRL = 54
-N_SCRATCH = 22
+N_CTRL = 19
+N_SCRATCH = 18
 N_INPUT = 5
 N_ENVELOPE = 5
-N_EXT = 5
+N_EXT = 2

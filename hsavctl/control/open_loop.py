@@ -1,32 +1,33 @@
-"""Open loop: the trim elevator and throttle plus the scheduled changes (kind open-loop)."""
+"""Open loop: the trim elevator and throttle plus the scheduled changes (kind open-loop), a law of
+hsavctl/law.py. It flies the simulated vehicle's own trim, so that a perturbed vehicle starts in
+equilibrium (hsavctl/law.py DesignPoint.plant_trim)."""
 
 from __future__ import annotations
 
-from typing import NamedTuple
+import math
 
-import numpy as np
-
-from hsavctl.control import layout as L
-from hsavctl.control.contract import Sizes
-from hsavctl.jit import compiled
-from hsavctl.vehicle.layout import V
+from hsavctl.config.controllers import OpenLoopController
+from hsavctl.control.references import ELEV_DELTA, THR_DELTA
+from hsavctl.law import Law, Schedule
 
 
-class OpenLoopData(NamedTuple):
-    """What the law needs beyond the parameter vector c (its type selects the law in the core)."""
-
-    sizes: Sizes  # the per-run blocks' sizes and offsets (every law's record has them)
-    kind: int
+def open_loop_control(t, x, ref, trim, k, z, dz, out, model):
+    """(elevator, throttle): the plant's trim plus the schedule's current changes."""
+    return k.elevator_trim_rad + ref[ELEV_DELTA], k.throttle_trim + ref[THR_DELTA]
 
 
-@compiled(inline=True)
-def controls(law: OpenLoopData, t: float, y: np.ndarray, u: np.ndarray, c: np.ndarray, h_cmd: float, v_cmd: float,
-             dy: np.ndarray, aux: np.ndarray, s: np.ndarray) -> tuple[float, float]:
-    """(elevator, throttle): trim plus the schedule's current changes u[U_ELEV_DELTA], u[U_THR_DELTA]."""
-    elev_cmd = c[L.ELEV_TRIM] + u[L.U_ELEV_DELTA]
-    thr_cmd = c[L.THR_TRIM] + u[L.U_THR_DELTA]
-    aux[L.A_V_ERR] = y[L.V_REF] - y[V]
-    return elev_cmd, thr_cmd
+class OpenLoop(Law):
+    description = "trim elevator and throttle plus scheduled changes"
+    Parameters = OpenLoopController
+    control = staticmethod(open_loop_control)
 
+    @staticmethod
+    def design(params, point):
+        return {"elevator_trim_rad": point.plant_trim.elevator_rad, "throttle_trim": point.plant_trim.throttle}
 
-Data = OpenLoopData  # the name control/laws.py looks for
+    @staticmethod
+    def schedule(params):
+        return Schedule(elevator_times_s=tuple(e.time_s for e in params.elevator),
+                        elevator_delta_rad=tuple(math.radians(e.delta_deg) for e in params.elevator),
+                        throttle_times_s=tuple(e.time_s for e in params.throttle),
+                        throttle_delta=tuple(e.delta for e in params.throttle))

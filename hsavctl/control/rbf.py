@@ -58,17 +58,16 @@ def exp_nonpositive(x: float) -> float:
 
 
 @compiled("vector", called_from="python")
-def rbf_eval_update(weights: np.ndarray, centres_t: np.ndarray, inv_eta2: float, s: np.ndarray,
+def rbf_eval_update(weights: np.ndarray, centres_t: np.ndarray, inv_eta2: float, s0: float, s1: float, s2: float,
                     gain: float, sigma: float, coef: float, dw: np.ndarray) -> float:
     """Return W^T xi(s) and write the update law dW = gain (coef xi(s) - sigma W) into ``dw`` in
     the same pass over the nodes (paper eqs. 18, 19, 31, 32 have this form), so that xi is never
-    stored. Only the first ``weights.shape[0]`` columns of ``centres_t`` (d, N') are used."""
+    stored. s = (s0, s1, s2) the scaled inputs (s2 unused by a network on two inputs). Only the
+    first ``weights.shape[0]`` columns of ``centres_t`` (d, N') are used."""
     d = centres_t.shape[0]
     n = weights.shape[0]
     c0 = centres_t[0]
     c1 = centres_t[1]
-    s0 = s[0]
-    s1 = s[1]
     acc = 0.0
     if d == 2:
         for j in range(n):
@@ -80,7 +79,6 @@ def rbf_eval_update(weights: np.ndarray, centres_t: np.ndarray, inv_eta2: float,
             dw[j] = gain * (coef * x - sigma * w)
     else:
         c2 = centres_t[2]
-        s2 = s[2]
         for j in range(n):
             a = s0 - c0[j]
             b = s1 - c1[j]

@@ -1,8 +1,9 @@
-"""Finding a controller law by the scenario's ``controller.kind``: hsavctl's own kinds
-(hsavctl/declarations.py KINDS), a law class in a file (``./laws/pid_gamma.py:PidGamma``, relative
-to the scenario's folder), or an entry point of the group ``hsavctl.laws`` of an installed
-package (``pid-gamma``). A law is checked when it is found (hsavctl/law.py says what it declares);
-every problem is a :class:`LawError` naming the file and line."""
+"""Finding a controller law by the scenario's ``controller.kind``: hsavctl's own laws
+(:data:`BUILTIN_LAWS`, each a law of hsavctl/law.py like any other), a law class in a file
+(``./laws/pid_gamma.py:PidGamma``, relative to the scenario's folder), or an entry point of the
+group ``hsavctl.laws`` of an installed package (``pid-gamma``). A law is checked when it is found
+(hsavctl/law.py says what it declares); every problem is a :class:`LawError` naming the file and
+line."""
 
 from __future__ import annotations
 
@@ -20,7 +21,17 @@ from hsavctl.declarations import SIGNALS
 from hsavctl.errors import LawError
 from hsavctl.law import Law, LawParameters, Signal, State
 
-BUILTIN_KINDS = ("dsc-nn", "dsc-nn-cf", "dsc-nominal", "linear", "backstepping", "open-loop")  # in messages' order
+# hsavctl's own laws: kind -> "module:Class", loaded and checked as an entry point is (in messages' order).
+BUILTIN_LAWS = {
+    "dsc-nn": "hsavctl.control.dsc_nn:DscNn",
+    "dsc-nn-cf": "hsavctl.control.dsc_nn_cf:DscNnCf",
+    "dsc-nominal": "hsavctl.control.dsc_nominal:DscNominal",
+    "linear": "hsavctl.control.linear_law:Linear",
+    "backstepping": "hsavctl.control.backstepping:Backstepping",
+    "open-loop": "hsavctl.control.open_loop:OpenLoop",
+}
+BUILTIN_KINDS = tuple(BUILTIN_LAWS)
+PACKAGE_DIR = Path(__file__).resolve().parent.parent  # hsavctl/: its laws' sources are under it
 ENTRY_POINT_GROUP = "hsavctl.laws"
 _COLUMNS = frozenset(sg.column for sg in SIGNALS if sg.column)
 CONTROL_ARGS = ("t", "x", "ref", "trim", "k", "z", "dz", "out", "model")
@@ -48,9 +59,11 @@ _FOUND: dict[str, tuple[tuple[int, int], FoundLaw]] = {}  # absolute kind -> (fi
 
 
 def find_law(kind: str, base_dir: Path | str | None = None) -> FoundLaw:
-    """The law that ``kind`` names (not one of hsavctl's own kinds: :data:`BUILTIN_KINDS`).
-    A file's path is taken relative to ``base_dir`` (the current directory when None); a file is
-    loaded again when it changed since it was last loaded."""
+    """The law that ``kind`` names: one of hsavctl's (:data:`BUILTIN_LAWS`), a file's or an entry
+    point's. A file's path is taken relative to ``base_dir`` (the current directory when None); a
+    file is loaded again when it changed since it was last loaded."""
+    if kind in BUILTIN_LAWS:
+        return _loaded_law(kind, BUILTIN_LAWS[kind])
     if is_file_kind(kind):
         return _file_law(kind, Path(base_dir) if base_dir is not None else Path.cwd())
     return _entry_point_law(kind)
@@ -130,14 +143,24 @@ def _entry_point_law(kind: str) -> FoundLaw:
                        + ", ".join(repr(k) for k in (*BUILTIN_KINDS, *known))
                        + f", a law installed under the entry-point group {ENTRY_POINT_GROUP}, "
                          "or a law in a file (<path>.py:<Class>)")
+    return _loaded_law(kind, points[0].value)
+
+
+_LOADED: dict[str, FoundLaw] = {}
+
+
+def _loaded_law(kind: str, value: str) -> FoundLaw:
+    """The law of an entry point's value ``module:Class`` (an installed package's, or hsavctl's own)."""
+    if kind in _LOADED:
+        return _LOADED[kind]
     try:
-        cls = points[0].load()
+        cls = metadata.EntryPoint(kind, value, ENTRY_POINT_GROUP).load()
     except Exception as exc:  # noqa: BLE001 - an installed package's import may raise anything
-        raise LawError(f"entry point {kind} = {points[0].value}: loading it failed: "
-                       f"{type(exc).__name__}: {exc}") from None
+        raise LawError(f"entry point {kind} = {value}: loading it failed: {type(exc).__name__}: {exc}") from None
     source = Path(inspect.getsourcefile(cls) or "")
     digest = hashlib.sha256(source.read_bytes()).hexdigest()[:16] if source.is_file() else "0" * 16
-    return FoundLaw(check_law(cls, kind), kind, source if source.is_file() else None, digest)
+    _LOADED[kind] = FoundLaw(check_law(cls, kind), kind, source if source.is_file() else None, digest)
+    return _LOADED[kind]
 
 
 def _line(obj) -> str:

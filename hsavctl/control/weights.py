@@ -14,7 +14,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -23,10 +23,24 @@ from hsavctl.config.schema import Networks
 from hsavctl.control.rbf import diagonal_centres, grid_centres, least_squares_weights, sobol_centres
 from hsavctl.control.sobol import scrambled_sobol
 from hsavctl.vehicle.model import strict_feedback_terms
-from hsavctl.vehicle.trim import Trim
 
 NETWORK_NAMES = ("gf1", "g1", "gf3", "g3")
 NETWORK_DIMS = {"gf1": 2, "g1": 2, "gf3": 3, "g3": 2}
+
+
+class TrimLike(Protocol):
+    """The trim the fit is centred on: vehicle/trim.py Trim, or hsavctl/law.py TrimPoint."""
+
+    @property
+    def altitude_ft(self) -> float: ...
+    @property
+    def velocity_ft_s(self) -> float: ...
+    @property
+    def flight_path_angle_rad(self) -> float: ...
+    @property
+    def pitch_angle_rad(self) -> float: ...
+    @property
+    def throttle(self) -> float: ...
 
 
 @dataclass(frozen=True)
@@ -38,7 +52,7 @@ class NetworkSet:
     scale_half: np.ndarray  # (3,) half ranges
 
 
-def build_networks(cfg: Networks, nominal_p: np.ndarray, tr: Trim) -> NetworkSet:
+def build_networks(cfg: Networks, nominal_p: np.ndarray, tr: TrimLike) -> NetworkSet:
     """Centres and initial weights of the four networks for the nominal vehicle ``nominal_p``.
 
     A pure function of its arguments and of the code that computes it, memoised in memory and on
@@ -147,7 +161,7 @@ def fit_code_hash(package_dir: Path = _PACKAGE_DIR) -> str:
     return h.hexdigest()[:16]
 
 
-def _cache_key(cfg: Networks, nominal_p: np.ndarray, tr: Trim) -> str:
+def _cache_key(cfg: Networks, nominal_p: np.ndarray, tr: TrimLike) -> str:
     h = hashlib.sha256(cfg.model_dump_json().encode())
     h.update(np.ascontiguousarray(nominal_p, dtype=np.float64).tobytes())
     h.update(np.array([tr.flight_path_angle_rad, tr.pitch_angle_rad, tr.velocity_ft_s, tr.altitude_ft,
@@ -183,7 +197,7 @@ def _store(key: str, ns: NetworkSet) -> None:
         pass
 
 
-def _build_networks(cfg: Networks, nominal_p: np.ndarray, tr: Trim) -> NetworkSet:
+def _build_networks(cfg: Networks, nominal_p: np.ndarray, tr: TrimLike) -> NetworkSet:
     centre = np.array([tr.flight_path_angle_rad, tr.pitch_angle_rad, 0.0])
     half = np.array([math.radians(cfg.flight_path_angle_range_deg), math.radians(cfg.pitch_angle_range_deg),
                      math.radians(cfg.pitch_rate_range_deg_s)])

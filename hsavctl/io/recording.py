@@ -110,12 +110,13 @@ def time_ns(time_s: np.ndarray) -> np.ndarray:
     return np.round(np.asarray(time_s, dtype=np.float64) * 1e9).astype(np.int64)
 
 
-def _blueprint(present: set[str]):
+def _blueprint(present: set[str], law: list[Series] | None = None):
     """Views laid out like the paper's figures; a view only for entities actually present.
 
     Tab 1 is Fig. 1 (flight-path angle, altitude, elevator, throttle, velocity); tab 2 the DSC
     surfaces and RBF weight norms; tab 3 the other states; tab 4 the signals that
-    hsavctl/declarations.py adds to the recording. The scenario document sits alongside.
+    hsavctl/declarations.py adds to the recording; tab 5 the law's own states and signals
+    (:func:`law_series`). The scenario document sits alongside.
     """
     import rerun.blueprint as rrb
 
@@ -145,6 +146,7 @@ def _blueprint(present: set[str]):
              view("Pitch rate [deg/s]", "/pitch_rate"),
              view("Mach [-]", "/mach")),
         grid("Signals", *(view(s.display_name, s.entity) for s in DECLARED_SERIES)),
+        grid("Law", *(view(s.display_name, s.entity) for s in law or [])),
     ) if t is not None]
     scenario = rrb.TextDocumentView(name="Scenario", origin=SCENARIO_ENTITY)
     root = rrb.Horizontal(rrb.Tabs(*tabs, active_tab=0), scenario, column_shares=[3, 1]) if tabs else scenario
@@ -182,7 +184,7 @@ def _log_everything(rec, columns: dict[str, np.ndarray], *, scenario_yaml: str, 
     import rerun as rr
 
     times = rr.TimeColumn(TIMELINE, duration=time_ns(columns["time_s"]).astype("timedelta64[ns]"))
-    present = [s for s in SERIES if s.column in columns]
+    present = [s for s in SERIES if s.column in columns] + law_series(columns)
     for s in present:
         rec.log(s.entity, rr.SeriesLines(names=s.display_name, colors=[s.color], widths=1.5), static=True)
         values = np.asarray(columns[s.column], dtype=np.float64)
@@ -191,7 +193,18 @@ def _log_everything(rec, columns: dict[str, np.ndarray], *, scenario_yaml: str, 
         rec.send_columns(s.entity, indexes=[times], columns=rr.Scalars.columns(scalars=values))
     rec.log(SCENARIO_ENTITY, rr.TextDocument(_scenario_markdown(scenario_yaml, title),
                                             media_type=rr.MediaType.MARKDOWN), static=True)
-    _send_blueprint(rec, _blueprint({s.entity for s in present}), make_active=True, make_default=True)
+    _send_blueprint(rec, _blueprint({s.entity for s in present}, law_series(columns)), make_active=True,
+                    make_default=True)
+
+
+def law_series(columns) -> list[Series]:
+    """The law's own columns (hsavctl/law.py: those hsavctl's tables do not declare and the panels
+    above do not draw), each at ``/law/<column>``."""
+    from hsavctl.declarations import SIGNALS
+
+    known = {sg.column for sg in SIGNALS if sg.column} | {s.column for s in SERIES}
+    return [Series(f"/law/{name}", name, 1.0, "-", name, _PALETTE[i % len(_PALETTE)])
+            for i, name in enumerate(c for c in columns if c not in known)]
 
 
 def _send_blueprint(rec, blueprint, *, make_active: bool, make_default: bool) -> None:

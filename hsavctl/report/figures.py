@@ -117,10 +117,12 @@ def response_layout(primary: str) -> tuple[tuple[str, str], ...]:
 INTERNALS_LAYOUT = (("s1", "s2"), ("s3", "verr"), ("w_gamma", "w_pitch"))
 SURFACES_LAYOUT = INTERNALS_LAYOUT[:2]  # a kind without networks (dsc-nominal, backstepping): no weight panels
 
-# Which figures a controller kind has signals for (declarations.KINDS): the surfaces S1-S3 (the DSC
-# steps and backstepping), the networks' weights and outputs (the kinds with networks).
-SURFACE_KINDS = ("dsc-nn", "dsc-nn-cf", "dsc-nominal", "backstepping")
-NETWORK_KINDS = ("dsc-nn", "dsc-nn-cf")
+# Which figures a run has signals for, by the columns its law records (hsavctl/law.py): the surfaces
+# S1-S3 (the DSC kinds and backstepping: control/common.py SURFACE_SIGNALS), the networks' weights
+# (the kinds with networks) and the terms the DSC used (control/common.py TERM_SIGNALS).
+SURFACE_COLUMN = "s1_rad"
+WEIGHT_COLUMN = "gf1_weight_norm"
+TERM_COLUMN = "gf1_output_rad"
 
 
 PAPER_FIG2_THROTTLE_MAX = 2.5  # the throttle's peak in the paper's Fig. 2 (read from the figure)
@@ -192,18 +194,24 @@ def controller_kind(run: RunData) -> str:
 def internals_figure(run: RunData, *, title: str | None = None):
     """The DSC internals of one run: surfaces S1-S3, velocity error and, for the kinds with networks,
     the RBF weight norms."""
-    layout = INTERNALS_LAYOUT if controller_kind(run) in NETWORK_KINDS else SURFACES_LAYOUT
+    layout = INTERNALS_LAYOUT if run.has(WEIGHT_COLUMN) else SURFACES_LAYOUT
     return _grid_figure(layout, INTERNAL_PANELS, [run], [ACTUAL_COLOUR],
                         title or f"{run.scenario_name}: DSC internals", _status_note(run).strip())
 
 
 def own_columns(run: RunData) -> list[str]:
-    """The columns of the run's own law (hsavctl/law.py: its states and signals), in their order:
-    those hsavctl's tables do not declare."""
+    """The columns of the run's law (hsavctl/law.py: its states and signals), in their order: those
+    hsavctl's tables do not declare, less those the DSC figures draw (surfaces, weights, terms)."""
     from hsavctl.declarations import SIGNALS
 
     known = {sg.column for sg in SIGNALS if sg.column}
-    return [c for c in run.columns if c not in known]
+    drawn = set(DSC_FIGURE_COLUMNS) if run.has(SURFACE_COLUMN) else set()
+    return [c for c in run.columns if c not in known and c not in drawn]
+
+
+# The law's columns the DSC figures draw (figure-internals.png, figure-networks.png).
+DSC_FIGURE_COLUMNS = ("s1_rad", "s2_rad", "s3_rad_s", "gf1_weight_norm", "g1_weight_norm", "gf3_weight_norm",
+                      "g3_weight_norm", "gf1_output_rad", "g1_output_s", "gf3_output_rad", "g3_output_s2")
 
 
 def law_figure(run: RunData, *, title: str | None = None):
@@ -239,10 +247,9 @@ def write_run_figures(run_dir: Path, out_dir: Path | None = None) -> list[Path]:
     written = []
     with paper_style():
         written.append(save_figure(response_figure([run]), out_dir / RESPONSE_PNG))
-        kind = controller_kind(run)
-        if kind in SURFACE_KINDS:
+        if run.has(SURFACE_COLUMN):
             written.append(save_figure(internals_figure(run), out_dir / INTERNALS_PNG))
-        if kind in NETWORK_KINDS and run.has("gf1_output_rad"):  # runs written before these columns have none
+        if run.has(TERM_COLUMN) and run.has(WEIGHT_COLUMN):  # the kinds with networks
             written.append(save_figure(networks_figure(run), out_dir / NETWORKS_PNG))
         if own_columns(run):
             written.append(save_figure(law_figure(run), out_dir / LAW_PNG))

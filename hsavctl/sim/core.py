@@ -12,7 +12,6 @@ from hsavctl.sim.recorder import (  # noqa: F401
     COL_STATE,
     COL_TIME,
     COL_TRUE,
-    COL_WNORM,
     N_COLS,
     OUT_AUX,
     OUT_STATE,

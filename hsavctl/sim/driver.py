@@ -11,28 +11,16 @@ from typing import Any
 
 import numpy as np
 
-from hsavctl.config.schema import (
-    BacksteppingController,
-    DscNnCfController,
-    DscNnController,
-    DscNominalController,
-    LinearController,
-    OpenLoopController,
-    Scenario,
-)
-from hsavctl.control import laws, layout as L, plugin
-from hsavctl.control.registry import LawError, find_law, where_in
-from hsavctl.control.weights import NetworkSet, build_networks
-from hsavctl.declarations import NETWORKS, STATUS
-from hsavctl.law import LawParameters, Signal, State
+from hsavctl.config.schema import Scenario
+from hsavctl.control import layout as L, plugin
+from hsavctl.control.registry import PACKAGE_DIR, FoundLaw, LawError, find_law, where_in
+from hsavctl.declarations import STATUS
+from hsavctl.law import Signal, State
 from hsavctl.sim import core
-from hsavctl.sim.inputs import events, noise_block, profile_block
+from hsavctl.sim.inputs import noise_block, profile_block
 from hsavctl.sim.records import Arrays, Events, LawRecord, RunStats, Settings, Sizes
 from hsavctl.vehicle.params import Vehicle, pack
 from hsavctl.vehicle.trim import Trim, trim
-
-KINDS = L.CODE_OF_KIND  # controller.kind -> code (declarations.KINDS)
-OWN_LAW = -1  # CoreProblem.kind of a law of hsavctl/law.py
 
 INTEGRATORS = {"rk4": core.INTEGRATOR_RK4, "dopri5": core.INTEGRATOR_DOPRI5, "tsit5": core.INTEGRATOR_TSIT5,
                "ark324": core.INTEGRATOR_ARK324, "ark436": core.INTEGRATOR_ARK436,
@@ -41,8 +29,9 @@ INTEGRATORS = {"rk4": core.INTEGRATOR_RK4, "dopri5": core.INTEGRATOR_DOPRI5, "ts
 
 def typical_sizes(n: int) -> np.ndarray:
     """A typical size of each state, times the tolerance the absolute error allowed for it
-    (declarations.STATE ``typical``; the per-run weight blocks take their entries' value)."""
-    sz = np.full(n, L.STATE.variable[0].typical)  # the network weights
+    (declarations.STATE ``typical``; the per-run blocks take the optional block's value, and the
+    law's states their own: build_problem)."""
+    sz = np.full(n, L.STATE.variable[0].typical)
     for e in L.STATE.fixed:
         o = L.STATE.offset[e.name]
         assert e.size is not None  # the fixed entries: those of a size
@@ -60,13 +49,12 @@ _POLL_S = 0.05  # how often the waiting thread checks the wall-time budget and t
 class CoreProblem:
     """Everything the compiled core needs, as arrays (built once per run, outside the loop)."""
 
-    kind: int
+    found: FoundLaw  # the run's law (control/registry.py)
     y0: np.ndarray
     plant: np.ndarray  # packed plant parameters, uncertainty applied
     nominal: np.ndarray  # packed nominal parameters (the controller's design model)
     ctrl: np.ndarray
-    centres: tuple[np.ndarray, ...]  # of each network (declarations.NETWORKS), each (d, N), transposed
-    law: LawRecord  # the law's Data record (control/laws.py): its type selects the compiled law
+    law: LawRecord  # the law's record (control/plugin.py): its type selects the compiled law
     events: Events
     breaks: np.ndarray
     envelope: np.ndarray
@@ -79,8 +67,8 @@ class CoreProblem:
     output_dt_s: float
     n_rows: int
     trim: Trim
-    networks: NetworkSet | None = None
-    law_columns: tuple[str, ...] = ()  # a law of hsavctl/law.py: its states' and signals' columns, in order
+    states: plugin.StateLayout  # the law's states laid out for this run
+    law_columns: tuple[str, ...] = ()  # the law's states' and signals' columns, in order
 
 
 @dataclass
@@ -98,11 +86,6 @@ class SimulationResult:
     law_columns: dict[str, tuple[str, str]] = field(default_factory=dict)  # a law's own: name -> (unit, description)
 
 
-def _transposed(centres: np.ndarray) -> np.ndarray:
-    """Centres (N, d) as the core wants them: (d, N), each coordinate contiguous."""
-    return np.ascontiguousarray(centres.T)
-
-
 def check_trim(scenario: Scenario, vehicle: Vehicle) -> Trim:
     """The plant's trim at the scenario's initial condition; raises TrimError where none exists."""
     ini = scenario.initial
@@ -114,11 +97,11 @@ def check_trim(scenario: Scenario, vehicle: Vehicle) -> Trim:
 class BuildContext:
     """What the tables' ``fill`` functions read (hsavctl/declarations.py): the scenario and its
     sections, the plant's trim ``tr`` and the nominal trim ``trn`` (the controller's design point),
-    the initial plant state, the nominal vehicle's packed parameters, the networks, which family of
-    law the run flies, the packed per-run blocks and the law's own initial states."""
+    the initial plant state, the nominal vehicle's packed parameters, whether the run has the
+    optional block, the packed per-run blocks and the law's own initial states."""
 
     scenario: Scenario
-    ctl: Any  # the scenario's controller block (config/controllers.py, or a law's LawParameters)
+    ctl: Any  # the scenario's controller block (the law's Parameters: hsavctl/law.py LawParameters)
     act: Any
     sens: Any
     cmd: Any
@@ -126,26 +109,16 @@ class BuildContext:
     trn: Trim
     x0: np.ndarray
     nominal: np.ndarray
-    nets: NetworkSet | None
-    nn: bool  # dsc-nn, dsc-nn-cf: the kinds with networks
-    linear: bool
-    dsc: bool  # dsc-nn, dsc-nn-cf, dsc-nominal, backstepping
-    cf: bool  # dsc-nn-cf
-    extended: bool  # the optional block EXT: dsc-nn-cf, or a second-order actuator
+    extended: bool  # the optional block EXT: a second-order actuator
     prof_h: np.ndarray
     prof_v: np.ndarray
     noise: np.ndarray
-    weights: dict[str, np.ndarray]
-    lqr_k: np.ndarray | None
-    law_y0: np.ndarray  # a law of hsavctl/law.py: its states' initial values (else empty)
-
-
-_DSC = (DscNnController, DscNominalController, BacksteppingController, DscNnCfController)
+    law_y0: np.ndarray  # the law's states' initial values
 
 
 def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
-    """Trim the simulated plant at the initial condition, pack the controller (designed on the
-    nominal model at its own trim), fit the networks, and lay out the initial state."""
+    """Trim the simulated plant at the initial condition, design the law on the nominal model at
+    its own trim (hsavctl/law.py ``Law.design``), and lay out the initial state."""
     nominal = pack(vehicle)
     plant = pack(vehicle, scenario.uncertainty)
     ini = scenario.initial
@@ -158,40 +131,27 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     prof_h, knots_h = profile_block(cmd.altitude_profile)
     prof_v, knots_v = profile_block(cmd.velocity_profile)
     noise = noise_block(scenario)
-    cf = isinstance(ctl, DscNnCfController)
-    nn = isinstance(ctl, DscNnController) or cf  # the kinds with networks
-    nets = (build_networks(ctl.networks, nominal, tr_nominal)
-            if isinstance(ctl, DscNnController | DscNnCfController) else None)
-    own = isinstance(ctl, LawParameters)  # a law of hsavctl/law.py
-    found = find_law(ctl.kind) if own else None
-    linear = isinstance(ctl, LinearController)
-    lqr_k = None
-    if isinstance(ctl, LinearController):
-        from hsavctl.control.linear import lqr_gain
-
-        lqr_k = lqr_gain(ctl, nominal, tr_nominal).ravel()
+    found = find_law(ctl.kind)  # hsavctl's, a file's (its kind is recorded absolute) or an entry point's
+    values = _designed(found, ctl, nominal, tr_nominal, tr, scenario)
+    states = plugin.state_layout(found.cls, values)
     x = BuildContext(
         scenario=scenario, ctl=ctl, act=scenario.actuators, sens=scenario.sensors, cmd=cmd, tr=tr,
-        trn=tr_nominal, x0=tr.state(), nominal=nominal, nets=nets, nn=nn, linear=linear,
-        dsc=isinstance(ctl, _DSC), cf=cf,
-        extended=cf or "second-order" in (scenario.actuators.elevator_model, scenario.actuators.throttle_model),
-        prof_h=prof_h, prof_v=prof_v, noise=noise,
-        weights={n: nets.weights[n] if nets is not None else np.zeros(0) for n in NETWORKS}, lqr_k=lqr_k,
-        law_y0=np.array([st.initial for st in found.cls.states], dtype=np.float64) if found else np.zeros(0))
+        trn=tr_nominal, x0=tr.state(), nominal=nominal,
+        extended="second-order" in (scenario.actuators.elevator_model, scenario.actuators.throttle_model),
+        prof_h=prof_h, prof_v=prof_v, noise=noise, law_y0=states.initial)
     c, c_blocks = _pack(L.CTRL, x)
     y0, y_blocks = _pack(L.STATE, x)
     sizes = Sizes(**L.CTRL.record_values(c_blocks), **L.STATE.record_values(y_blocks),  # declarations' record=
-                  law_signals=len(found.cls.signals) if found else 0)
-    centres = (tuple(_transposed(nets.centres[n]) for n in NETWORKS) if nets is not None
-               else tuple(np.zeros((d, 1)) for d in (2, 2, 3, 2)))
+                  law_signals=len(found.cls.signals))
+    law = plugin.record(found, sizes, plugin.k_values(found.cls, values), plugin.trim_point(tr_nominal), states)
+    if found.source is None or PACKAGE_DIR not in found.source.parents:  # hsavctl's own: its tests check them
+        plugin.dry_run(found, law, states, tr.state(), nominal)
 
-    h_t, h_v = events(cmd.altitude, "time_s", "step_ft")
-    v_t, v_v = events(cmd.velocity, "time_s", "step_ft_s")
-    if isinstance(ctl, OpenLoopController):
-        e_t, e_v = events(ctl.elevator, "time_s", "delta_deg", math.pi / 180.0)
-        t_t, t_v = events(ctl.throttle, "time_s", "delta")
-    else:
-        e_t = e_v = t_t = t_v = np.zeros(0)
+    h_t, h_v = _events(cmd.altitude, "time_s", "step_ft")
+    v_t, v_v = _events(cmd.velocity, "time_s", "step_ft_s")
+    plan = found.cls.schedule(ctl)
+    e_t, e_v = (np.array(a, dtype=np.float64) for a in (plan.elevator_times_s, plan.elevator_delta_rad))
+    t_t, t_v = (np.array(a, dtype=np.float64) for a in (plan.throttle_times_s, plan.throttle_delta))
     sample_times = (np.arange(1, noise.size // L.N_MEAS) / scenario.sensors.sample_rate_hz
                     if noise.size else np.zeros(0))
     breaks = np.unique(np.concatenate([h_t, v_t, e_t, t_t, knots_h, knots_v, sample_times]))
@@ -203,47 +163,39 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     out_dt = 1.0 / sim.output_rate_hz
     n_rows = round(sim.duration_s * sim.output_rate_hz) + 1
     atol = sim.tolerance * typical_sizes(y0.size)
-    if found is not None:
-        kind = OWN_LAW
-        law = plugin.record(found, sizes, _designed(found, ctl, nominal, tr_nominal, scenario),
-                            plugin.trim_point(tr_nominal))
-        plugin.dry_run(found, law, tr.state(), nominal)
-        o = sizes.law_y
-        atol[o:o + sizes.law_n] = sim.tolerance * np.array([st.typical for st in found.cls.states])
-        law_columns = tuple(st.name for st in found.cls.states) + tuple(sg.name for sg in found.cls.signals)
-    else:
-        kind = KINDS[ctl.kind]
-        data = laws.law_module(kind).Data
-        # what a law's record may take
-        offered = {"sizes": sizes, "kind": kind, **dict(zip(_CENTRES, centres, strict=True))}
-        law = data(**{f: offered[f] for f in data._fields})
-        law_columns = ()
+    atol[sizes.law_y:sizes.law_y + sizes.law_n] = sim.tolerance * states.typical
+    law_columns = states.columns() + tuple(sg.name for sg in found.cls.signals)
     return CoreProblem(
-        kind=kind, y0=y0, plant=plant, nominal=nominal, ctrl=c, centres=centres, law=law,
+        found=found, y0=y0, plant=plant, nominal=nominal, ctrl=c, law=law,
         events=Events(h_t, h_v, v_t, v_v, e_t, e_v, t_t, t_v), breaks=breaks, envelope=env,
         duration_s=sim.duration_s, integrator=INTEGRATORS[sim.integrator],
         dense_output=sim.dense_output, step_s=sim.step_s,
-        rtol=sim.tolerance, atol=atol, output_dt_s=out_dt, n_rows=n_rows, trim=tr,
-        networks=nets, law_columns=law_columns)
+        rtol=sim.tolerance, atol=atol, output_dt_s=out_dt, n_rows=n_rows, trim=tr, states=states,
+        law_columns=law_columns)
 
 
-def _designed(found, params, nominal: np.ndarray, trn: Trim, scenario: Scenario) -> dict:
+def _events(items, time_attr: str, value_attr: str) -> tuple[np.ndarray, np.ndarray]:
+    t = np.array([getattr(e, time_attr) for e in items], dtype=np.float64)
+    v = np.array([getattr(e, value_attr) for e in items], dtype=np.float64)
+    return t, v
+
+
+def _designed(found, params, nominal: np.ndarray, trn: Trim, tr: Trim, scenario: Scenario) -> dict:
     """``k``'s values of a law of hsavctl/law.py: its parameters, then its design step's numbers;
     an exception of the design step is a LawError at its line in the law's file."""
     try:
-        designed = found.cls.design(params, plugin.design_point(nominal, trn, scenario))
+        designed = found.cls.design(params, plugin.design_point(nominal, trn, scenario, tr))
     except LawError:
         raise
-    except Exception as exc:  # noqa: BLE001 - a law's own code may raise anything: a LawError at its line
+    except Exception as exc:
+        if found.source is not None and PACKAGE_DIR in found.source.parents:
+            raise  # hsavctl's own law: the scenario's trim or network fit failed, raised as it is
         raise LawError(f"{where_in(exc, found.source)}: {found.cls.__name__}.design failed: "
                        f"{type(exc).__name__}: {exc}") from None
     if not isinstance(designed, dict):
         raise LawError(f"{found.kind}: {found.cls.__name__}.design must return a dict of names to numbers, "
                        f"got {type(designed).__name__}")
     return plugin.parameter_values(found.cls, params, designed)
-
-
-_CENTRES = tuple(f"c_{n}" for n in NETWORKS)  # a law record's fields of the networks' centres
 
 
 def _pack(layout, x) -> tuple[np.ndarray, dict[str, int]]:
@@ -324,9 +276,8 @@ def simulate_scenario(scenario: Scenario, vehicle: Vehicle) -> SimulationResult:
     try:
         rows, code, stats, wall = run_problem(prob, max_steps=max_steps(sim), max_wall_time_s=sim.max_wall_time_s)
     except Exception as exc:
-        own = plugin.binding_of(prob.law)
-        if own is not None and type(exc).__module__.startswith("numba"):  # the law's code did not compile
-            raise plugin.compile_error(exc, own[0]) from None
+        if type(exc).__module__.startswith("numba"):  # the law's code did not compile
+            raise plugin.compile_error(exc, prob.found) from None
         raise
     status = STATUS_OUTCOME[code]
     reason = STATUS_REASON[code]
@@ -335,8 +286,7 @@ def simulate_scenario(scenario: Scenario, vehicle: Vehicle) -> SimulationResult:
     info: dict[str, float | dict[str, float]] = {
         "rejected_steps": stats.rejected_steps, "rhs_evaluations": stats.rhs_evaluations,
         "ns_per_rhs_evaluation": wall / max(stats.rhs_evaluations, 1.0) * 1e9}
-    if prob.networks is not None:
-        info["network_fit_relative_rms"] = prob.networks.fit_rms
+    info.update(prob.found.cls.run_info(prob.law.k))
     return SimulationResult(
         columns=name_columns(rows, prob.law_columns), status=status, reason=reason, stop_time_s=stats.stop_time_s,
         steps=stats.steps, elevator_saturated_s=stats.elevator_saturated_s,
@@ -345,10 +295,9 @@ def simulate_scenario(scenario: Scenario, vehicle: Vehicle) -> SimulationResult:
 
 
 def _law_column_info(prob: CoreProblem) -> dict[str, tuple[str, str]]:
-    """(unit, description) of each of a law's own columns (hsavctl/law.py State, Signal)."""
-    own = plugin.binding_of(prob.law)
-    if own is None:
-        return {}
-    cls = own[0].cls
+    """(unit, description) of each of the law's columns (hsavctl/law.py State, Signal): a block of
+    states is recorded as its Euclidean norm."""
+    cls = prob.found.cls
     declared: tuple[State | Signal, ...] = (*cls.states, *cls.signals)
-    return {d.name: (d.unit, d.description) for d in declared}
+    return {name: (d.unit, d.description if name == d.name else f"Euclidean norm of the {d.description}")
+            for name, d in zip(prob.law_columns, declared, strict=True)}

@@ -25,7 +25,7 @@ import math
 import numpy as np
 from numba import njit
 
-from hsavctl.control import laws, layout as L
+from hsavctl.control import layout as L, plugin
 from hsavctl.jit import options
 from hsavctl.numba_cache import specialise
 from hsavctl.sim.integrators import _budget, _check, _set_inputs
@@ -37,14 +37,21 @@ from hsavctl.sim.tableaux import ADDITIVE
 
 def stiff_rates(law, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(indices, rates [1/s]) of the states whose linear decay the IMEX core treats implicitly:
-    z2 (1/tau2) and z3 (1/tau3) for the DSC of kinds dsc-nn and dsc-nominal (control/dsc_nn.py),
-    and the delay's Pade states (2/T) when the sensors have a delay T > 0 (sim/rhs.py); a law of
-    hsavctl/law.py declares none."""
+    those the law declares (hsavctl/law.py ``Law.stiff_rates``: z2 at 1/tau2 and z3 at 1/tau3 for
+    the DSC of kinds dsc-nn and dsc-nominal, control/dsc_nn.py), and the delay's Pade states (2/T)
+    when the sensors have a delay T > 0 (sim/rhs.py)."""
     idx: list[int] = []
     rate: list[float] = []
-    if laws.binding(law)[0] == "dsc_nn" and c[L.TAU2] > 0.0 and c[L.TAU3] > 0.0:
-        idx += [L.Z2, L.Z3]
-        rate += [1.0 / c[L.TAU2], 1.0 / c[L.TAU3]]
+    found, _ = plugin.binding_of(law)
+    declared = found.cls.stiff_rates(law.k)
+    if declared:
+        where = plugin.state_sizes(found.cls, law.k._asdict())
+        for name, lam in declared.items():
+            if where.get(name, (0, 0))[1] != 1 or not (math.isfinite(lam) and lam > 0.0):
+                raise plugin.LawError(f"{found.kind}: stiff_rates names {name!r} at {lam!r}: each must be one of "
+                                      "its states of size 1, at a rate > 0")
+            idx.append(law.sizes.law_y + where[name][0])
+            rate.append(float(lam))
     if c[L.DELAY_S] > 0.0:
         idx += [L.DELAY0 + ch for ch in range(L.N_MEAS)]
         rate += [2.0 / c[L.DELAY_S]] * L.N_MEAS
@@ -100,7 +107,7 @@ def _compiled_core(integrator: int, law_name: str, rhs):
         yt = np.empty(n)
         yn = np.empty(n)
         est = np.empty(n)  # the embedded error estimate
-        n_aux = L.N_AUX + sizes.law_signals  # a law of hsavctl/law.py writes its signals after N_AUX
+        n_aux = L.N_AUX + sizes.law_signals  # the law writes its signals after N_AUX
         aux = np.zeros(n_aux)  # aux(y): the signals of the current state (rows, saturation time)
         auxs = np.zeros(n_aux)  # the later stages' signals, unused
         aux_last = np.zeros(n_aux)  # first same as last: the last stage's signals, aux(y_new)
@@ -113,9 +120,9 @@ def _compiled_core(integrator: int, law_name: str, rhs):
         t = 0.0
         _set_inputs(u, c, sizes.noise_n, t, ev)
         closed_loop_rhs(law, t, y, u, p, c, f[0], aux, s)
-        blk = np.empty((ROW_BLOCK, N_COLS + sizes.law_n + sizes.law_signals))  # recorder.py: the law's columns last
+        blk = np.empty((ROW_BLOCK, N_COLS + law.blocks.shape[0] + sizes.law_signals))  # recorder.py: the law's last
         rows = np.int64(0)
-        _record(blk, out, rows, t, y, aux, sizes, p)
+        _record(blk, out, rows, t, y, aux, sizes, law.blocks, p)
         rows += 1
         steps = 0
         rejected = 0
@@ -245,12 +252,12 @@ def _compiled_core(integrator: int, law_name: str, rhs):
             if bi < nb and abs(breaks[bi] - seg_end) <= 1e-9:
                 h_next = h_first
             while k < n_out and k * output_dt_s <= t + 1e-12:
-                _record(blk, out, rows, k * output_dt_s, y, aux, sizes, p)
+                _record(blk, out, rows, k * output_dt_s, y, aux, sizes, law.blocks, p)
                 rows += 1
                 k += 1
         if status != L.OK and rows < n_out:
             closed_loop_rhs(law, t, y, u, p, c, f[0], aux, s)
-            _record(blk, out, rows, t, y, aux, sizes, p)
+            _record(blk, out, rows, t, y, aux, sizes, law.blocks, p)
             rows += 1
         _flush(blk, out, rows - rows % ROW_BLOCK, rows % ROW_BLOCK)
         if (status == L.NONFINITE or status == L.STEP_FLOOR) and (

@@ -168,7 +168,7 @@ def _compiled_core(integrator: int, dense: bool, law_name: str, rhs):
         yt = np.empty(n)
         yn = yt  # the new solution overwrites the last stage's input, already consumed: one array
         # less keeps the step's working set (stages, state, tolerances, centres) inside a 32 KB L1.
-        n_aux = L.N_AUX + sizes.law_signals  # a law of hsavctl/law.py writes its signals after N_AUX
+        n_aux = L.N_AUX + sizes.law_signals  # the law writes its signals after N_AUX
         aux = np.zeros(n_aux)
         s = np.zeros(L.N_SCRATCH)
         u = np.zeros(N_INPUT)
@@ -198,9 +198,9 @@ def _compiled_core(integrator: int, dense: bool, law_name: str, rhs):
         t = 0.0
         _set_inputs(u, c, sizes.noise_n, t, ev)
         closed_loop_rhs(law, t, y, u, p, c, k1, aux, s)
-        blk = np.empty((ROW_BLOCK, N_COLS + sizes.law_n + sizes.law_signals))  # recorder.py: the law's columns last
+        blk = np.empty((ROW_BLOCK, N_COLS + law.blocks.shape[0] + sizes.law_signals))  # recorder.py: the law's last
         rows = np.int64(0)  # not a constant: a constant row number compiles _record once more for itself
-        _record(blk, out, rows, t, y, aux, sizes, p)
+        _record(blk, out, rows, t, y, aux, sizes, law.blocks, p)
         rows += 1
         steps = 0
         rejected = 0
@@ -315,7 +315,7 @@ def _compiled_core(integrator: int, dense: bool, law_name: str, rhs):
                             while k < n_out and k * output_dt_s <= t_new + 1e-12:
                                 t_k = k * output_dt_s
                                 if t_k >= t_new - 1e-12:
-                                    _record(blk, out, rows, t_k, yn, aux, sizes, p)
+                                    _record(blk, out, rows, t_k, yn, aux, sizes, law.blocks, p)
                                 else:
                                     th = (t_k - t) / h
                                     for i in range(7):
@@ -324,7 +324,7 @@ def _compiled_core(integrator: int, dense: bool, law_name: str, rhs):
                                     _combine7(yo, y, h, bw, k1, k2, k3, k4, k5, k6, k7)
                                     closed_loop_rhs(law, t_k, yo, u, p, c, ko, auxo, s)
                                     nfev += 1
-                                    _record(blk, out, rows, t_k, yo, auxo, sizes, p)
+                                    _record(blk, out, rows, t_k, yo, auxo, sizes, law.blocks, p)
                                 rows += 1
                                 k += 1
                         t = t_new
@@ -363,12 +363,12 @@ def _compiled_core(integrator: int, dense: bool, law_name: str, rhs):
                     closed_loop_rhs(law, t, y, u, p, c, k1, aux, s)
                     nfev += 1
                     fresh = integrator != INTEGRATOR_RK4
-                _record(blk, out, rows, k * output_dt_s, y, aux, sizes, p)
+                _record(blk, out, rows, k * output_dt_s, y, aux, sizes, law.blocks, p)
                 rows += 1
                 k += 1
         if status != L.OK and rows < n_out:
             closed_loop_rhs(law, t, y, u, p, c, k1, aux, s)
-            _record(blk, out, rows, t, y, aux, sizes, p)
+            _record(blk, out, rows, t, y, aux, sizes, law.blocks, p)
             rows += 1
         _flush(blk, out, rows - rows % ROW_BLOCK, rows % ROW_BLOCK)  # the last, partial block
         if (status == L.NONFINITE or status == L.STEP_FLOOR) and (aux[L.A_LAW_FAULT] != 0.0

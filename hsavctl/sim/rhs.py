@@ -88,10 +88,6 @@ def _closed_loop_rhs(law: LawRecord, t: float, y: np.ndarray, u: np.ndarray, p: 
     function compiles them first), so that the networks' loops vectorise (3-4 % of the core's
     time, in interleaved runs); the plant is a call of its own and keeps strict IEEE arithmetic,
     the same as trim's."""
-    dy[L.Z2] = 0.0
-    dy[L.Z3] = 0.0
-    dy[L.V_INT] = 0.0
-    dy[L.H_INT] = 0.0
     h_cmd = u[U_H_CMD]
     v_cmd = u[U_V_CMD]
     if PROFILES:
@@ -198,6 +194,10 @@ def closed_loop_rhs(law: LawRecord, t: float, y: np.ndarray, u: np.ndarray, p: n
     """dy = f(t, y) for the whole closed loop, from Python (linearisation, tests): :func:`rhs_of`
     through an entry point compiled the first time Python calls it (the compiled right-hand side
     has none: a first run does not compile one for the core)."""
+    n_aux = L.N_AUX + law.sizes.law_signals
+    if aux.size < n_aux or s.size < L.N_SCRATCH or dy.size != y.size or u.size < N_INPUT:  # compiled code: no bounds
+        raise ValueError(f"closed_loop_rhs needs aux of {n_aux} (N_AUX and the law's signals), s of {L.N_SCRATCH}, "
+                         f"u of {N_INPUT} and dy of y's size {y.size}; got {aux.size}, {s.size}, {u.size}, {dy.size}")
     name = variant(law, c)
     if name not in _FROM_PYTHON:
         _FROM_PYTHON[name] = njit(**options("fma", called_from="python"))(
