@@ -127,7 +127,12 @@ class PeerLoop:
         self.centre = np.array([k.x1_centre, k.x2_centre, k.x3_centre])  # input scaling: s = (x - centre) / half
         self.half = np.array([k.x1_half, k.x2_half, k.x3_half])
         self.C = {n: np.asarray(getattr(k, f"c_{n}").T, float) for n in NAMES}  # (N, d)
-        self.w0 = {n: np.asarray(getattr(k, f"w0_{n}"), float) for n in NAMES}
+        lay, start = prob.states, prob.law.sizes.law_y  # the initial weights: the law's blocks of y0
+        names = [st.name for st in lay.states]
+        self.w0 = {}
+        for n in NAMES:
+            at = names.index(f"{n}_weight")
+            self.w0[n] = prob.y0[start + lay.offsets[at]:start + lay.offsets[at] + lay.sizes[at]].copy()
         self.inv_eta2 = {n: 1.0 / getattr(nw, n).width ** 2 for n in NAMES}
         self.Gamma = {n: getattr(nw, n).gain for n in NAMES}
         self.sigma = {n: getattr(nw, n).sigma for n in NAMES}
