@@ -70,6 +70,7 @@ from hsavctl.control.references import (
     V_D1,
     V_D2,
 )
+from hsavctl.vehicle.layout import trim_state
 from hsavctl.vehicle.layout_constants import ALPHA, BETA, BETA_DOT, GAMMA, H, Q, V
 
 if TYPE_CHECKING:  # imported on first use by __getattr__ below
@@ -140,10 +141,8 @@ class TrimPoint(NamedTuple):
 
     def state(self) -> np.ndarray:
         """The plant state at trim, indexed as ``x`` (V, GAMMA, H, ALPHA, Q, BETA, BETA_DOT)."""
-        x = np.zeros(BETA_DOT + 1)
-        x[V], x[GAMMA], x[H] = self.velocity_ft_s, self.flight_path_angle_rad, self.altitude_ft
-        x[ALPHA], x[BETA] = self.angle_of_attack_rad, self.throttle
-        return x
+        return trim_state(self.velocity_ft_s, self.flight_path_angle_rad, self.altitude_ft, self.angle_of_attack_rad,
+                          self.throttle)
 
 
 class DesignPoint(NamedTuple):

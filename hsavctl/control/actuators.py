@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from hsavctl.control import layout as L
-from hsavctl.control.common import saturate
+from hsavctl.control.law_parts import saturate
 from hsavctl.jit import compiled
 
 

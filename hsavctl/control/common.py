@@ -1,4 +1,4 @@
-"""Pieces hsavctl's laws share: saturation, the guidance law (paper eq. 7), the DSC's recorded
+"""Pieces hsavctl's laws share: the guidance law (paper eq. 7), the DSC's recorded
 signals and the design numbers of its loops. Inlined into each law."""
 
 from __future__ import annotations
@@ -7,7 +7,6 @@ import math
 
 import numpy as np
 
-from hsavctl.control.law_parts import saturate  # noqa: F401  (the laws' and actuators')
 from hsavctl.control.references import H_D, H_D1
 from hsavctl.declarations import TERMS
 from hsavctl.jit import compiled

@@ -23,9 +23,9 @@ from hsavctl.control.common import (
     loop_numbers,
     report_surfaces,
     report_terms,
-    saturate,
 )
-from hsavctl.control.dsc_nn import FILTER_STATES, V_INT, WEIGHT_STATES, Z2, Z3, filter_start, network_numbers
+from hsavctl.control.dsc_nn import FILTER_STATES, V_INT, WEIGHT_STATES, Z2, Z3, DscNn, filter_start, network_numbers
+from hsavctl.control.law_parts import saturate
 from hsavctl.control.rbf import rbf_eval_update
 from hsavctl.control.references import ELEV_ACTUATOR, THR_ACTUATOR, V_D
 from hsavctl.declarations import ACTUATOR_MODELS
@@ -154,8 +154,4 @@ class DscNnCf(Law):
                 "throttle_model": float(ACTUATOR_MODELS[act.throttle_model]),
                 "throttle_min": act.throttle_min, "throttle_max": act.throttle_max}
 
-    @staticmethod
-    def run_info(k):
-        from hsavctl.control.dsc_nn import DscNn
-
-        return DscNn.run_info(k)
+    run_info = staticmethod(DscNn.run_info)

@@ -16,7 +16,7 @@ class DscNominal(Law):
     states = FILTER_STATES
     signals = (*SURFACE_SIGNALS, *TERM_SIGNALS)
     control = staticmethod(dsc_control)
-    stiff_rates = DscNn.stiff_rates
+    stiff_rates = staticmethod(DscNn.stiff_rates)
 
     @staticmethod
     def design(params, point):

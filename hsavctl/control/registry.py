@@ -31,7 +31,6 @@ BUILTIN_LAWS = {
     "open-loop": "hsavctl.control.open_loop:OpenLoop",
 }
 BUILTIN_KINDS = tuple(BUILTIN_LAWS)
-PACKAGE_DIR = Path(__file__).resolve().parent.parent  # hsavctl/: its laws' sources are under it
 ENTRY_POINT_GROUP = "hsavctl.laws"
 _COLUMNS = frozenset(sg.column for sg in SIGNALS if sg.column)
 CONTROL_ARGS = ("t", "x", "ref", "trim", "k", "z", "dz", "out", "model")
@@ -47,6 +46,11 @@ class FoundLaw:
     kind: str
     source: Path | None
     digest: str
+
+    @property
+    def builtin(self) -> bool:
+        """Whether it is one of hsavctl's own laws (:data:`BUILTIN_LAWS`)."""
+        return self.kind in BUILTIN_LAWS
 
 
 def is_file_kind(kind: str) -> bool:
@@ -136,6 +140,8 @@ def installed_laws() -> list[metadata.EntryPoint]:
 
 
 def _entry_point_law(kind: str) -> FoundLaw:
+    if kind in _LOADED:  # the installed packages' metadata is read once per law and process
+        return _LOADED[kind]
     points = [ep for ep in installed_laws() if ep.name == kind]
     if not points:
         known = sorted({ep.name for ep in installed_laws()} - set(BUILTIN_KINDS))  # hsavctl's own come first

@@ -184,7 +184,8 @@ def _log_everything(rec, columns: dict[str, np.ndarray], *, scenario_yaml: str, 
     import rerun as rr
 
     times = rr.TimeColumn(TIMELINE, duration=time_ns(columns["time_s"]).astype("timedelta64[ns]"))
-    present = [s for s in SERIES if s.column in columns] + law_series(columns)
+    own = law_series(columns)
+    present = [s for s in SERIES if s.column in columns] + own
     for s in present:
         rec.log(s.entity, rr.SeriesLines(names=s.display_name, colors=[s.color], widths=1.5), static=True)
         values = np.asarray(columns[s.column], dtype=np.float64)
@@ -193,7 +194,7 @@ def _log_everything(rec, columns: dict[str, np.ndarray], *, scenario_yaml: str, 
         rec.send_columns(s.entity, indexes=[times], columns=rr.Scalars.columns(scalars=values))
     rec.log(SCENARIO_ENTITY, rr.TextDocument(_scenario_markdown(scenario_yaml, title),
                                             media_type=rr.MediaType.MARKDOWN), static=True)
-    _send_blueprint(rec, _blueprint({s.entity for s in present}, law_series(columns)), make_active=True,
+    _send_blueprint(rec, _blueprint({s.entity for s in present}, own), make_active=True,
                     make_default=True)
 
 

@@ -13,11 +13,11 @@ import numpy as np
 
 from hsavctl.config.schema import Scenario
 from hsavctl.control import layout as L, plugin
-from hsavctl.control.registry import PACKAGE_DIR, FoundLaw, LawError, find_law, where_in
+from hsavctl.control.registry import FoundLaw, LawError, find_law, where_in
 from hsavctl.declarations import STATUS
 from hsavctl.law import Signal, State
 from hsavctl.sim import core
-from hsavctl.sim.inputs import noise_block, profile_block
+from hsavctl.sim.inputs import events, noise_block, profile_block
 from hsavctl.sim.records import Arrays, Events, LawRecord, RunStats, Settings, Sizes
 from hsavctl.vehicle.params import Vehicle, pack
 from hsavctl.vehicle.trim import Trim, trim
@@ -144,11 +144,11 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
     sizes = Sizes(**L.CTRL.record_values(c_blocks), **L.STATE.record_values(y_blocks),  # declarations' record=
                   law_signals=len(found.cls.signals))
     law = plugin.record(found, sizes, plugin.k_values(found.cls, values), plugin.trim_point(tr_nominal), states)
-    if found.source is None or PACKAGE_DIR not in found.source.parents:  # hsavctl's own: its tests check them
+    if not found.builtin:  # hsavctl's own laws: their tests check them
         plugin.dry_run(found, law, states, tr.state(), nominal)
 
-    h_t, h_v = _events(cmd.altitude, "time_s", "step_ft")
-    v_t, v_v = _events(cmd.velocity, "time_s", "step_ft_s")
+    h_t, h_v = events(cmd.altitude, "time_s", "step_ft")
+    v_t, v_v = events(cmd.velocity, "time_s", "step_ft_s")
     plan = found.cls.schedule(ctl)
     e_t, e_v = (np.array(a, dtype=np.float64) for a in (plan.elevator_times_s, plan.elevator_delta_rad))
     t_t, t_v = (np.array(a, dtype=np.float64) for a in (plan.throttle_times_s, plan.throttle_delta))
@@ -174,12 +174,6 @@ def build_problem(scenario: Scenario, vehicle: Vehicle) -> CoreProblem:
         law_columns=law_columns)
 
 
-def _events(items, time_attr: str, value_attr: str) -> tuple[np.ndarray, np.ndarray]:
-    t = np.array([getattr(e, time_attr) for e in items], dtype=np.float64)
-    v = np.array([getattr(e, value_attr) for e in items], dtype=np.float64)
-    return t, v
-
-
 def _designed(found, params, nominal: np.ndarray, trn: Trim, tr: Trim, scenario: Scenario) -> dict:
     """``k``'s values of a law of hsavctl/law.py: its parameters, then its design step's numbers;
     an exception of the design step is a LawError at its line in the law's file."""
@@ -188,7 +182,7 @@ def _designed(found, params, nominal: np.ndarray, trn: Trim, tr: Trim, scenario:
     except LawError:
         raise
     except Exception as exc:
-        if found.source is not None and PACKAGE_DIR in found.source.parents:
+        if found.builtin:
             raise  # hsavctl's own law: the scenario's trim or network fit failed, raised as it is
         raise LawError(f"{where_in(exc, found.source)}: {found.cls.__name__}.design failed: "
                        f"{type(exc).__name__}: {exc}") from None

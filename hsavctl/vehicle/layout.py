@@ -10,4 +10,15 @@ hsavctl/vehicle/layout_constants.py by tools/generate_layout_constants.py: edit 
 regenerate (tests/test_declarations.py checks that it is current).
 """
 
+import numpy as np
+
 from hsavctl.vehicle.layout_constants import *  # noqa: F403  (every name is defined there, one a line)
+from hsavctl.vehicle.layout_constants import ALPHA, BETA, GAMMA, N_PLANT, H, V
+
+
+def trim_state(velocity_ft_s: float, flight_path_angle_rad: float, altitude_ft: float, alpha_rad: float,
+               throttle: float) -> np.ndarray:
+    """The plant state at a trim: level in pitch rate and throttle rate, the rest as given."""
+    x = np.zeros(N_PLANT)
+    x[V], x[GAMMA], x[H], x[ALPHA], x[BETA] = velocity_ft_s, flight_path_angle_rad, altitude_ft, alpha_rad, throttle
+    return x

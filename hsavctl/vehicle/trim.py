@@ -30,13 +30,8 @@ class Trim:
         return self.flight_path_angle_rad + self.alpha_rad
 
     def state(self) -> np.ndarray:
-        x = np.zeros(P.N_PLANT)
-        x[P.V] = self.velocity_ft_s
-        x[P.GAMMA] = self.flight_path_angle_rad
-        x[P.H] = self.altitude_ft
-        x[P.ALPHA] = self.alpha_rad
-        x[P.BETA] = self.throttle
-        return x
+        return P.trim_state(self.velocity_ft_s, self.flight_path_angle_rad, self.altitude_ft, self.alpha_rad,
+                            self.throttle)
 
     def as_dict(self) -> dict:
         return {
