@@ -32,11 +32,11 @@ def test_keep_alive_reuses_the_processes_across_maps_until_closed(tmp_path):
     with LocalExecutor(2, keep_alive=True) as ex:
         first = list(ex.map(_tasks(tmp_path, 6)))
         assert [r.status for r in first] == ["failed"] * 6 and "validation error" in first[0].reason
-        pids = _pids(first)
-        assert 1 <= len(pids) <= 2 and all(Path(f"/proc/{p}").exists() for p in pids)
+        pids = ex.idle_pids  # both started; one may have taken every task before the other was ready
+        assert len(pids) == 2 and _pids(first) <= pids and all(Path(f"/proc/{p}").exists() for p in pids)
         second = list(ex.map(_tasks(tmp_path, 4)))
-        assert _pids(second) <= pids  # no new process started
-    assert _gone(pids)
+        assert _pids(second) <= pids and ex.idle_pids == pids  # no new process started
+    assert _gone(pids) and ex.idle_pids == set()
     assert os.listdir(tmp_path) == []  # no task wrote anything
 
 

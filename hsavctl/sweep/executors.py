@@ -273,6 +273,14 @@ class LocalExecutor:
     def __exit__(self, *exc) -> None:
         self.close()
 
+    @property
+    def idle_pids(self) -> set[int]:
+        """The process ids of the workers kept alive between maps (empty without ``keep_alive``).
+
+        A map with few, fast tasks may finish before every started worker has taken one: the
+        worker that took none is kept too, and is here."""
+        return {s.process.pid for s in self._idle if s.process is not None and s.process.pid is not None}
+
     def close(self) -> None:
         """Stop the processes kept alive between maps (none without ``keep_alive``)."""
         idle, self._idle = self._idle, []
