@@ -160,7 +160,7 @@ def write_run(run: Run, out_root: Path, *, run_id: str | None = None, recording:
         from hsavctl.io.recording_worker import write_run_recording
 
         writers.append((RF.RECORDING, functools.partial(
-            write_run_recording, columns=series.columns, run_id=rid, scenario_yaml=scen_yaml,
+            write_run_recording, columns=series.columns, units=run.units, run_id=rid, scenario_yaml=scen_yaml,
             title=scenario.description or scenario.name, beside_timeseries=want_ts, writer=recording_writer)))
     summary = {"scenario_name": scenario.name, "run_id": rid, **run.summary}
     if series is not run:

@@ -52,6 +52,17 @@ def test_the_example_flies_fig1_from_a_folder_outside_the_repository(laws_folder
     assert abs(metrics["altitude_final_error_ft"]) < 20 and metrics["altitude_overshoot_pct"] < 5
     saved = (run / "scenario.yaml").read_text()
     assert f"kind: {laws_folder / 'pid_gamma.py'}:PidGamma" in saved  # the law's absolute path is recorded
+    # The recording has the law's columns under /law, named with their declared units.
+    from rerun.chunk import RrdReader
+
+    names = {}
+    for ch in RrdReader(run / "recording.rrd").stream():
+        rb = ch.to_record_batch()
+        if ch.is_static and ch.entity_path.startswith("/law/") and "SeriesLines:names" in rb.schema.names:
+            names[ch.entity_path] = rb.column("SeriesLines:names").to_pylist()[0][0]
+    assert names == {f"/law/{c}": f"{c} [{u}]" for c, u in (
+        ("gamma_error_integral_rad_s", "rad*s"), ("pid_velocity_error_integral_s", units["pid_velocity_error_integral_s"]),
+        ("pid_flight_path_angle_ref_rad", "rad"), ("gamma_error_rad", "rad"))}
 
 
 def _law(folder: Path, body: str, name: str = "mylaw.py") -> Path:

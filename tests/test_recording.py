@@ -181,6 +181,32 @@ def test_missing_columns_skip_their_entities_and_nan_is_logged(tmp_path):
     assert len(v) == 101 and np.isnan(v).all()
 
 
+def test_a_laws_own_columns_are_series_under_law_in_their_declared_units(tmp_path):
+    t = np.linspace(0.0, 1.0, 11)
+    cols = {"time_s": t, "altitude_ft": 1e5 + t, "gamma_error_rad": 0.01 * t, "pid_gain_ratio": 2.0 + t,
+            "gamma_error_integral_rad_s": t * t}
+    units = {"time_s": "s", "altitude_ft": "ft", "gamma_error_rad": "rad", "pid_gain_ratio": "1",
+             "gamma_error_integral_rad_s": "rad*s"}
+    path = tmp_path / "law.rrd"
+    write_recording(path, cols, run_id="law", scenario_yaml="name: law\n", units=units)
+    chunks = _chunks(path)
+    names = {"gamma_error_rad": "gamma_error_rad [rad]", "pid_gain_ratio": "pid_gain_ratio [-]",
+             "gamma_error_integral_rad_s": "gamma_error_integral_rad_s [rad*s]"}
+    for column, name in names.items():
+        assert _static(chunks, f"/law/{column}", "SeriesLines:names") == [name]
+        _, v = _series(chunks, f"/law/{column}")
+        np.testing.assert_array_equal(v, cols[column])  # as recorded: no display scale
+    assert "/law/altitude_ft" not in {ch.entity_path for ch in chunks}  # hsavctl's own column, drawn above
+    tabs = set()
+    for ch in _chunks(path, blueprint=True):
+        rb = ch.to_record_batch()
+        if "ContainerBlueprint:display_name" in rb.schema.names:
+            tabs.update(x for row in rb.column("ContainerBlueprint:display_name").to_pylist() for x in row)
+    assert "Law" in tabs
+    write_recording(path, cols, run_id="law", scenario_yaml="name: law\n")  # no units given: "-"
+    assert _static(_chunks(path), "/law/gamma_error_rad", "SeriesLines:names") == ["gamma_error_rad [-]"]
+
+
 def test_needs_time_column(tmp_path):
     with pytest.raises(ValueError, match="time_s"):
         write_recording(tmp_path / "x.rrd", {"altitude_ft": np.zeros(3)}, run_id="x", scenario_yaml="")

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import re
 import uuid
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -180,11 +181,12 @@ def _scenario_markdown(scenario_yaml: str, title: str) -> str:
     return f"{head}Resolved scenario (YAML):\n\n{fence}yaml\n{scenario_yaml.rstrip()}\n{fence}\n"
 
 
-def _log_everything(rec, columns: dict[str, np.ndarray], *, scenario_yaml: str, title: str) -> None:
+def _log_everything(rec, columns: dict[str, np.ndarray], *, scenario_yaml: str, title: str,
+                    units: Mapping[str, str]) -> None:
     import rerun as rr
 
     times = rr.TimeColumn(TIMELINE, duration=time_ns(columns["time_s"]).astype("timedelta64[ns]"))
-    own = law_series(columns)
+    own = law_series(columns, units)
     present = [s for s in SERIES if s.column in columns] + own
     for s in present:
         rec.log(s.entity, rr.SeriesLines(names=s.display_name, colors=[s.color], widths=1.5), static=True)
@@ -198,14 +200,20 @@ def _log_everything(rec, columns: dict[str, np.ndarray], *, scenario_yaml: str, 
                     make_default=True)
 
 
-def law_series(columns) -> list[Series]:
+def law_series(columns, units: Mapping[str, str] | None = None) -> list[Series]:
     """The law's own columns (hsavctl/law.py: those hsavctl's tables do not declare and the panels
-    above do not draw), each at ``/law/<column>``."""
+    above do not draw), each at ``/law/<column>`` in the unit its law declares (``units``: column ->
+    unit, as the time series records it; "-" for none or a dimensionless one)."""
     from hsavctl.declarations import SIGNALS
 
     known = {sg.column for sg in SIGNALS if sg.column} | {s.column for s in SERIES}
-    return [Series(f"/law/{name}", name, 1.0, "-", name, _PALETTE[i % len(_PALETTE)])
+    units = units or {}
+    return [Series(f"/law/{name}", name, 1.0, _shown_unit(units.get(name)), name, _PALETTE[i % len(_PALETTE)])
             for i, name in enumerate(c for c in columns if c not in known)]
+
+
+def _shown_unit(unit: str | None) -> str:
+    return "-" if unit in (None, "", "1", "-") else str(unit)
 
 
 def _send_blueprint(rec, blueprint, *, make_active: bool, make_default: bool) -> None:
@@ -234,7 +242,7 @@ def _send_blueprint(rec, blueprint, *, make_active: bool, make_default: bool) ->
 
 
 def write_recording(path: Path, columns: dict[str, np.ndarray], *, run_id: str, scenario_yaml: str,
-                    title: str = "") -> None:
+                    title: str = "", units: Mapping[str, str] | None = None) -> None:
     """Write a Rerun recording of a run's time series, atomically.
 
     Args:
@@ -244,6 +252,8 @@ def write_recording(path: Path, columns: dict[str, np.ndarray], *, run_id: str, 
         run_id: the recording id (the run's id).
         scenario_yaml: the resolved scenario, shown as a markdown document at ``/scenario``.
         title: the recording name shown by the viewer (and the document's heading).
+        units: column -> unit (the time series' units): the unit in the names of a law's own
+            series (:func:`law_series`); hsavctl's own series carry theirs.
 
     Each call makes, finalizes and releases its own stream, so it is safe to call many times in
     one process and inside worker processes (never create a stream in a parent and fork).
@@ -266,7 +276,7 @@ def write_recording(path: Path, columns: dict[str, np.ndarray], *, run_id: str, 
             rec.save(tmp)
             if title:
                 rec.send_recording_name(title)
-            _log_everything(rec, columns, scenario_yaml=scenario_yaml, title=title)
+            _log_everything(rec, columns, scenario_yaml=scenario_yaml, title=title, units=units or {})
             rec.flush()  # blocking: everything encoded and written to the temporary file
         finally:
             rec.disconnect()  # finalizes the file (footer) and closes it, before the rename

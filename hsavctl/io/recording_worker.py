@@ -50,7 +50,7 @@ def main() -> int:
         req = json.loads(line)
         write_recording(Path(req["out"]), _read_columns(Path(req["columns"])), run_id=req["run_id"],
                         scenario_yaml=Path(req["scenario_yaml"]).read_text(encoding="utf-8"),
-                        title=req.get("title", ""))
+                        title=req.get("title", ""), units=req.get("units"))
     except Exception as exc:  # noqa: BLE001 - reported to the parent, which writes the recording itself
         print(f"error: {type(exc).__name__}: {exc}", flush=True)
         return 1
@@ -69,7 +69,8 @@ class RecordingWriter:
         except OSError:
             self._proc = None
 
-    def write(self, *, columns_path: Path, out: Path, run_id: str, scenario_yaml_path: Path, title: str) -> bool:
+    def write(self, *, columns_path: Path, out: Path, run_id: str, scenario_yaml_path: Path, title: str,
+              units: dict[str, str]) -> bool:
         """Ask the worker to write ``out``; True when it did."""
         proc, self._proc = self._proc, None
         if proc is None:
@@ -80,7 +81,8 @@ class RecordingWriter:
             if stdout.readline().strip() != "ready":
                 return False
             stdin.write(json.dumps({"columns": str(columns_path), "out": str(out), "run_id": run_id,
-                                    "scenario_yaml": str(scenario_yaml_path), "title": title}) + "\n")
+                                    "scenario_yaml": str(scenario_yaml_path), "title": title,
+                                    "units": units}) + "\n")
             stdin.flush()
             # "done" comes after the recording was renamed into place: the worker's interpreter
             # teardown (~0.15 s of rerun's threads) is of no use, so it is not waited for.
@@ -132,8 +134,9 @@ def start_preload() -> threading.Thread:
     return _PRELOAD
 
 
-def write_run_recording(path: Path, *, columns: dict[str, np.ndarray], run_id: str, scenario_yaml: str, title: str,
-                        beside_timeseries: bool, writer: RecordingWriter | None) -> None:
+def write_run_recording(path: Path, *, columns: dict[str, np.ndarray], units: dict[str, str], run_id: str,
+                        scenario_yaml: str, title: str, beside_timeseries: bool,
+                        writer: RecordingWriter | None) -> None:
     """Write ``path``, the recording.rrd of a run folder being built (its scenario.yaml beside it):
     by ``writer``'s helper process, which reads the columns from the timeseries.parquet beside it
     (``beside_timeseries``) or from an .npz written for it; without a writer, or if the helper
@@ -145,7 +148,7 @@ def write_run_recording(path: Path, *, columns: dict[str, np.ndarray], run_id: s
 
             np.savez(cols_path, allow_pickle=False, **columns)
         done = writer.write(columns_path=cols_path, out=path, run_id=run_id,
-                            scenario_yaml_path=path.with_name(SCENARIO), title=title)
+                            scenario_yaml_path=path.with_name(SCENARIO), title=title, units=units)
         if not beside_timeseries:
             cols_path.unlink(missing_ok=True)
         if done:
@@ -154,7 +157,7 @@ def write_run_recording(path: Path, *, columns: dict[str, np.ndarray], run_id: s
         _PRELOAD.join()
     from hsavctl.io.recording import write_recording
 
-    write_recording(path, columns, run_id=run_id, scenario_yaml=scenario_yaml, title=title)
+    write_recording(path, columns, run_id=run_id, scenario_yaml=scenario_yaml, title=title, units=units)
 
 
 if __name__ == "__main__":
