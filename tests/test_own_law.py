@@ -6,6 +6,7 @@ exit-2 message naming its file and line."""
 from __future__ import annotations
 
 import json
+import math
 import shutil
 import textwrap
 from pathlib import Path
@@ -61,8 +62,89 @@ def test_the_example_flies_fig1_from_a_folder_outside_the_repository(laws_folder
         if ch.is_static and ch.entity_path.startswith("/law/") and "SeriesLines:names" in rb.schema.names:
             names[ch.entity_path] = rb.column("SeriesLines:names").to_pylist()[0][0]
     assert names == {f"/law/{c}": f"{c} [{u}]" for c, u in (
-        ("gamma_error_integral_rad_s", "rad*s"), ("pid_velocity_error_integral_s", units["pid_velocity_error_integral_s"]),
+        ("gamma_error_integral_rad_s", "rad*s"), ("pid_velocity_error_integral_s", "s"),
         ("pid_flight_path_angle_ref_rad", "rad"), ("gamma_error_rad", "rad"))}
+
+
+def _measured_plant_state(c: dict[str, np.ndarray], i: int) -> np.ndarray:
+    """The plant state a law received at row ``i`` (vehicle/layout.py order), from the measured columns."""
+    from hsavctl.vehicle import layout as P
+
+    x = np.empty(P.N_PLANT)
+    x[P.V], x[P.GAMMA], x[P.H] = c["velocity_measured_ft_s"][i], c["flight_path_angle_measured_rad"][i], \
+        c["altitude_measured_ft"][i]
+    x[P.ALPHA], x[P.Q] = c["angle_of_attack_measured_rad"][i], c["pitch_rate_measured_rad_s"][i]
+    x[P.BETA], x[P.BETA_DOT] = c["throttle"][i], c["throttle_rate_1_s"][i]
+    return x
+
+
+def test_a_dynamic_inversion_law_flies_fig1_on_the_models_strict_feedback_terms(laws_folder, winged_cone):
+    """examples/laws/ndi_gamma.py inverts the paper's eq. 8 with hsavctl.law.strict_feedback_terms:
+    the f1, g1, f3, g3 it records are the nominal model's at the state it measured, its pitch-angle
+    command is the inversion of gamma' = f1 + g1 theta, and it flies Fig. 1 within the robustness
+    study's criteria."""
+    import hsavctl
+    from hsavctl.vehicle import layout as P
+    from hsavctl.vehicle.model import strict_feedback_terms
+    from hsavctl.vehicle.params import pack
+
+    run = hsavctl.simulate(hsavctl.load_scenario(laws_folder / "ndi-gamma.yaml"))
+    assert run.status == "ok", run.reason
+    c, p, terms = run.columns, pack(winged_cone), np.empty(4)
+    law = ("ndi_f1_rad_s", "ndi_g1_1_s", "ndi_f3_rad_s2", "ndi_g3_1_s2")
+    k_h, k_gamma, sin_max = 0.2, 1.0, math.sin(math.radians(5.0))  # ndi-gamma.yaml and the law's defaults
+    for i in range(0, len(c["time_s"]), 97):
+        x = _measured_plant_state(c, i)
+        strict_feedback_terms(x[P.GAMMA], x[P.GAMMA] + x[P.ALPHA], x[P.Q], x[P.V], x[P.H], x[P.BETA], p, terms)
+        np.testing.assert_allclose([c[n][i] for n in law], terms, rtol=1e-13, err_msg=f"row {i}")
+        s = (k_h * (c["altitude_ref_ft"][i] - x[P.H]) + c["altitude_ref_rate_ft_s"][i]) / x[P.V]
+        gamma_d = math.asin(min(max(s, -sin_max), sin_max))
+        theta_c = (k_gamma * (gamma_d - x[P.GAMMA]) - terms[0]) / terms[1]
+        assert c["ndi_pitch_angle_cmd_rad"][i] == pytest.approx(theta_c, rel=1e-12, abs=1e-15), f"row {i}"
+    m = run.metrics
+    assert abs(m["altitude_final_error_ft"]) < 20 and m["altitude_overshoot_pct"] < 5
+    assert m["elevator_max_abs_after_1s_deg"] < 15
+
+
+# The forces, then the plant's derivatives in vehicle/layout.py order (V, gamma, h, alpha, q, beta, beta').
+PROBE = (("lift_lbf", "lbf"), ("drag_lbf", "lbf"), ("thrust_lbf", "lbf"), ("moment_ft_lbf", "ft*lbf"),
+         ("velocity_rate_ft_s2", "ft/s^2"), ("flight_path_angle_rate_rad_s", "rad/s"), ("altitude_rate_ft_s", "ft/s"),
+         ("angle_of_attack_rate_rad_s", "rad/s"), ("pitch_acceleration_rad_s2", "rad/s^2"),
+         ("throttle_rate_1_s", "1/s"), ("throttle_acceleration_1_s2", "1/s^2"))
+
+
+def test_a_law_may_call_the_models_forces_and_plant_derivatives(tmp_path, winged_cone):
+    """hsavctl.law.aerodynamics and plant_derivatives, called from a law's compiled control, give
+    the model's forces and derivatives (paper eqs. 1-6) at the state the law measured, away from
+    trim (the law pitches the vehicle up; the probe's inputs are off trim too)."""
+    import hsavctl
+    from hsavctl.vehicle import layout as P
+    from hsavctl.vehicle.model import derivatives, forces
+    from hsavctl.vehicle.params import pack
+
+    _law(tmp_path, f"PROBE = {PROBE!r}\n" + """
+from hsavctl.law import Law, Signal, aerodynamics, plant_derivatives
+
+class Probe(Law):
+    signals = tuple(Signal(f"probe_{n}", u) for n, u in PROBE)
+
+    @staticmethod
+    def control(t, x, ref, trim, k, z, dz, out, model):
+        out[0], out[1], out[2], out[3] = aerodynamics(x, trim.elevator_rad + 0.005, model)
+        plant_derivatives(x, trim.elevator_rad + 0.005, trim.throttle + 0.05, model, out[4:11])
+        return trim.elevator_rad + 0.002, trim.throttle + 0.02
+""")
+    run = hsavctl.simulate(hsavctl.load_scenario(_scenario(tmp_path, "./mylaw.py:Probe")))
+    assert run.status == "ok", run.reason
+    c, p = run.columns, pack(winged_cone)
+    de, bc = run.trim["elevator_rad"] + 0.005, run.trim["throttle"] + 0.05
+    want = np.array([[*forces(x[P.V], x[P.H], x[P.ALPHA], x[P.Q], x[P.BETA], de, p), *derivatives(x, de, bc, p)]
+                     for x in (_measured_plant_state(c, i) for i in range(len(c["time_s"])))])
+    assert np.ptp(c["pitch_rate_rad_s"]) > 1e-4  # off trim: the state moves
+    for j, (name, _) in enumerate(PROBE):
+        scale = np.max(np.abs(want[:, j]))
+        assert scale > 0, name
+        np.testing.assert_allclose(c[f"probe_{name}"], want[:, j], rtol=1e-12, atol=1e-12 * scale, err_msg=name)
 
 
 def _law(folder: Path, body: str, name: str = "mylaw.py") -> Path:
