@@ -73,6 +73,23 @@ def test_a_changed_trim_point_or_network_configuration_fits_afresh(counted_fits,
     assert len(counted_fits) == 3
 
 
+def test_the_fit_is_the_same_whatever_the_blas_thread_count(counted_fits, winged_cone, monkeypatch):
+    """The default fit (4096 points; g1's 201 nodes give a ridge system of condition about 1e8) has
+    the same bits with one BLAS thread as with two: a run's numbers do not depend on the machine's
+    core count, or on whether a sweep's worker (one thread) or the main process fitted first."""
+    from threadpoolctl import threadpool_limits
+
+    monkeypatch.setattr(W, "_load", lambda key: None)  # fit every time
+    fits = {}
+    for threads in (1, 2):
+        monkeypatch.setattr(W, "_MEMO", {})
+        with threadpool_limits(threads, user_api="blas"):
+            fits[threads] = _fit(winged_cone, cfg=Networks())
+    assert len(counted_fits) == 2
+    for n in W.NETWORK_NAMES:
+        np.testing.assert_array_equal(fits[2].weights[n], fits[1].weights[n], err_msg=n)
+
+
 def test_fit_sources_are_the_modules_the_fit_imports():
     """The statically found sources equal the hsavctl modules a fresh interpreter loads to run the fit."""
     # What the package itself imports (hsavctl/__init__.py: the numba cache folder) is loaded before

@@ -13,6 +13,7 @@ import numpy as np
 from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
+from threadpoolctl import threadpool_limits
 
 from hsavctl.control.sobol import scrambled_sobol
 from hsavctl.jit import compiled
@@ -129,6 +130,16 @@ def least_squares_weights(centres: np.ndarray, eta: float, s: np.ndarray, target
     multiplier): the trim point, so that a run starting in trim starts with no network error and
     the DSC filters receive no initial jump (docs/design-choices.md, initial weights).
     """
+    # One BLAS thread: with n threads the products below sum in an order that depends on n, and
+    # this ridge system (condition about 1e8) turns that round-off into 2.6e-5 of the g1 weights
+    # (of up to 156): a run's numbers then depended on the machine's core count and on whether a
+    # sweep's worker (one thread) or the main process fitted first. The fit takes milliseconds.
+    with threadpool_limits(1, user_api="blas"):
+        return _least_squares_weights(centres, eta, s, target, ridge, s_exact, target_exact)
+
+
+def _least_squares_weights(centres: np.ndarray, eta: float, s: np.ndarray, target: np.ndarray, ridge: float,
+                           s_exact: np.ndarray | None, target_exact: float | None) -> tuple[np.ndarray, float]:
     phi = basis_matrix(centres, eta, s)
     a = phi.T @ phi
     a[np.diag_indices_from(a)] += ridge * max(np.trace(a) / a.shape[0], 1e-300)
