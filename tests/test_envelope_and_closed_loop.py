@@ -140,10 +140,15 @@ def test_the_fig1_elevator_ripple_is_a_mode_of_the_adaptation_not_of_the_frozen_
 
     scen, veh = _scenario("dsc-nn")
     frozen = linearize_closed_loop(scen, veh)
+    weights = ("gf1_weight", "g1_weight", "gf3_weight", "g3_weight")  # control/dsc_nn.py: State(adaptive=True)
+    assert frozen.adapted == weights and not any(s.startswith(weights) for s in frozen.states)
+    assert frozen.as_dict()["network_weights"] == "frozen at their initial values"
     assert max(abs(v) for v in frozen.residual.values()) < 1e-9  # the trim is an equilibrium of the loop
     hz = lambda m: abs(m.eigenvalue.imag) / (2 * math.pi)  # noqa: E731
     assert not [m for m in frozen.modes if 0.7 < hz(m) < 1.1 and m.damping < 0.2]
     adaptive = linearize_closed_loop(scen, veh, frozen_weights=False)
+    assert adaptive.as_dict()["network_weights"] == "states (update laws linearised)"
+    assert sum(s.startswith(weights) for s in adaptive.states) == 41 + 201 + 41 + 5  # the paper's node counts
     ripple = [m for m in adaptive.modes if 0.7 < hz(m) < 1.1 and m.damping < 0.2]
     assert len(ripple) == 2  # one complex pair
     assert hz(ripple[0]) == pytest.approx(0.9, abs=0.02) and ripple[0].damping < 0.05
@@ -155,8 +160,19 @@ def test_cli_closed_loop(hsavctl):
     import json
 
     d = json.loads(r.stdout)
-    assert d["controller"] == "backstepping" and d["network_weights"] == "frozen at their initial values"
+    # backstepping adapts nothing: no weights to freeze, and the text says so
+    assert d["controller"] == "backstepping" and d["network_weights"] == "none: the law adapts nothing"
+    assert d["adapted_states"] == []
     assert len(d["modes"]) == len(d["states"]) == np.shape(d["A"])[0]
+    r = hsavctl("linearize", "--scenario", str(REPO / "scenarios/fig1-backstepping.yaml"))
+    assert r.returncode == 0, r.stderr
+    first = f"closed loop of fig1-backstepping (backstepping) at its trim: {len(d['states'])} states"
+    assert r.stdout.splitlines()[0] == first
+    r = hsavctl("linearize", "--scenario", str(REPO / "scenarios/fig1-altitude-step.yaml"))
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.splitlines()[0].startswith("closed loop of fig1-altitude-step (dsc-nn) at its trim, its adapted "
+                                               "states (gf1_weight, g1_weight, gf3_weight, g3_weight) frozen at their "
+                                               "initial values: ")
     r = hsavctl("linearize", "--scenario", str(REPO / "scenarios/fig1-backstepping.yaml"), "--altitude-ft", "1")
     assert r.returncode == 2
     assert r.stderr.strip() == "error: --altitude-ft: not with --scenario (the scenario's initial condition is used)"

@@ -328,6 +328,7 @@ def test_the_closed_loop_names_the_laws_states_as_it_declares_them(laws_folder, 
     model = json.loads(done.stdout)
     assert model["states"][-2:] == ["gamma_error_integral_rad_s", "pid_velocity_error_integral_s"]
     assert model["groups"][-2:] == ["controller law", "controller law"]
+    assert (model["adapted_states"], model["network_weights"]) == ([], "none: the law adapts nothing")
     a = np.array(model["A"])
     i, j = model["states"].index("gamma_error_integral_rad_s"), model["states"].index("flight_path_angle_rad")
     assert a[i, j] == pytest.approx(-1.0, rel=1e-6)  # d/dt int(gamma_d - gamma) = ... - gamma

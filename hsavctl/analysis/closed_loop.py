@@ -28,6 +28,14 @@ class ClosedLoopModel:
     residual: dict[str, float]  # the right-hand side at the linearisation point, per state (weights frozen)
     dropped: tuple[str, ...]  # states the controller kind leaves constant (not part of this loop)
     frozen_weights: bool = True
+    adapted: tuple[str, ...] = ()  # the law's adapted states (State(adaptive=True)): held when frozen_weights
+
+    @property
+    def weights_text(self) -> str:
+        """What became of the law's adapted states: frozen, linearised, or none to speak of."""
+        if not self.adapted:
+            return "none: the law adapts nothing"
+        return "frozen at their initial values" if self.frozen_weights else "states (update laws linearised)"
 
     @property
     def modes(self) -> list[M.Mode]:
@@ -37,8 +45,7 @@ class ClosedLoopModel:
         return {"scenario": self.scenario, "controller": self.controller, "states": list(self.states),
                 "groups": list(self.groups), "A": self.A.tolist(), "modes": [m.as_dict() for m in self.modes],
                 "residual_at_trim": self.residual,
-                "network_weights": ("frozen at their initial values" if self.frozen_weights
-                                    else "states (update laws linearised)"),
+                "network_weights": self.weights_text, "adapted_states": list(self.adapted),
                 "constant_states_dropped": list(self.dropped)}
 
 
@@ -82,7 +89,7 @@ def _core_vector_field(scenario, vehicle, frozen_weights: bool = True):
         return dy[idx_a].copy()
 
     assert len(info) == len(idx)
-    return rhs, prob.y0[idx_a].copy(), info
+    return rhs, prob.y0[idx_a].copy(), info, tuple(st.name for st in lay.states if st.adaptive)
 
 
 def linearize_closed_loop(scenario, vehicle, *, frozen_weights: bool = True) -> ClosedLoopModel:
@@ -90,7 +97,7 @@ def linearize_closed_loop(scenario, vehicle, *, frozen_weights: bool = True) -> 
     steps 1e-6 of each state's typical size) at its initial trim: with the network weights frozen at
     their initial values, or (``frozen_weights=False``) with them as states, the update laws
     linearised too."""
-    rhs, x0, info = _core_vector_field(scenario, vehicle, frozen_weights)
+    rhs, x0, info, adapted = _core_vector_field(scenario, vehicle, frozen_weights)
     names = [i[0] for i in info]
     scale = np.array([i[2] for i in info])
     n = len(x0)
@@ -109,4 +116,4 @@ def linearize_closed_loop(scenario, vehicle, *, frozen_weights: bool = True) -> 
         states=tuple(names[i] for i in live), groups=tuple(info[i][1] for i in live), scale=scale[live],
         residual={names[i]: float(f0[i]) for i in live if not info[i][1].startswith("network ")},
         dropped=dropped,
-        frozen_weights=frozen_weights)
+        frozen_weights=frozen_weights, adapted=adapted)

@@ -68,8 +68,9 @@ def _print_plant(lm) -> None:
 
 
 def _print_closed_loop(cl) -> None:
-    typer.echo(f"closed loop of {cl.scenario} ({cl.controller}) at its trim, network weights "
-               + ("frozen at their initial values" if cl.frozen_weights else "as states (update laws linearised)")
+    held = f"its adapted states ({', '.join(cl.adapted)}) " + (
+        "frozen at their initial values" if cl.frozen_weights else "linearised with their update laws")
+    typer.echo(f"closed loop of {cl.scenario} ({cl.controller}) at its trim" + (f", {held}" if cl.adapted else "")
                + f": {len(cl.states)} states")
     groups = dict(zip(cl.states, cl.groups, strict=True))
     shares = []
@@ -121,9 +122,10 @@ def linearize_cmd(
     uncertainty: list[str] = typer.Option([], "--uncertainty", help="NAME=VALUE relative error of the plant "
                                           "(as a scenario's uncertainty section, e.g. c_m_alpha=0.2); repeatable."),
     scenario: Path | None = typer.Option(None, "--scenario", help="Linearise this scenario's closed loop at "
-                                            "its trim instead (network weights frozen at their initial values)."),
-    adaptive: bool = typer.Option(False, "--adaptive", help="With --scenario: keep the network weights as "
-                                  "states, the update laws linearised too."),
+                                            "its trim instead (the law's adapted states, the DSC's network "
+                                            "weights, frozen at their initial values)."),
+    adaptive: bool = typer.Option(False, "--adaptive", help="With --scenario: keep the law's adapted states "
+                                  "(the network weights) as states, the update laws linearised too."),
     hold_velocity: bool = typer.Option(False, "--hold-velocity", help="Close only the PI autothrottle around the "
                                        "plant (kp 0.6, ki 0.8 1/s, error unit 5 ft/s; with --scenario, that "
                                        "scenario's velocity loop at its initial condition): inputs elevator_rad "
