@@ -4,8 +4,13 @@ consecutive maps (a tune's generations) until it is closed; an early close still
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
+import textwrap
 import time
 from pathlib import Path
+
+import pytest
 
 from hsavctl.sweep.executors import LocalExecutor, RunTask, close_executor
 
@@ -62,7 +67,6 @@ def test_an_early_close_of_a_keep_alive_map_stops_its_processes(tmp_path):
 
 
 def test_a_keep_alive_dask_executor_reuses_its_cluster_across_maps_until_closed(tmp_path):
-    pytest = __import__("pytest")
     pytest.importorskip("distributed")
     from hsavctl.sweep.dask_executor import DaskExecutor
 
@@ -75,3 +79,35 @@ def test_a_keep_alive_dask_executor_reuses_its_cluster_across_maps_until_closed(
     finally:
         close_executor(ex)
     assert _gone(first)
+
+
+# A worker (executors._worker_main) whose sweep sends it None (it leaves its loop) or SIGTERM (during a
+# task); then a SIGTERM arrives while its interpreter runs its exit handlers, as the sweep's
+# terminate or the sweep's own end (PR_SET_PDEATHSIG) can send one.
+LATE_SIGTERM = textwrap.dedent("""
+    import atexit, os, signal, sys, time
+    from hsavctl.sweep import executors
+
+    class Conn:
+        def send(self, message):
+            pass
+
+        def recv(self):
+            if sys.argv[1] == "task":
+                os.kill(os.getpid(), signal.SIGTERM)
+                time.sleep(5.0)  # the handler runs here
+            return None
+
+    def late_sigterm():
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(0.2)
+
+    atexit.register(late_sigterm)
+    executors._worker_main(Conn(), os.getppid())
+""")
+
+
+@pytest.mark.parametrize(("how", "code"), [("none", 0), ("task", 128 + 15)])
+def test_a_sigterm_while_a_worker_exits_is_ignored_without_a_traceback(how, code):
+    done = subprocess.run([sys.executable, "-c", LATE_SIGTERM, how], capture_output=True, text=True, timeout=120)
+    assert (done.returncode, done.stderr) == (code, "")

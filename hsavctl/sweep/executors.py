@@ -160,14 +160,32 @@ def _die_with_parent() -> None:
 
 
 def _terminate(signum, frame):
-    # SystemExit unwinds through runner.execute, which removes its .partial folder
+    # SystemExit unwinds through runner.execute, which removes its .partial folder. The worker is
+    # then leaving (:func:`_leaving`): a second SIGTERM is ignored.
+    _leaving()
     raise SystemExit(128 + signum)
+
+
+def _leaving() -> None:
+    """The worker is exiting: a SIGTERM now (the parent's terminate, or the parent's end through
+    PR_SET_PDEATHSIG) would only raise SystemExit inside the unwinding or an exit handler, which
+    Python prints as a traceback and otherwise ignores. A worker that hangs while exiting is
+    killed by the sweep (:meth:`LocalExecutor._stop`)."""
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
 
 
 def _worker_main(conn, parent_pid: int) -> None:
     os.environ.update(PIN_THREADS)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the sweep process's to handle
     signal.signal(signal.SIGTERM, _terminate)
+    try:
+        _serve(conn, parent_pid)
+    finally:
+        _leaving()
+
+
+def _serve(conn, parent_pid: int) -> None:
+    """Run the tasks the sweep sends until it sends None or the pipe closes."""
     _die_with_parent()
     if os.getppid() != parent_pid:
         return
