@@ -133,7 +133,8 @@ def least_squares_weights(centres: np.ndarray, eta: float, s: np.ndarray, target
     # One BLAS thread: with n threads the products below sum in an order that depends on n, and
     # this ridge system (condition about 1e8) turns that round-off into 2.6e-5 of the g1 weights
     # (of up to 156): a run's numbers then depended on the machine's core count and on whether a
-    # sweep's worker (one thread) or the main process fitted first. The fit takes milliseconds.
+    # sweep's worker (one thread) or the main process fitted first. g1's fit (4096 points, 201
+    # nodes) takes 43 ms with one thread, as with two.
     with threadpool_limits(1, user_api="blas"):
         return _least_squares_weights(centres, eta, s, target, ridge, s_exact, target_exact)
 
