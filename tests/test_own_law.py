@@ -351,6 +351,25 @@ def test_report_draws_the_laws_own_signals_and_no_dsc_panels(laws_folder, hsavct
                       "pid flight path angle ref rad", "gamma error rad"]
 
 
+def test_dask_workers_fly_the_law_as_the_local_workers_do(laws_folder, hsavctl):
+    """The PID-against-dsc-nn sweep on a Dask LocalCluster (its workers load the law from the path
+    the scenario records, docs/your-own-controller.md) gives the local executor's summary."""
+    pytest.importorskip("distributed")
+    sweep = laws_folder / "robustness-pid-vs-dsc.yaml"
+    sweep.write_text(sweep.read_text().replace("samples: 200", "samples: 2").replace(
+        "  - outputs.recording=false", "  - outputs.recording=false\n  - simulation.duration_s=5"))
+    rows = {}
+    for executor in ("local", "dask"):
+        done = hsavctl("sweep", str(sweep), "--out", str(laws_folder / executor), "--executor", executor,
+                       "--workers", "2")
+        assert done.returncode in (0, 1), done.stderr  # 1: 5 s flights miss the criteria
+        table = pq.read_table(laws_folder / executor / "robustness-pid-vs-dsc" / "summary.parquet")
+        rows[executor] = [{k: v for k, v in r.items() if k != "wall_time_s"} for r in table.to_pylist()]
+    assert [r["controller.kind"] for r in rows["local"]].count("./pid_gamma.py:PidGamma") == 2
+    assert all(r["status"] == "ok" for r in rows["local"])
+    assert rows["dask"] == rows["local"]
+
+
 def test_a_two_generation_tune_of_the_laws_gains(laws_folder, hsavctl):
     tune = laws_folder / "tune-pid-gamma.yaml"
     tune.write_text(tune.read_text().replace("simulation.duration_s=30", "simulation.duration_s=10"))
