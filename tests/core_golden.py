@@ -49,8 +49,9 @@ VARIANT_BASE = {"fig1-linear-rk4": "fig1-linear.yaml", "fig1-backstepping-dopri5
 
 def target() -> dict:
     """What the bits depend on: the CPU numba compiles for (its name and a hash of its features,
-    after NUMBA_CPU_NAME and NUMBA_CPU_FEATURES) and the numba and llvmlite versions. Bit for bit
-    holds where all of them match the recording's."""
+    after NUMBA_CPU_NAME and NUMBA_CPU_FEATURES), the numba and llvmlite versions, and NumPy's
+    BLAS with the kernel it chose for the CPU (the networks' fit sums with it: control/rbf.py).
+    Bit for bit holds where all of them match the recording's."""
     import llvmlite
     import llvmlite.binding as llvm
     import numba
@@ -59,7 +60,18 @@ def target() -> dict:
     name = config.CPU_NAME or llvm.get_host_cpu_name()
     features = config.CPU_FEATURES if config.CPU_FEATURES is not None else llvm.get_host_cpu_features().flatten()
     return {"cpu": name, "cpu_features_sha256": hashlib.sha256(features.encode()).hexdigest()[:12],
-            "numba": numba.__version__, "llvmlite": llvmlite.__version__}
+            "numba": numba.__version__, "llvmlite": llvmlite.__version__, "blas": numpy_blas()}
+
+
+def numpy_blas() -> str:
+    """NumPy's BLAS: its library, version and kernel (``openblas 0.3.31.188.0 Haswell``)."""
+    from threadpoolctl import threadpool_info
+
+    blas = [lib for lib in threadpool_info() if lib.get("user_api") == "blas"]
+    lib = next((x for x in blas if "numpy" in x.get("filepath", "")), blas[0] if blas else None)
+    if lib is None:
+        return "none"
+    return " ".join(str(lib.get(k)) for k in ("internal_api", "version", "architecture") if lib.get(k))
 
 
 # A run outside the golden set: 1 s of Fig. 1, as tests/conftest.py's cold-cache fixture first flies

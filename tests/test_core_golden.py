@@ -38,7 +38,8 @@ def test_the_golden_file_covers_every_case_and_says_what_its_bits_depend_on():
     names = [name for name, _, _ in G.cases()]
     assert sorted(names) == sorted(GOLDEN["runs"])
     assert len(names) >= 20
-    assert set(GOLDEN["target"]) == {"cpu", "cpu_features_sha256", "numba", "llvmlite"}
+    assert set(GOLDEN["target"]) == {"cpu", "cpu_features_sha256", "numba", "llvmlite", "blas"}
+    assert len(GOLDEN["target"]["blas"].split()) >= 2  # the library and its version, e.g. "openblas 0.3.31 Haswell"
     for name, run in GOLDEN["runs"].items():
         assert all(G.tolerance_floor(c) <= col["tol"] <= 0.1 for c, col in run["columns"].items()), name
 
