@@ -108,7 +108,7 @@ def parts(runs: int, accuracy: str) -> dict[str, float]:
     from hsavctl import runner
     from hsavctl.io import run_folder_read
     from hsavctl.sim import driver, metrics
-    from hsavctl.sweep import executors
+    from hsavctl.sweep import tasks as sweep_tasks
     from hsavctl.sweep.expand import load_sweep
     from hsavctl.sweep.outputs import policy_of
 
@@ -131,11 +131,11 @@ def parts(runs: int, accuracy: str) -> dict[str, float]:
                                            timeseries="failed"))
         plan = load_sweep(sweep_file)
         policy = policy_of(plan.sweep)
-        tasks = [executors.RunTask(r.index, r.run_id, r.scenario.model_dump(mode="json"),
+        tasks = [sweep_tasks.RunTask(r.index, r.run_id, r.scenario.model_dump(mode="json"),
                                    plan.vehicles[r.scenario.vehicle].model_dump(mode="json"), tmp, False, policy)
                  for r in plan.runs]
         for task in tasks[:2]:  # warm: numba cache, imports
-            executors.run_task(task)
+            sweep_tasks.run_task(task)
         timed(driver, "build_problem", "trim, fit, build")
         timed(driver, "run_problem", "core (thread)")
         timed(metrics, "compute_metrics", "metrics")
@@ -145,7 +145,7 @@ def parts(runs: int, accuracy: str) -> dict[str, float]:
         sim = 0.0
         t0 = time.perf_counter()
         for task in tasks[2:]:
-            sim += executors.run_task(task).summary["integrator"]["simulation_wall_time_s"]
+            sim += sweep_tasks.run_task(task).summary["integrator"]["simulation_wall_time_s"]
         total = time.perf_counter() - t0
     out = {"run_task total": total / runs, "integrator": sim / runs,
            "core thread beyond integrator": spent.get("core (thread)", 0.0) / runs - sim / runs}

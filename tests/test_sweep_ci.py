@@ -12,7 +12,7 @@ import pyarrow.parquet as pq
 import pytest
 from test_sweep_arms import arms_text, write
 
-from hsavctl.sweep.executors import CRASH_HOOK
+from hsavctl.sweep.tasks import CRASH_HOOK
 from hsavctl.sweep.expand import load_sweep
 from hsavctl.sweep.stats import wilson_interval
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import gc
 import tracemalloc
 
-from hsavctl.sweep.executors import RunTask
+from hsavctl.sweep.tasks import RunTask
 from hsavctl.sweep.expand import load_sweep
 from hsavctl.sweep.memory import estimate_sweep_bytes, expansion_size
 

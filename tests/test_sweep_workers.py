@@ -12,7 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from hsavctl.sweep.executors import LocalExecutor, RunTask, close_executor
+from hsavctl.sweep.executors import LocalExecutor, close_executor
+from hsavctl.sweep.tasks import RunTask
 
 
 def _tasks(tmp_path: Path, n: int) -> list[RunTask]:

@@ -67,7 +67,7 @@ def test_a_tune_that_fits_is_not_refused(tmp_path):
 
 def test_the_estimate_covers_a_generation_and_the_history_rows(tmp_path):
     """A generation's plan with its tasks, and the history's rows as search() builds them, measured."""
-    from hsavctl.sweep.executors import RunTask
+    from hsavctl.sweep.tasks import RunTask
     from hsavctl.tuning.generation import _sweep_plan
     from hsavctl.tuning.search import _new_es, _state_summary
 

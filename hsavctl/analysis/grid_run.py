@@ -110,7 +110,7 @@ def evaluate(env: Envelope, vehicle, *, workers: int = 1, executor: str = "local
         return analyse_points(veh, unc, lim, points)
     import multiprocessing as mp
 
-    from hsavctl.sweep.executors import PIN_THREADS
+    from hsavctl.sweep.tasks import PIN_THREADS
 
     saved = {k: os.environ.get(k) for k in PIN_THREADS}
     os.environ.update(PIN_THREADS)  # inherited by the spawned workers before they import numpy

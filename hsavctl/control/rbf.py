@@ -121,6 +121,12 @@ def diagonal_centres(n_nodes: int, dim: int) -> np.ndarray:
     return np.repeat(s[:, None], dim, axis=1)
 
 
+# One BLAS thread: with n threads the products below sum in an order that depends on n, and this
+# ridge system (condition about 1e8) turns that round-off into 2.6e-5 of the g1 weights (of up to
+# 156): a run's numbers then depended on the machine's core count and on whether a sweep's worker
+# (one thread) or the main process fitted first. g1's fit (4096 points, 201 nodes) takes 43 ms
+# with one thread, as with two.
+@threadpool_limits.wrap(limits=1, user_api="blas")
 def least_squares_weights(centres: np.ndarray, eta: float, s: np.ndarray, target: np.ndarray,
                           ridge: float = 1e-8, s_exact: np.ndarray | None = None,
                           target_exact: float | None = None) -> tuple[np.ndarray, float]:
@@ -130,17 +136,6 @@ def least_squares_weights(centres: np.ndarray, eta: float, s: np.ndarray, target
     multiplier): the trim point, so that a run starting in trim starts with no network error and
     the DSC filters receive no initial jump (docs/design-choices.md, initial weights).
     """
-    # One BLAS thread: with n threads the products below sum in an order that depends on n, and
-    # this ridge system (condition about 1e8) turns that round-off into 2.6e-5 of the g1 weights
-    # (of up to 156): a run's numbers then depended on the machine's core count and on whether a
-    # sweep's worker (one thread) or the main process fitted first. g1's fit (4096 points, 201
-    # nodes) takes 43 ms with one thread, as with two.
-    with threadpool_limits(1, user_api="blas"):
-        return _least_squares_weights(centres, eta, s, target, ridge, s_exact, target_exact)
-
-
-def _least_squares_weights(centres: np.ndarray, eta: float, s: np.ndarray, target: np.ndarray, ridge: float,
-                           s_exact: np.ndarray | None, target_exact: float | None) -> tuple[np.ndarray, float]:
     phi = basis_matrix(centres, eta, s)
     a = phi.T @ phi
     a[np.diag_indices_from(a)] += ridge * max(np.trace(a) / a.shape[0], 1e-300)

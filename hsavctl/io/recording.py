@@ -200,20 +200,16 @@ def _log_everything(rec, columns: dict[str, np.ndarray], *, scenario_yaml: str, 
                     make_default=True)
 
 
-def law_series(columns, units: Mapping[str, str] | None = None) -> list[Series]:
+def law_series(columns, units: Mapping[str, str]) -> list[Series]:
     """The law's own columns (hsavctl/law.py: those hsavctl's tables do not declare and the panels
     above do not draw), each at ``/law/<column>`` in the unit its law declares (``units``: column ->
     unit, as the time series records it; "-" for none or a dimensionless one)."""
     from hsavctl.declarations import SIGNALS
+    from hsavctl.sim.metrics import unit_text
 
     known = {sg.column for sg in SIGNALS if sg.column} | {s.column for s in SERIES}
-    units = units or {}
-    return [Series(f"/law/{name}", name, 1.0, _shown_unit(units.get(name)), name, _PALETTE[i % len(_PALETTE)])
+    return [Series(f"/law/{name}", name, 1.0, unit_text(units.get(name)), name, _PALETTE[i % len(_PALETTE)])
             for i, name in enumerate(c for c in columns if c not in known)]
-
-
-def _shown_unit(unit: str | None) -> str:
-    return "-" if unit in (None, "", "1", "-") else str(unit)
 
 
 def _send_blueprint(rec, blueprint, *, make_active: bool, make_default: bool) -> None:

@@ -6,7 +6,8 @@ import contextlib
 from collections.abc import Iterable, Iterator
 
 from hsavctl.errors import InputError
-from hsavctl.sweep.executors import PIN_THREADS, RunResult, RunTask, SweepError, _died, run_task
+from hsavctl.sweep.executors import SweepError
+from hsavctl.sweep.tasks import PIN_THREADS, RunResult, RunTask, died, run_task
 
 
 @contextlib.contextmanager
@@ -120,7 +121,7 @@ class DaskExecutor:
                     result = future.result()
                 except KilledWorker as exc:
                     where = getattr(exc, "last_worker", None)
-                    result = _died(task, "dask KilledWorker" + (f" on {where.address}" if where else "")
+                    result = died(task, "dask KilledWorker" + (f" on {where.address}" if where else "")
                                    + "; see that worker's log")
                 except Exception as exc:  # noqa: BLE001 - any failure of a future is that run's failure, reported
                     result = RunResult(task.index, task.run_id, "failed", f"{type(exc).__name__}: {exc}",

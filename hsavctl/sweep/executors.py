@@ -1,7 +1,5 @@
-"""Running a sweep: the task one worker does, two executors, and the loop that drives them.
+"""Running a sweep's tasks (hsavctl/sweep/tasks.py :func:`~hsavctl.sweep.tasks.run_task`): two executors.
 
-* :func:`run_task` runs one :class:`RunTask` with :func:`hsavctl.runner.execute` (the worker writes
-  its own run directory) and returns a small :class:`RunResult`.
 * :class:`LocalExecutor`: a pool of our own worker processes (spawn), one pipe each, with
   numeric-library threads pinned to one. ``concurrent.futures.ProcessPoolExecutor`` is not used
   because one dying worker marks *every* pending future broken; here a dead worker (segfault,
@@ -23,13 +21,11 @@ import threading
 import time
 from collections import deque
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 from hsavctl import logs
-from hsavctl.errors import HsavError, OutputError
-from hsavctl.sweep.outputs import OutputPolicy
+from hsavctl.errors import HsavError
+from hsavctl.sweep.tasks import PIN_THREADS, RunResult, RunTask, died, run_task
 
 if TYPE_CHECKING:
     from multiprocessing.connection import Connection
@@ -37,22 +33,9 @@ if TYPE_CHECKING:
 
 _LOG = logs.get_logger("sweep")
 
-__all__ = ["PIN_THREADS", "CRASH_HOOK", "RunTask", "RunResult", "run_task", "LocalExecutor",
-           "SweepInterrupted", "SweepError", "close_executor"]
-
-PIN_THREADS = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
-               "NUMBA_NUM_THREADS": "1"}
-"""Set in every worker's environment before it imports numpy or numba: one process per core,
-not one process times N library threads per core."""
-
-CRASH_HOOK = "HSAVCTL_TEST_CRASH_RUN"
-"""Test hook: a worker that is handed the run of this index exits at once with os._exit(9)."""
+__all__ = ["LocalExecutor", "SweepInterrupted", "SweepError", "close_executor"]
 
 _STARTUP_FAILURES = 3  # a worker that dies this many times in a row before it is ready: give up
-
-
-UNWRITABLE = "unwritable"
-"""The status of a task whose run folder could not be written: it stops the sweep."""
 
 
 class SweepError(HsavError):
@@ -63,74 +46,6 @@ class SweepInterrupted(HsavError):
     """Ctrl-C: in-flight runs abandoned, finished ones kept (exit code 130)."""
 
     exit_code = 130
-
-
-@dataclass(frozen=True)
-class RunTask:
-    index: int
-    run_id: str
-    scenario: dict
-    """The resolved scenario, ``Scenario.model_dump(mode="json")``: plain data travels to any
-    worker (and any pickler) alike; the worker validates it again and checks its hash."""
-    vehicle: dict
-    """The vehicle, ``Vehicle.model_dump(mode="json")``."""
-    runs_dir: str
-    """Absolute folder receiving ``<run_id>/``."""
-    recording: bool | None = None
-    """False: no recording.rrd whatever the scenario says; None: as the scenario's outputs say."""
-    outputs: OutputPolicy | None = None
-    """Which runs keep their time series, decimated how (the sweep's ``outputs``); None: every run, whole."""
-
-
-@dataclass(frozen=True)
-class RunResult:
-    index: int
-    run_id: str
-    status: str
-    reason: str
-    summary: dict | None
-    """The run's summary (what summary.json holds); None when no run directory was written."""
-    wall_s: float
-    """Wall time of the task in the worker [s]."""
-    worker: str = ""
-
-
-def run_task(task: RunTask) -> RunResult:
-    """Run one task in this process; the run directory is written by the worker itself."""
-    if os.environ.get(CRASH_HOOK) == str(task.index):
-        os._exit(9)
-    from hsavctl.config.loader import LoadedScenario
-    from hsavctl.config.schema import Scenario
-    from hsavctl.io.run_folder_read import read_summary
-    from hsavctl.runner import execute
-    from hsavctl.vehicle.params import Vehicle
-
-    t0 = time.perf_counter()
-    where = f"{os.uname().nodename}:{os.getpid()}" if hasattr(os, "uname") else str(os.getpid())
-    try:
-        loaded = LoadedScenario(Scenario.model_validate(task.scenario), Vehicle.model_validate(task.vehicle))
-        if loaded.hash != task.run_id:
-            raise RuntimeError(f"the scenario reached the worker with hash {loaded.hash}, "
-                               f"not {task.run_id}; is the worker's hsavctl the same version?")
-        policy = task.outputs
-        keep = None if policy is None else (lambda run: policy.keeps(run.status.value, run.metrics))
-        run = execute(loaded, out_root=Path(task.runs_dir), run_id=task.run_id, recording=task.recording,
-                      keep_series=keep, decimate=policy.decimate if policy else 1, on_error="record")
-        if run.path is None:  # execute returns a Run with the folder it wrote as its path
-            raise RuntimeError(f"run {task.run_id}: execute wrote no run folder")
-        summary = read_summary(run.path)
-    except OutputError as exc:  # the folder cannot be written (a full disk): the sweep stops, not the run fails
-        return RunResult(task.index, task.run_id, UNWRITABLE, str(exc), None, time.perf_counter() - t0, where)
-    except Exception as exc:  # noqa: BLE001 - a bug: the worker reports any failure to the sweep, no run directory
-        return RunResult(task.index, task.run_id, "failed", f"{type(exc).__name__}: {exc}", None,
-                         time.perf_counter() - t0, where)
-    return RunResult(task.index, task.run_id, summary["status"], summary.get("reason") or "", summary,
-                     time.perf_counter() - t0, where)
-
-
-def _died(task: RunTask, how: str) -> RunResult:
-    return RunResult(task.index, task.run_id, "failed", f"the worker process died while running it ({how})",
-                     None, 0.0)
 
 
 # ---------------------------------------------------------------- local processes
@@ -373,7 +288,7 @@ class LocalExecutor:
                             logs.event(_LOG, logging.WARNING, "sweep worker died (%s) holding run %s: recorded as "
                                        "failed, a new worker takes the remaining runs", _exit_text(code), lost.run_id,
                                        run_id=lost.run_id)
-                            yield _died(lost, _exit_text(code))
+                            yield died(lost, _exit_text(code))
                         if failures >= _STARTUP_FAILURES:
                             raise SweepError(f"sweep workers die while starting ({_exit_text(code)}); "
                                              f"check that 'python -c \"import hsavctl.runner\"' works")

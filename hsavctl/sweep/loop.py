@@ -19,8 +19,9 @@ from hsavctl.errors import InputError, OutputError
 from hsavctl.provenance import provenance
 from hsavctl.sweep.bookkeeping import _folder_lock, _utc
 from hsavctl.sweep.early_stop import _look, _point_order, _prefix_counter, _stopped
-from hsavctl.sweep.executors import UNWRITABLE, RunResult, RunTask, SweepInterrupted
+from hsavctl.sweep.executors import SweepInterrupted
 from hsavctl.sweep.manifest import _judge, _manifest
+from hsavctl.sweep.tasks import UNWRITABLE, RunResult, RunTask
 
 __all__ = ["Progress", "SweepOutcome", "run_sweep"]
 
